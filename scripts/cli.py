@@ -15,13 +15,13 @@ import sys
 
 # subcommand -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "figures": ("scripts.figures", "draw the paper's figures under out/figures/"),
-    "bench": ("scripts.bench", "run the benchmarks and print medians and ratios"),
-    "plan": ("scripts.plan", "plan parallel-jaw grasps from a photo of an object"),
-    "episode": ("scripts.run_episode", "run one headless grasp episode in simulation"),
-    "evaluate": ("scripts.evaluate", "grasp-success evaluation over objects, poses, mu"),
-    "video": ("scripts.record_video", "record an episode (or a batch) to H.264 MP4"),
-    "contact-sheet": ("scripts.contact_sheet", "render every built-in object (PNG)"),
+    "figures": ("scripts.commands.figures", "draw the paper's figures under out/figures/"),
+    "bench": ("scripts.commands.bench", "run the benchmarks and print medians and ratios"),
+    "plan": ("scripts.commands.plan", "plan parallel-jaw grasps from a photo of an object"),
+    "episode": ("scripts.commands.episode", "run one headless grasp episode in simulation"),
+    "evaluate": ("scripts.commands.evaluate", "grasp-success evaluation over objects, poses, mu"),
+    "video": ("scripts.commands.video", "record an episode (or a batch) to H.264 MP4"),
+    "contact-sheet": ("scripts.commands.contact_sheet", "render every built-in object (PNG)"),
 }
 
 

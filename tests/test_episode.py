@@ -7,7 +7,7 @@ import pytest
 
 from planner.errors import SymgraspError
 from planner.grasps import FLAT_SIN
-from sim.episode import LIFT_SUCCESS, SLIP_SUCCESS, EpisodeConfig, run_episode
+from scripts.experiments.episode import LIFT_SUCCESS, SLIP_SUCCESS, EpisodeConfig, run_episode
 from sim.objects import load_object
 
 BOX = EpisodeConfig(object="box", seed=0, mu=1.0)

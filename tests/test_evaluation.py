@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from sim.evaluation import (
+from scripts.experiments.evaluation import (
     EpisodeSpec,
     EvaluationError,
     EvaluationPlan,
@@ -226,10 +226,10 @@ def test_crashing_episode_is_a_failure_and_the_batch_goes_on(tmp_path, monkeypat
             raise RuntimeError("physics exploded\nsecond line")
         return types.SimpleNamespace(to_dict=lambda: {"success": True, "failure_reason": None})
 
-    fake = types.ModuleType("sim.episode")
+    fake = types.ModuleType("scripts.experiments.episode")
     fake.EpisodeConfig = Config
     fake.run_episode = run_episode
-    monkeypatch.setitem(sys.modules, "sim.episode", fake)
+    monkeypatch.setitem(sys.modules, "scripts.experiments.episode", fake)
     plan = EvaluationPlan(("bad", "good"), (False, False), 1, (1.0,), ("symmetry",), 0)
     records = run_batch(plan.episodes(), tmp_path / "r.jsonl", progress=io.StringIO())
     assert [r["success"] for r in records] == [False, True]
@@ -253,7 +253,7 @@ def test_load_records_names_the_bad_line(tmp_path):
 
 def test_jaw_line_keeps_midpoint_and_puts_the_chord_on_the_closing_direction():
     from planner.grasps import Grasp
-    from scripts.friction_experiment import jaw_line
+    from scripts.experiments.friction import jaw_line
 
     p1, p2 = np.array([0.0, 0.0]), np.array([0.3, 1.0])
     angle = 1.2  # closing direction (the common normal), not the chord's direction
@@ -267,7 +267,7 @@ def test_jaw_line_keeps_midpoint_and_puts_the_chord_on_the_closing_direction():
 
 
 def test_sweep_specs_set_mu_to_ratio_times_the_reference(monkeypatch):
-    from scripts import friction_experiment as fx
+    from scripts.experiments import friction as fx
 
     reference = types.SimpleNamespace(mu_required=0.25)
     monkeypatch.setattr(fx, "reference_grasp", lambda name: reference)
@@ -284,7 +284,7 @@ def test_sweep_specs_set_mu_to_ratio_times_the_reference(monkeypatch):
 def test_register_outline_recovers_a_known_rigid_motion():
     from planner.bspline import Contour
     from planner.shapes import get_outline
-    from scripts.friction_experiment import register_outline
+    from scripts.experiments.friction import register_outline
 
     outline = 0.035 * get_outline("smile").points
     rng = np.random.default_rng(4)
@@ -304,7 +304,7 @@ def test_friction_episode_executes_the_reference_grasp_on_its_jaw_line(monkeypat
     from planner.bspline import Contour
     from planner.gripper import ParallelJawGripper
     from planner.shapes import get_outline
-    from scripts import friction_experiment as fx
+    from scripts.experiments import friction as fx
 
     outline = 0.035 * get_outline("smile").points
     gripper = ParallelJawGripper(0.015, 0.025, 0.1, 0.01)
@@ -340,7 +340,7 @@ def test_friction_episode_executes_the_reference_grasp_on_its_jaw_line(monkeypat
 
 
 def test_friction_report_matches_the_lines(tmp_path):
-    from scripts.friction_experiment import report_text, write_report
+    from scripts.experiments.friction import report_text, write_report
 
     rng = np.random.default_rng(2)
     records = []

@@ -8,7 +8,7 @@ from planner.camera import PinholeCamera, look_at
 from planner.errors import PlannerError
 from planner.parallax import ParallaxConfig, height_from_parallax
 from planner.silhouette import find_silhouettes
-from scripts import synthetic as syn
+from sim import synthetic as syn
 
 EYE = np.array([0.0, 0.0, 0.3])
 

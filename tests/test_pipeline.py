@@ -7,7 +7,7 @@ from planner.camera import PinholeCamera, look_at
 from planner.errors import PlannerError
 from planner.gripper import ParallelJawGripper
 from planner.pipeline import plan_from_image
-from scripts import synthetic as syn
+from sim import synthetic as syn
 
 CENTRE = np.array([310.0, 235.0])
 AXES = (130.0, 80.0)

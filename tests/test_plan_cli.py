@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from scripts import synthetic as syn
 from scripts.cli import main
+from sim import synthetic as syn
 
 GRASP_FIELDS = {
     "rank": int,
@@ -152,7 +152,7 @@ def test_bad_gripper_option(ellipse_png, capsys):
 
 def test_planning_never_imports_mujoco():
     code = (
-        "import sys, scripts.plan, planner.pipeline, planner.parallax, planner.camera\n"
+        "import sys, scripts.commands.plan, planner.pipeline, planner.parallax, planner.camera\n"
         "assert 'mujoco' not in sys.modules, 'mujoco imported'"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

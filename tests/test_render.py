@@ -178,7 +178,7 @@ def test_silhouette_agrees_with_the_segmentation_for_every_object(name):
 
 
 def test_camera_over_a_point_sees_it_at_the_image_centre():
-    from scripts.contact_sheet import camera_over
+    from scripts.commands.contact_sheet import camera_over
 
     scene = build_scene([load_object("box")], mu=0.5, seed=5)
     for p in ([0.45, -0.2, TABLE_HEIGHT], [0.6, 0.22, TABLE_HEIGHT], scene.object_position(0)):

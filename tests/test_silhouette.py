@@ -6,7 +6,7 @@ import pytest
 from planner.bspline import Contour
 from planner.errors import PlannerError
 from planner.silhouette import find_silhouettes
-from scripts import synthetic as syn
+from sim import synthetic as syn
 
 STYLES = {
     "clean": syn.SceneStyle(),

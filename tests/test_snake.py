@@ -6,7 +6,7 @@ import pytest
 from planner.bspline import Contour
 from planner.errors import PlannerError
 from planner.snake import SnakeConfig, implode
-from scripts import synthetic as syn
+from sim import synthetic as syn
 
 
 def _mean_error(result, outline):

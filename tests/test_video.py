@@ -9,17 +9,8 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from sim.video import (
-    CONTACT_RGB,
-    INSET_FRACTION,
-    INSET_MARGIN_PX,
-    GraspPixels,
-    Mp4Writer,
-    VideoError,
-    compose_frame,
-    thumbnail_path,
-    write_thumbnail,
-)
+from sim.mp4 import Mp4Writer, VideoError, thumbnail_path, write_thumbnail
+from sim.overlay import CONTACT_RGB, INSET_FRACTION, INSET_MARGIN_PX, GraspPixels, compose_frame
 
 
 def _probe(path) -> str:
@@ -98,8 +89,8 @@ def test_compose_without_inset_or_grasp_keeps_the_scene():
 
 @pytest.mark.slow
 def test_recorded_episode_is_h264_with_thumbnail(tmp_path):
-    from sim.episode import EpisodeConfig
-    from sim.video import record_episode
+    from scripts.experiments.episode import EpisodeConfig
+    from scripts.experiments.video import record_episode
 
     out = tmp_path / "egg.mp4"
     record = record_episode(EpisodeConfig(object="egg", seed=1), out, size=(320, 240))

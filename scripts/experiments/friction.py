@@ -33,7 +33,8 @@ this experiment hands the sequence the jaw line instead of the contacts: the poi
 midpoint, closing along the normal, at the planned opening; the true contacts stay in the
 JSON lines (``contacts_planned``).
 
-Each episode runs `sim.episode.run_episode` with this module's planner in place of the
+Each episode runs `scripts.experiments.episode.run_episode` with this module's planner in
+place of the
 configured one (`_reference_planner`).
 """
 
@@ -55,8 +56,8 @@ from planner.baselines import minor_axis
 from planner.bspline import Contour
 from planner.grasps import Grasp, find_grasps
 from planner.gripper import ParallelJawGripper
-from sim.episode import EpisodeConfig, run_episode
-from sim.evaluation import (
+from scripts.experiments.episode import EpisodeConfig, run_episode
+from scripts.experiments.evaluation import (
     EpisodeSpec,
     EvaluationError,
     crash_record,
@@ -274,7 +275,7 @@ def run_sweep(
     out_path: str | Path,
     jobs: int = 1,
 ) -> list[dict[str, Any]]:
-    """Runs the sweep, one JSON line per episode (see `sim.evaluation.run_batch`)."""
+    """Runs the sweep, one JSON line per episode (`scripts.experiments.evaluation.run_batch`)."""
     specs = sweep_specs(objects or FRICTION_OBJECTS, ratios, trials, seed)
     return run_batch(specs, out_path, jobs=jobs, runner=run_friction_spec)
 

@@ -21,7 +21,7 @@ import numpy as np
 import trimesh
 
 import sim  # noqa: F401  (sets MUJOCO_GL before mujoco loads)
-from scripts.timing import median_cpu_seconds, median_seconds
+from scripts.experiments.timing import median_cpu_seconds, median_seconds
 from sim.objects import load_object
 from sim.render import SceneRenderer, wrist_resolution
 from sim.scene import build_scene

@@ -8,7 +8,7 @@ results with two plots (``<out>.summary.md``, ``<out>.success_vs_mu.png``,
 
 ``--friction-sweep`` runs the friction experiment instead: type 2 grasps of known
 mu_required executed at mu = ratio x mu_required for each ``--ratios`` value (see
-`scripts.friction_experiment`); ``--objects all`` means its default objects there.
+`scripts.experiments.friction`); ``--objects all`` means its default objects there.
 """
 
 from __future__ import annotations
@@ -70,13 +70,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sim import evaluation
+    from scripts.experiments import evaluation, friction
 
     if args.friction_sweep:
-        from scripts import friction_experiment
-
         names = None if args.objects.strip() == "all" else args.objects.split(",")
-        records = friction_experiment.run_sweep(
+        records = friction.run_sweep(
             objects=None if names is None else [n.strip() for n in names if n.strip()],
             ratios=args.ratios,
             trials=args.trials,
@@ -84,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
             out_path=args.out,
             jobs=args.jobs,
         )
-        paths = friction_experiment.write_report(records, args.out)
+        paths = friction.write_report(records, args.out)
         print(paths["summary"].read_text(encoding="utf-8"), end="")
     else:
         objects = evaluation.resolve_objects(args.objects)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import statistics
 
 from controllers.sequence import PHASES
-from sim.episode import EpisodeConfig, run_episode
+from scripts.experiments.episode import EpisodeConfig, run_episode
 
 OBJECTS = ("box", "ellipse", "smile", "sphere", "apple")
 

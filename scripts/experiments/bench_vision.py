@@ -26,8 +26,8 @@ from planner.parallax import height_from_parallax
 from planner.pipeline import FIT_SMOOTHING, plan_from_image
 from planner.silhouette import find_silhouettes
 from planner.snake import implode
-from scripts import synthetic as syn
-from scripts.timing import median_cpu_seconds, median_seconds
+from scripts.experiments.timing import median_cpu_seconds, median_seconds
+from sim import synthetic as syn
 
 GRIPPER_PX = ParallelJawGripper(jaw_thickness=8, jaw_depth=24, max_opening=400, clearance=3)
 STYLES = {

@@ -243,7 +243,7 @@ def draw_cspace(result: PlanResult, path: Path) -> None:
     """A and S in C-space with the grasps, one panel per planned object (PNG)."""
     from matplotlib.figure import Figure
 
-    from scripts.figures import draw_cspace_axes
+    from scripts.commands.figures import draw_cspace_axes
 
     planned = [o for o in result.objects if not o.partly_visible]
     fig = Figure(figsize=(7.6 * len(planned), 6.4), layout="constrained")

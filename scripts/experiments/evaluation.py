@@ -165,7 +165,7 @@ def run_spec(spec: EpisodeSpec) -> dict[str, Any]:
     A `SymgraspError` or any other exception inside the episode becomes a failed record
     with reason ``"crash: <ExceptionType: first line of the message>"``.
     """
-    from sim.episode import EpisodeConfig, run_episode
+    from scripts.experiments.episode import EpisodeConfig, run_episode
 
     t0 = time.perf_counter()
     try:

@@ -13,7 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
-from sim.episode import PLANNERS
+from scripts.experiments.episode import PLANNERS
 from sim.errors import SimError
 
 
@@ -47,9 +47,10 @@ def _resolution(text: str) -> tuple[int, int]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sim.episode import EpisodeConfig
+    from scripts.experiments.episode import EpisodeConfig
+    from scripts.experiments.video import record_episode
+    from sim.mp4 import thumbnail_path
     from sim.objects import list_objects
-    from sim.video import record_episode, thumbnail_path
 
     size = _resolution(args.resolution)
     if args.object is not None:

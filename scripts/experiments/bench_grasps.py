@@ -19,7 +19,7 @@ from planner.bspline import Contour
 from planner.grasps import A_SAMPLES_PER_SPAN, find_grasps
 from planner.gripper import ParallelJawGripper
 from planner.symmetry import symmetry_set
-from scripts.timing import median_cpu_seconds, median_seconds
+from scripts.experiments.timing import median_cpu_seconds, median_seconds
 
 POINTS = 500
 GRIPPER = ParallelJawGripper(jaw_thickness=0.08, jaw_depth=0.5, max_opening=2.6, clearance=0.05)

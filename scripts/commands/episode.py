@@ -13,7 +13,7 @@ import json
 import sys
 from pathlib import Path
 
-from sim.episode import PLANNERS, EpisodeConfig, EpisodeRecord, run_episode
+from scripts.experiments.episode import PLANNERS, EpisodeConfig, EpisodeRecord, run_episode
 from sim.objects import DEFAULT_OBJECT
 
 
@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
         object=args.object, size=args.size, seed=args.seed, mu=args.mu, planner=args.planner
     )
     if args.video:
-        from sim.video import record_episode
+        from scripts.experiments.video import record_episode
 
         record = record_episode(config, args.video)
     else:

@@ -10,11 +10,11 @@ import argparse
 import importlib
 
 SECTIONS: dict[str, str] = {
-    "planar": "scripts.bench_planar",
-    "grasps": "scripts.bench_grasps",
-    "vision": "scripts.bench_vision",
-    "sim": "scripts.bench_sim",
-    "episode": "scripts.bench_episode",
+    "planar": "scripts.experiments.bench_planar",
+    "grasps": "scripts.experiments.bench_grasps",
+    "vision": "scripts.experiments.bench_vision",
+    "sim": "scripts.experiments.bench_sim",
+    "episode": "scripts.experiments.bench_episode",
 }
 
 

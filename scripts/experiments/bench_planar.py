@@ -22,7 +22,7 @@ from planner.antisymmetry_brute import (
     reference_distances,
 )
 from planner.bspline import Contour
-from scripts.timing import median_cpu_seconds, median_seconds
+from scripts.experiments.timing import median_cpu_seconds, median_seconds
 
 # the paper's generic egg (convex), a kidney (smooth, one concavity) and the bell-shaped
 # cookie cutter (flat base and rim: near-straight spans make A large, the hard case)

@@ -1,0 +1,1 @@
+"""Thin command lines behind `symgrasp SUBCOMMAND`: parse arguments, call a library, print."""

@@ -1,0 +1,1 @@
+"""Experiments over the robot: episodes, scoring, evaluations, videos, benchmarks."""
