@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from controllers.errors import ControlError
+from controllers.failures import FailureKind
 from controllers.gripper import GripperControl
 from controllers.ik import ArmIK, tcp_yaw
 from sim.robot import ARM_ACTUATORS, ARM_JOINTS, TCP_SITE
@@ -82,7 +83,7 @@ class Rig:
     def step(self) -> None:
         """One control period of physics, then the monitors and the frame callback."""
         if self.data.time >= self.deadline:
-            raise ControlError(f"{self.phase} timed out")
+            raise ControlError(f"the {self.phase} phase", FailureKind.TIMED_OUT)
         for _ in range(self.substeps):
             mujoco.mj_step(self.model, self.data)
         self.monitor()
@@ -113,12 +114,14 @@ class Rig:
         try:
             q_goal = self.ik.kinematics.inverse(p_world_tcp, yaw, q_cmd, z_min=z_min)
         except ControlError as err:
-            raise ControlError(f"unreachable: {err}") from None
+            raise ControlError(str(err), FailureKind.UNREACHABLE) from None
         path = self.ik.path(q_cmd, q_goal, speed)
         if not path.converged:
             raise ControlError(
-                f"ik did not converge: tcp error {path.position_error * 1e3:.1f} mm, "
-                f"yaw error {path.yaw_error:.3f} rad"
+                f"tcp error {path.position_error * 1e3:.1f} mm, yaw error {path.yaw_error:.3f} rad",
+                FailureKind.IK_NOT_CONVERGED,
+                position_error=path.position_error,
+                yaw_error=path.yaw_error,
             )
         for q in path.q:
             self.data.ctrl[self._act] = q
@@ -134,4 +137,9 @@ class Rig:
             if err < SETTLE_TOL and speed < SETTLE_SPEED:
                 return
             self.step()
-        raise ControlError(f"arm did not settle: tracking error {err:.4f}")
+        raise ControlError(
+            f"tracking error {err:.4f} (rad or m)",
+            FailureKind.ARM_NOT_SETTLED,
+            tracking_error=err,
+            speed=speed,
+        )

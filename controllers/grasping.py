@@ -1,0 +1,224 @@
+"""The planning and grasping phases of the grasp sequence: plan the grasp, take it, hold it.
+
+4. plan: the world contour (`controllers.looking`) fitted with a B-spline in metres, a grasp
+   from the planner for the gripper measured in the compiled model, lifted to the
+   contour's heights (`WorldGrasp`).
+5. pre_grasp: tcp above the grasp centre at the raised height, the jaws' closing axis
+   along the grasp's closing direction, jaws open to the planned width plus clearance.
+6. descend: straight down until the pad tops are just above the contacts' height, the
+   pad bottoms clear of the table.
+7. close: squeeze at the actuator's force limit until the jaws stop (or `CLOSE_MAX_TIME`);
+   both pads must then touch the object.
+8. lift: straight up by `LIFT_HEIGHT`.
+9. hold: `HOLD_TIME` still, measuring the object's slip relative to the pads (the largest
+   displacement and its rate).
+10. release: put the object down, open, retract.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from controllers.errors import ControlError
+from controllers.failures import FailureKind
+from controllers.rig import CONTROL_DT, SETTLE_TOL, Rig
+from controllers.state import GraspPlanner, SequenceSetup, SequenceState, WorldGrasp
+from controllers.wrist import Wrist
+from planner.bspline import Contour
+from planner.periodic import wrap_angle
+
+APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
+LIFT_HEIGHT = 0.10  # [m]
+HOLD_TIME = 1.0  # [s]
+TABLE_CLEARANCE = 0.003  # lowest pad bottom above the table [m]
+PAD_TOP_ABOVE_CONTOUR = 0.004  # the pad top this far above the extremal contour [m]
+# Smoothing of the B-spline fit to the world contour (planner.bspline): 1000 times the
+# default and still light for smooth outlines (a circle of 32 spans shrinks by ~1.5e-4 of
+# its radius); it rounds sharp corners a little. Without it, sub-pixel boundary noise on a
+# flat face leaves bumps of a few hundredths of a millimetre that the accessibility check
+# (tolerance 1e-3 of the width) reads as blocking the jaws, so the stable type 1 grasps
+# across flat faces (box, lying cylinder) get rejected for unstable diagonal ones.
+CONTOUR_SMOOTHING = 0.1
+CLOSE_MIN_TIME = 0.25  # shortest squeeze before the jaws count as stopped [s]
+CLOSE_MAX_TIME = 1.5  # longest squeeze: then the pad contacts decide, stopped or not [s]
+# The jaws count as stopped when the opening moved less than CLOSE_STOP_MOTION [m] over
+# the last CLOSE_STOP_WINDOW [s] (a window, because the pads chatter by ~0.1 mm).
+CLOSE_STOP_MOTION = 5e-4
+CLOSE_STOP_WINDOW = 0.1
+
+
+class Grasping:
+    """The planning and grasping phases on a rig; each fills in the shared state.
+
+    Args:
+        rig: the robot on the scene.
+        setup: workspace, table, friction and gripper.
+        state: the sequence's state, written in place.
+        wrist: the camera and pads in the tcp frame.
+        planner: chooses the grasp on the world contour.
+        world_contour: () -> the extremal contour in the world [m], shape (N, 3).
+        object_body: body id of the object (pad contacts, slip).
+        lowest_point: () -> the object's lowest point z [m] (lift measurement).
+    """
+
+    def __init__(
+        self,
+        rig: Rig,
+        setup: SequenceSetup,
+        state: SequenceState,
+        wrist: Wrist,
+        planner: GraspPlanner,
+        world_contour: Callable[[], np.ndarray],
+        object_body: int,
+        lowest_point: Callable[[], float],
+    ):
+        self.rig = rig
+        self.setup = setup
+        self.state = state
+        self.wrist = wrist
+        self.planner = planner
+        self.world_contour = world_contour
+        self.object_body = object_body
+        self.lowest_point = lowest_point
+        self.settled_low = lowest_point()
+        self.top_z = rig.ik.kinematics.z0  # tcp height with the quill raised [m]
+
+    # ------------------------------------------------------------------ planning
+
+    def plan(self) -> None:
+        st, setup = self.state, self.setup
+        points = self.world_contour()
+        contour = Contour.fit(points[:, :2], smoothing=CONTOUR_SMOOTHING)
+        grasp = self.planner(contour, setup.gripper, setup.mu)
+        if grasp is None:
+            raise ControlError("the planner returned none", FailureKind.NO_ACCESSIBLE_GRASP)
+
+        def lift(p: np.ndarray) -> np.ndarray:
+            nearest = np.argmin(np.linalg.norm(points[:, :2] - p, axis=1))
+            return np.array([p[0], p[1], points[nearest, 2]])
+
+        st.grasp = WorldGrasp(
+            grasp.kind,
+            lift(grasp.p1),
+            lift(grasp.p2),
+            float(grasp.width),
+            float(grasp.mu_required),
+            grasp.stability,
+            float(grasp.angle),
+        )
+        opening = st.grasp.width + 2.0 * setup.gripper.clearance
+        if opening > setup.gripper.max_opening:
+            raise ControlError(
+                f"grasp width {st.grasp.width * 1e3:.1f} mm, jaws open "
+                f"{setup.gripper.max_opening * 1e3:.1f} mm",
+                FailureKind.TOO_WIDE,
+                width=st.grasp.width,
+                max_opening=setup.gripper.max_opening,
+            )
+        st.yaw = self.grasp_yaw(st.grasp)
+        # Pad centre: its top just above the extremal contour, its bottom clear of the table.
+        half = 0.5 * setup.pad_height
+        contact_z = max(st.grasp.p1_world[2], st.grasp.p2_world[2])
+        pad_centre = max(
+            float(contact_z) + PAD_TOP_ABOVE_CONTOUR - half,
+            setup.table_height + TABLE_CLEARANCE + half,
+        )
+        st.grasp_z = pad_centre - float(self.wrist.p_tcp_pad[2])
+
+    def grasp_yaw(self, grasp: WorldGrasp) -> float:
+        """Tcp yaw putting the jaw closing axis along the grasp's closing direction [rad].
+
+        Of the two (the jaws are symmetric), the one nearer the current tcp yaw.
+        """
+        line = grasp.closing - self.wrist.jaw_yaw_in_tcp
+        _, yaw_now = self.rig.tcp
+        return min((line, line + np.pi), key=lambda y: abs(wrap_angle(y - yaw_now)))
+
+    def open_width(self) -> float:
+        """The opening of the approach: the grasp width plus the clearance on each side [m]."""
+        return self.state.grasp.width + 2.0 * self.setup.gripper.clearance
+
+    # ------------------------------------------------------------------ grasping
+
+    def pre_grasp(self) -> None:
+        st, rig = self.state, self.rig
+        rig.gripper.open_to(rig.data, self.open_width())
+        rig.move_to(np.array([*st.grasp.centre[:2], self.top_z]), st.yaw)
+
+    def descend(self) -> None:
+        st, setup, rig = self.state, self.setup, self.rig
+        z_min = setup.table_height + TABLE_CLEARANCE + 0.5 * setup.pad_height
+        z_min -= float(self.wrist.p_tcp_pad[2])
+        target = np.array([*st.grasp.centre[:2], st.grasp_z])
+        try:
+            rig.move_to(target, st.yaw, APPROACH_SPEED, z_min=z_min)
+        except ControlError as err:
+            short = rig.tcp[0][2] - st.grasp_z
+            not_settled = err.failure is not None and err.failure.kind is FailureKind.ARM_NOT_SETTLED
+            if not not_settled or short < SETTLE_TOL:
+                raise
+            raise ControlError(
+                f"the jaws stopped {short * 1e3:.0f} mm above the grasp height (they landed "
+                "on something)",
+                FailureKind.BLOCKED,
+                short=short,
+            ) from None
+
+    def close(self) -> None:
+        st, rig = self.state, self.rig
+        rig.gripper.close(rig.data)
+        window = round(CLOSE_STOP_WINDOW / CONTROL_DT)
+        widths = [rig.gripper.width(rig.data)]
+        t_end = rig.data.time + CLOSE_MAX_TIME
+        while rig.data.time < t_end:
+            rig.step()
+            widths.append(rig.gripper.width(rig.data))
+            long_enough = len(widths) * CONTROL_DT >= CLOSE_MIN_TIME and len(widths) > window
+            if long_enough and abs(widths[-1] - widths[-1 - window]) < CLOSE_STOP_MOTION:
+                break
+        st.close_width = widths[-1]
+        st.close_contacts = c = rig.gripper.contacts(rig.data, self.object_body)
+        if not c.both:
+            raise ControlError(
+                f"pads touch the object {c.left_count} and {c.right_count} times, jaws "
+                f"closed to {widths[-1] * 1e3:.1f} mm",
+                FailureKind.MISSED,
+                contacts=[c.left_count, c.right_count],
+                width=widths[-1],
+            )
+
+    def lift(self) -> None:
+        rig = self.rig
+        p, _ = rig.tcp
+        rig.move_to(p + np.array([0.0, 0.0, LIFT_HEIGHT]), self.state.yaw, APPROACH_SPEED)
+
+    def object_in_tcp(self) -> np.ndarray:
+        """The object's position in the tcp frame [m], shape (3,)."""
+        T = self.rig.T_world_tcp
+        return T[:3, :3].T @ (self.rig.data.xpos[self.object_body] - T[:3, 3])
+
+    def hold(self) -> None:
+        st, rig = self.state, self.rig
+        p0 = self.object_in_tcp()
+        t0 = rig.data.time
+        times, offsets = [0.0], [0.0]
+        end = t0 + HOLD_TIME - 1e-9
+        while rig.data.time < end:
+            rig.step()
+            times.append(rig.data.time - t0)
+            offsets.append(float(np.linalg.norm(self.object_in_tcp() - p0)))
+        st.slip = max(offsets)
+        # least-squares slope of the displacement over the hold [m/s]
+        st.slip_rate = float(np.polyfit(times, offsets, 1)[0]) if len(times) > 2 else 0.0
+        st.hold_contacts = rig.gripper.contacts(rig.data, self.object_body)
+        st.lift_height = self.lowest_point() - self.settled_low
+
+    def release(self) -> None:
+        rig = self.rig
+        p, _ = rig.tcp
+        rig.move_to(p - np.array([0.0, 0.0, LIFT_HEIGHT]), self.state.yaw, APPROACH_SPEED)
+        rig.gripper.open_to(rig.data, self.open_width())
+        rig.wait(0.3)
+        rig.move_to(np.array([*p[:2], self.top_z]), self.state.yaw)

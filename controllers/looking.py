@@ -1,0 +1,140 @@
+"""The looking phases of the grasp sequence: survey, inspect, parallax, the world contour.
+
+1. survey: the camera high over the workspace (quill raised), view after view until one
+   shows an object; its silhouette's centroid on the table is the first estimate.
+2. inspect: the camera straight over the estimate; the object's whole silhouette (a second
+   look, re-centred, when the first one cuts it).
+3. parallax: two small transverse camera motions (x, then y: the second direction covers
+   the first one's aperture problem); the height of each point of the extremal contour.
+
+Images are taken only here, through the `Capture` callable the caller supplies, never in
+the control loop. `world_contour` back-projects the inspection view's silhouette to the
+heights parallax measured along it (the extremal contour) for the planner.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from controllers.errors import ControlError
+from controllers.failures import FailureKind
+from controllers.rig import Rig
+from controllers.state import SequenceSetup, SequenceState
+from controllers.wrist import Wrist
+from planner.camera import PinholeCamera
+from planner.errors import PlannerError
+from planner.parallax import height_from_parallax
+from planner.silhouette import Silhouette, find_silhouettes
+
+HEIGHT_FILTER = 9  # median window of the parallax heights along the contour [points]
+PARALLAX_STEP = 0.02  # transverse camera motion of each parallax view [m]
+VISION_YAW = 0.0  # tcp yaw while looking: image columns run along world y [rad]
+
+# A camera: () -> (RGB image (H, W, 3) uint8, the camera model at the pose it was taken).
+Capture = Callable[[], tuple[np.ndarray, PinholeCamera]]
+
+
+class Looking:
+    """The looking phases on a rig; each fills in the shared `SequenceState`.
+
+    Args:
+        rig: the robot on the scene.
+        setup: workspace, table, friction and gripper.
+        state: the sequence's state, written in place.
+        wrist: the camera and pads in the tcp frame.
+        capture: takes a wrist-camera image and returns it with its camera model.
+    """
+
+    def __init__(
+        self, rig: Rig, setup: SequenceSetup, state: SequenceState, wrist: Wrist, capture: Capture
+    ):
+        self.rig = rig
+        self.setup = setup
+        self.state = state
+        self.wrist = wrist
+        self.capture = capture
+
+    def look_from(self, cam_xy: np.ndarray) -> tuple[list[Silhouette], PinholeCamera]:
+        """Move the camera over `cam_xy` [m] (quill raised, `VISION_YAW`), take an image."""
+        p_tcp = self.wrist.camera_over(self.rig.ik.kinematics, cam_xy, VISION_YAW)
+        self.rig.move_to(p_tcp, VISION_YAW)
+        image, camera = self.capture()
+        try:
+            return find_silhouettes(image), camera
+        except PlannerError:
+            return [], camera
+
+    def table_xy(self, camera: PinholeCamera, uv: np.ndarray) -> np.ndarray:
+        """Where the ray through pixel `uv` meets the table top [m], shape (2,)."""
+        return camera.intersect_plane(uv[None], self.setup.table_height)[0, :2]
+
+    def nearest(self, silhouettes: list[Silhouette], camera: PinholeCamera) -> Silhouette:
+        """The silhouette whose centroid is nearest the object estimate."""
+        target = camera.project(np.array([[*self.state.object_xy, self.setup.table_height]]))
+        return min(silhouettes, key=lambda sil: float(np.linalg.norm(sil.centroid - target[0])))
+
+    def survey(self) -> None:
+        for cam_xy in self.setup.survey_xy:
+            silhouettes, camera = self.look_from(np.asarray(cam_xy, dtype=float))
+            if silhouettes:
+                self.state.object_xy = self.table_xy(camera, silhouettes[0].centroid)
+                return
+        raise ControlError(
+            f"{len(self.setup.survey_xy)} survey views show nothing (an empty table, or an "
+            "object larger than the wrist camera's view)",
+            FailureKind.NO_OBJECT_IN_VIEW,
+            views=len(self.setup.survey_xy),
+        )
+
+    def inspect(self) -> None:
+        st = self.state
+        for _ in range(2):  # a second look if the first one cut the object
+            silhouettes, camera = self.look_from(st.object_xy)
+            if not silhouettes:
+                raise ControlError("nothing in view over its estimate", FailureKind.LOST_OBJECT)
+            sil = self.nearest(silhouettes, camera)
+            st.object_xy = self.table_xy(camera, sil.centroid)
+            if not sil.touches_border:
+                st.view = (sil, camera)
+                return
+        raise ControlError("from the inspection pose", FailureKind.OUT_OF_VIEW)
+
+    def parallax(self) -> None:
+        st = self.state
+        sil0, cam0 = st.view
+        centre = cam0.position[:2]
+        curves, cameras = [sil0.boundary], [cam0]
+        for step in ((PARALLAX_STEP, 0.0), (0.0, PARALLAX_STEP)):
+            silhouettes, camera = self.look_from(centre + np.array(step))
+            if not silhouettes:
+                raise ControlError("in a parallax view", FailureKind.LOST_OBJECT)
+            curves.append(self.nearest(silhouettes, camera).boundary)
+            cameras.append(camera)
+        st.parallax = height_from_parallax(curves, cameras)
+
+    def world_contour(self) -> np.ndarray:
+        """The inspected contour in the world, each point at its own parallax height.
+
+        Each view-0 point goes back along its pixel ray to its triangulated height (median
+        filtered along the contour over `HEIGHT_FILTER` points, clipped to the table and
+        the contour's top); a point no view measured takes the fitted plane's height.
+        Where a concave wall faces the camera the silhouette is that wall's bottom edge,
+        not its top: per-point heights put those points where they are, a single plane
+        through the rest would not.
+
+        Returns:
+            World points [m], shape (N, 3).
+        """
+        plane = self.state.parallax
+        on_plane = plane.points_world
+        h = np.where(np.isfinite(plane.heights), plane.heights, on_plane[:, 2])
+        pad = HEIGHT_FILTER // 2
+        wrapped = np.concatenate([h[-pad:], h, h[:pad]])
+        windows = np.lib.stride_tricks.sliding_window_view(wrapped, HEIGHT_FILTER)
+        h = np.clip(np.median(windows, axis=1), self.setup.table_height, None)
+        h = np.minimum(h, h.max())
+        origin = self.state.view[1].position
+        rays = on_plane - origin
+        return origin + ((h - origin[2]) / rays[:, 2])[:, None] * rays

@@ -1,0 +1,155 @@
+"""What the grasp sequence knows and learns: its setup, its state, the grasp in the world.
+
+`SequenceSetup` is fixed before the sequence starts; `SequenceState` is filled in by the
+phases as they run (`controllers.looking`, `controllers.grasping`); `WorldGrasp` is the
+planned grasp in world coordinates, which the grasping phases execute.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controllers.failures import Failure
+from controllers.gripper import PadContacts
+from planner.bspline import Contour
+from planner.camera import PinholeCamera
+from planner.grasps import Grasp
+from planner.gripper import ParallelJawGripper
+from planner.parallax import ParallaxResult
+from planner.silhouette import Silhouette
+
+
+@dataclass(frozen=True)
+class PhaseLog:
+    """One phase as it ran: simulated and wall time [s], and how it ended."""
+
+    name: str
+    sim_s: float
+    wall_s: float
+    failure: Failure | None = None
+
+    @property
+    def ok(self) -> bool:
+        """The phase ended without a failure."""
+        return self.failure is None
+
+    def to_dict(self) -> dict:
+        """JSON form: name, sim_s, wall_s, ok, reason (text), failure kind."""
+        return {
+            "name": self.name,
+            "sim_s": self.sim_s,
+            "wall_s": self.wall_s,
+            "ok": self.ok,
+            "reason": None if self.failure is None else self.failure.text,
+            "kind": None if self.failure is None else self.failure.kind.value,
+        }
+
+
+# A planner: (contour in world metres, gripper in metres, mu) -> the grasp to execute, or
+# None when there is no accessible one.
+GraspPlanner = Callable[[Contour, ParallelJawGripper, float], Grasp | None]
+
+
+@dataclass(frozen=True)
+class WorldGrasp:
+    """A planned parallel-jaw grasp in world coordinates.
+
+    Attributes:
+        kind: "1", "2a" or "2s" (planner.grasps) or the baseline's kind.
+        p1_world: first contact [m], shape (3,), on the extremal contour.
+        p2_world: second contact [m], shape (3,).
+        width: opening of the jaws at the contacts, along the closing line [m].
+        mu_required: friction needed for equilibrium.
+        stability: squeeze-stability index (type 1) or None.
+        closing: direction in which the jaws close, world yaw [rad]: the common contact
+            normal for grasps on the anti-symmetry set (a type 2a grasp's contacts are
+            offset across the pads, so this is not the chord p1 -> p2), else the chord.
+    """
+
+    kind: str
+    p1_world: np.ndarray
+    p2_world: np.ndarray
+    width: float
+    mu_required: float
+    stability: float | None
+    closing: float
+
+    @property
+    def centre(self) -> np.ndarray:
+        """Midpoint of the contacts [m], shape (3,)."""
+        return 0.5 * (self.p1_world + self.p2_world)
+
+    def to_dict(self) -> dict:
+        """JSON-able form (lists of floats)."""
+        return {
+            "kind": self.kind,
+            "mu_required": float(self.mu_required),
+            "stability": None if self.stability is None else float(self.stability),
+            "contacts_world": [[float(v) for v in p] for p in (self.p1_world, self.p2_world)],
+            "width": float(self.width),
+            "closing_yaw": float(self.closing),
+        }
+
+
+@dataclass
+class SequenceState:
+    """What the phases learn and measure, filled in as they run.
+
+    Attributes:
+        object_xy: the object's position estimate on the table [m], shape (2,).
+        view: the inspection view's silhouette and camera.
+        parallax: the extremal contour found by parallax.
+        grasp: the grasp being executed.
+        yaw: tcp yaw of the grasp [rad].
+        grasp_z: tcp height of the grasp [m].
+        close_width: jaw opening when the jaws stopped [m].
+        close_contacts: pad contacts after closing.
+        hold_contacts: pad contacts at the end of the hold.
+        lift_height: the object's lowest point above its settled height, end of hold [m].
+        slip: largest displacement of the object in the tcp frame during the hold [m].
+        slip_rate: least-squares rate of that displacement over the hold [m/s].
+        phases: log of each phase that ran.
+        failure: the first failure, or None.
+    """
+
+    object_xy: np.ndarray | None = None
+    view: tuple[Silhouette, PinholeCamera] | None = None
+    parallax: ParallaxResult | None = None
+    grasp: WorldGrasp | None = None
+    yaw: float | None = None
+    grasp_z: float | None = None
+    close_width: float | None = None
+    close_contacts: PadContacts | None = None
+    hold_contacts: PadContacts | None = None
+    lift_height: float | None = None
+    slip: float | None = None
+    slip_rate: float | None = None
+    phases: list[PhaseLog] = field(default_factory=list)
+    failure: Failure | None = None
+
+    @property
+    def failure_reason(self) -> str | None:
+        """The first failure as text (derived from `failure`), or None."""
+        return None if self.failure is None else self.failure.text
+
+
+@dataclass(frozen=True)
+class SequenceSetup:
+    """What the sequence knows of the world before it starts.
+
+    Attributes:
+        survey_xy: camera positions of the survey views over the workspace [m], (K, 2).
+        table_height: z of the table top [m].
+        mu: the friction coefficient the planner assumes.
+        gripper: the planner's gripper (metres), measured in the compiled model.
+        pad_height: vertical extent of the pads [m].
+    """
+
+    survey_xy: np.ndarray
+    table_height: float
+    mu: float
+    gripper: ParallelJawGripper
+    pad_height: float
