@@ -8,11 +8,13 @@ the planner always sees the gripper the physics simulates.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
+from dm_control import mjcf
 
 from sim.errors import SimError
 
@@ -38,6 +40,24 @@ SCENE_CAMERA = "scene_cam"  # in scene.xml only
 HOME_KEY = "home"
 # Stand-off of each open pad from its contact before closing [m], handed to the planner.
 GRIPPER_CLEARANCE = 0.01
+
+
+@functools.lru_cache(maxsize=1)
+def _scene_options() -> tuple[tuple[str, object], ...]:
+    return tuple(mjcf.from_path(str(SCENE_PATH)).option.get_attributes().items())
+
+
+def physics_options() -> dict[str, object]:
+    """The ``<option>`` attributes of the ADEPT-1 scene, as written in its XML.
+
+    The XML (``adept1.xml``) is the one place they are written; a scratch model that must
+    step like the scene (the rest-pose check of `sim.poses`) sets these on its own
+    ``<option>``. The scene sets no ``<flag>``, so none is returned.
+
+    Returns:
+        Attribute name -> value (e.g. ``timestep``, ``integrator``, ``cone``, ``impratio``).
+    """
+    return dict(_scene_options())
 
 
 @dataclass(frozen=True)

@@ -22,10 +22,10 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from sim import objects as sim_objects
 from sim import robot
 from sim.errors import SimError
 from sim.objects import SimObject
+from sim.poses import sample_pose
 
 # Height of the table top above the floor [m] (table_top geom in scene.xml).
 TABLE_HEIGHT = 0.5
@@ -308,7 +308,7 @@ def build_scene(objects: Sequence[SimObject], mu: float, seed: int) -> Scene:
     """Compose the ADEPT-1 scene with `objects` and compile it.
 
     Each object gets a free joint and a rest pose in `WORKSPACE` drawn by
-    `sim.objects.sample_pose` from one generator seeded with `seed`; several objects are
+    `sim.poses.sample_pose` from one generator seeded with `seed`; several objects are
     redrawn until their bounding cylinders do not overlap. The pads' sliding friction is
     mu (torsional friction mu * PAD_TORSION_PER_MU); the objects keep their own friction,
     which decides their contact with the table.
@@ -365,7 +365,7 @@ def _place(
     poses = np.zeros((len(objects), 7))
     for k, obj in enumerate(objects):
         for _ in range(PLACEMENT_ATTEMPTS):
-            pos, quat = sim_objects.sample_pose(obj, rng, WORKSPACE)
+            pos, quat = sample_pose(obj, rng, WORKSPACE)
             clear = all(
                 np.linalg.norm(pos[:2] - poses[j, :2]) > radii[j] + radii[k] for j in range(k)
             )

@@ -11,9 +11,10 @@ import trimesh
 from dm_control import mjcf
 
 from planner import shapes
-from sim import objects
+from sim import object_geometry, objects, poses, robot
 from sim.errors import SimError
-from sim.objects import load_object, sample_pose
+from sim.objects import load_object
+from sim.poses import sample_pose
 
 ASSETS = objects.__file__.rsplit("/sim/", 1)[0] + "/assets/objects/"
 
@@ -33,10 +34,8 @@ REGION = Region()
 def _world(obj, pos=None, quat=None, extra=None):
     """A table (box, top at z = 0) and the object: free, or fixed at (pos, quat)."""
     root = mjcf.RootElement(model="test")
-    root.option.timestep = 0.002
-    root.option.cone = "elliptic"
-    root.option.impratio = 10
-    root.option.integrator = "implicitfast"
+    for key, value in robot.physics_options().items():  # step like the ADEPT-1 scene
+        setattr(root.option, key, value)
     root.worldbody.add(
         "geom", name="table", type="box", size=[0.3, 0.3, 0.025], pos=[0, 0, -0.025],
         friction=[0.5, 0.005, 0.0001],
@@ -146,7 +145,7 @@ def test_primitive_mass_matches_analytic_volume(name):
 @pytest.mark.parametrize("name", shapes.OUTLINE_NAMES)
 def test_extrusion_outline_mass_and_silhouette_match_the_shape(name):
     obj = load_object(name, size=0.06, density=700.0)
-    ref = shapes.get_outline(name, objects.OUTLINE_SAMPLES)
+    ref = shapes.get_outline(name, object_geometry.OUTLINE_SAMPLES)
     k = 0.06 / np.ptp(ref.points, axis=0).max()
     # the exact outline, scaled to the size and translated, nothing else
     assert np.ptp(obj.outline, axis=0).max() == pytest.approx(0.06, rel=1e-12)
@@ -196,7 +195,7 @@ def test_fruit_pieces_follow_the_concavity(name):
 
 def _down_axes(obj):
     """For each rest pose, the object-frame axis that points down (unit vector)."""
-    return [_rotation(q).T @ np.array([0.0, 0.0, -1.0]) for q in obj.resting_orientations()]
+    return [_rotation(q).T @ np.array([0.0, 0.0, -1.0]) for q in obj.rest_quats]
 
 
 def test_rest_orientations_of_a_box_mesh_are_its_three_face_pairs(tmp_path):
@@ -226,7 +225,7 @@ SOLID_RESTS = [
     (name, k)
     for name in objects.list_objects()
     if name not in shapes.OUTLINE_NAMES
-    for k in range(len(load_object(name).resting_orientations()))
+    for k in range(len(load_object(name).rest_quats))
 ]
 
 
@@ -237,9 +236,9 @@ def test_every_rest_orientation_is_stable(name, k):
     obj = load_object(name)
     quat = np.zeros(4)
     yaw = np.array([np.cos(0.6), 0.0, 0.0, np.sin(0.6)])  # 1.2 rad about z
-    mujoco.mju_mulQuat(quat, yaw, obj.resting_orientations()[k])
+    mujoco.mju_mulQuat(quat, yaw, obj.rest_quats[k])
     model, data, body = _world(obj)
-    z = -np.min(obj.vertices @ _rotation(quat).T[:, 2]) + objects.DROP_CLEARANCE
+    z = -np.min(obj.vertices @ _rotation(quat).T[:, 2]) + poses.DROP_CLEARANCE
     data.qpos[:3], data.qpos[3:7] = [0.01, -0.02, z], quat
     mujoco.mj_step(model, data, nstep=400)
     R = data.xmat[body].reshape(3, 3)
@@ -261,7 +260,7 @@ def test_sample_pose_is_deterministic_and_in_the_region():
     for p, q in draws:
         R = _rotation(q)
         lowest = np.min(obj.vertices @ R.T[:, 2]) + p[2]
-        assert lowest == pytest.approx(REGION.table_height + objects.DROP_CLEARANCE, abs=1e-12)
+        assert lowest == pytest.approx(REGION.table_height + poses.DROP_CLEARANCE, abs=1e-12)
         rests.add(int(np.argmax(np.abs(R.T[:, 2]))))  # which object axis is vertical
     assert rests == {0, 1, 2}  # every rest pose gets drawn
 

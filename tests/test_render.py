@@ -137,7 +137,7 @@ def _object_in_view(name):
     scene = build_scene([obj], mu=0.5, seed=0)
     _pose_arm(scene, ARM_Q)
     p = _table_point_in_view(scene, 0.1, -0.1)
-    quat = obj.resting_orientations()[0]
+    quat = obj.rest_quats[0]
     R = np.zeros(9)
     mujoco.mju_quat2Mat(R, quat)
     lowest = np.min(obj.vertices @ R.reshape(3, 3)[2])

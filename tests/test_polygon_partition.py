@@ -1,5 +1,5 @@
-"""Convex decomposition: exact polygon partitions checked against independent references
-(shoelace areas, matplotlib's point-in-polygon test), and the CoACD disk cache."""
+"""Exact convex partitions and triangulations of polygons, checked against independent
+references (shoelace areas, matplotlib's point-in-polygon test)."""
 
 import numpy as np
 import pytest
@@ -7,9 +7,9 @@ from matplotlib.path import Path as MplPath
 
 from planner import shapes
 from planner.shapes import signed_area
-from sim import decompose
-from sim.decompose import convex_partition, is_convex, simplify_polygon, triangulate
+from sim.polygon_partition import convex_partition, is_convex, simplify_polygon
 from sim.errors import SimError
+from sim.triangulation import triangulate
 
 
 def _outlines():
@@ -137,62 +137,3 @@ def test_simplify_collapses_straight_runs():
 def test_bad_polygons_raise(outer, holes, match):
     with pytest.raises(SimError, match=match):
         convex_partition(outer, holes)
-
-
-def _l_prism():
-    """A closed L-shaped prism mesh (12 vertices), built without sim/objects."""
-    verts2, tris = triangulate(shapes.l_shape() * 0.05)
-    n = len(verts2)
-    vertices = np.vstack([np.column_stack([verts2, np.zeros(n)]),
-                          np.column_stack([verts2, np.full(n, 0.02)])])  # fmt: skip
-    i = np.arange(n)
-    j = (i + 1) % n
-    faces = np.vstack([tris[:, ::-1], tris + n, np.column_stack([i, j, j + n]),
-                       np.column_stack([i, j + n, i + n])])  # fmt: skip
-    return vertices, faces
-
-
-def test_coacd_cache_roundtrip(tmp_path, monkeypatch):
-    import coacd
-    import trimesh
-
-    calls = []
-    run = coacd.run_coacd
-    monkeypatch.setattr(coacd, "run_coacd", lambda *a, **k: calls.append(1) or run(*a, **k))
-    vertices, faces = _l_prism()
-    mesh = trimesh.Trimesh(vertices, faces)
-    assert mesh.is_volume
-
-    cold = decompose.decompose_mesh(vertices, faces, directory=tmp_path)
-    warm = decompose.decompose_mesh(vertices, faces, directory=tmp_path)
-    print(f"\nCoACD on a 12-vertex L prism: cold {cold.seconds * 1e3:.0f} ms, "
-          f"cached {warm.seconds * 1e3:.1f} ms, {len(cold.pieces)} pieces")  # fmt: skip
-    assert (cold.cache_hit, warm.cache_hit, len(calls)) == (False, True, 1)
-    assert len(warm.pieces) == len(cold.pieces) >= 2  # the L is not convex
-    for a, b in zip(cold.pieces, warm.pieces, strict=True):
-        assert np.array_equal(a, b)
-    # the pieces' hulls cover the L without much excess
-    hull_volume = sum(trimesh.convex.convex_hull(p).volume for p in cold.pieces)
-    assert mesh.volume * 0.99 <= hull_volume <= mesh.volume * 1.1
-
-    # a different mesh or different parameters miss the cache; clearing it forces a rerun
-    decompose.decompose_mesh(vertices * 1.5, faces, directory=tmp_path)
-    assert len(calls) == 2
-    assert decompose.clear_cache(tmp_path) == 2
-    assert not decompose.decompose_mesh(vertices, faces, directory=tmp_path).cache_hit
-    assert len(calls) == 3
-
-
-def test_coacd_is_deterministic(tmp_path):
-    vertices, faces = _l_prism()
-    a = decompose.decompose_mesh(vertices, faces, directory=tmp_path / "a")
-    b = decompose.decompose_mesh(vertices, faces, directory=tmp_path / "b")
-    assert not a.cache_hit and not b.cache_hit
-    assert all(np.array_equal(p, q) for p, q in zip(a.pieces, b.pieces, strict=True))
-
-
-def test_cache_dir_from_environment(tmp_path, monkeypatch):
-    monkeypatch.setenv("SYMGRASP_CACHE", str(tmp_path / "c"))
-    assert decompose.cache_dir() == tmp_path / "c"
-    monkeypatch.delenv("SYMGRASP_CACHE")
-    assert decompose.cache_dir().parts[-2:] == (".cache", "symgrasp")

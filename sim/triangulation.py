@@ -1,73 +1,18 @@
-"""Convex decomposition: exact convex partition of polygons, CoACD for general meshes.
+"""Triangulation of simple polygons with holes: ear clipping, optional Delaunay flips.
 
-MuJoCo collides every mesh geom as its convex hull, so a non-convex object must be built
-from convex pieces for its concavities to be real in collision.
-
-* Polygons (the outlines of planar extrusions, optionally with holes) are partitioned
-  exactly: ear-clipping triangulation (holes joined to the outer boundary by bridges), then
-  Hertel-Mehlhorn: remove diagonals greedily, longest first, while the union of the two
-  pieces on either side stays convex. The pieces are convex, do not overlap and cover the
-  polygon exactly; there are at most four times as many as in an optimal partition.
-* General triangle meshes go through CoACD. Its results are cached on disk by a content
-  hash of the mesh and the CoACD parameters, in ``$SYMGRASP_CACHE`` or, when that is not
-  set, ``~/.cache/symgrasp`` (files ``coacd-<hash>.npz``), so a second load is fast.
+Holes are joined to the counter-clockwise outer boundary by zero-width bridges (Eberly,
+"Triangulation by ear clipping", 2008); the best-shaped ear is cut first. The visual
+meshes of the extrusions use the ear-clipping triangles; the exact convex partition
+(`sim.polygon_partition`) starts from the same triangles made constrained-Delaunay by edge
+flips.
 """
 
 from __future__ import annotations
-
-import hashlib
-import importlib.metadata
-import os
-import time
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from planner.shapes import signed_area
 from sim.errors import SimError
-
-# ---------------------------------------------------------------------------------------
-# Polygons
-
-
-def simplify_polygon(points: np.ndarray, tol: float) -> np.ndarray:
-    """Douglas-Peucker simplification of a closed polygon, keeping exact vertices.
-
-    The result is a subset of the input vertices in the same order, within ``tol`` of every
-    dropped vertex; exactly collinear runs collapse to their end points.
-
-    Args:
-        points: vertices, array of shape (N, 2).
-        tol: largest distance of a dropped vertex from the simplified boundary [units].
-
-    Returns:
-        Array of shape (M, 2), M <= N.
-    """
-    p = np.asarray(points, dtype=float)
-    n = len(p)
-    # split the closed curve at two far-apart vertices, simplify both open chains
-    i0 = 0
-    i1 = int(np.argmax(np.sum((p - p[i0]) ** 2, axis=1)))
-    keep = np.zeros(n, dtype=bool)
-    keep[[i0, i1]] = True
-    stack = [(i0, i1), (i1, i0 + n)]
-    while stack:
-        a, b = stack.pop()
-        if b - a < 2:
-            continue
-        idx = np.arange(a + 1, b) % n
-        pa, pb = p[a % n], p[b % n]
-        d = pb - pa
-        length = float(np.hypot(*d))
-        rel = p[idx] - pa
-        dist = np.abs(d[0] * rel[:, 1] - d[1] * rel[:, 0]) / max(length, 1e-300)
-        k = int(np.argmax(dist))
-        if dist[k] > tol:
-            m = a + 1 + k
-            keep[m % n] = True
-            stack += [(a, m), (m, b)]
-    return p[keep]
 
 
 def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
@@ -295,13 +240,15 @@ def _prepare(outer: np.ndarray, holes: tuple[np.ndarray, ...]) -> tuple[np.ndarr
 
 
 def triangulate(
-    outer: np.ndarray, holes: tuple[np.ndarray, ...] = ()
+    outer: np.ndarray, holes: tuple[np.ndarray, ...] = (), delaunay: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
     """Triangulate a simple polygon, optionally with holes, by ear clipping.
 
     Args:
         outer: counter-clockwise boundary, array of shape (N, 2).
         holes: clockwise inner boundaries, each of shape (K, 2), strictly inside ``outer``.
+        delaunay: then flip diagonals until the triangulation is constrained-Delaunay
+            (same vertices and boundary, fewer slivers).
 
     Returns:
         vertices: array of shape (M, 2) (the boundary vertices; bridge endpoints repeated),
@@ -311,199 +258,8 @@ def triangulate(
         SimError: bad orientation, a hole outside, or a self-intersecting outline.
     """
     poly, eps = _prepare(outer, holes)
-    tris = _ear_clip([tuple(q) for q in poly.tolist()], eps)
-    return poly, np.asarray(tris, dtype=int).reshape(-1, 3)
-
-
-def is_convex(points: np.ndarray, rel_tol: float = 1e-9) -> bool:
-    """True when the closed polygon turns left (or goes straight) at every vertex.
-
-    Args:
-        points: vertices, array of shape (N, 2), counter-clockwise.
-        rel_tol: tolerated negative turn, relative to the squared extent.
-    """
-    p = np.asarray(points, dtype=float)
-    e1 = np.roll(p, -1, axis=0) - p
-    e0 = p - np.roll(p, 1, axis=0)
-    turn = e0[:, 0] * e1[:, 1] - e0[:, 1] * e1[:, 0]
-    return bool(np.all(turn >= -rel_tol * float(np.ptp(p, axis=0).max()) ** 2))
-
-
-def _merge(a: list[int], b: list[int], u: int, v: int) -> list[int]:
-    """Union of CCW index loops ``a`` (holding edge u->v) and ``b`` (holding v->u)."""
-    ia, ib = a.index(v), b.index(u)
-    a_rot = a[ia:] + a[:ia]  # v ... u
-    b_rot = b[ib:] + b[:ib]  # u ... v
-    return a_rot + b_rot[1:-1]
-
-
-def convex_partition(outer: np.ndarray, holes: tuple[np.ndarray, ...] = ()) -> list[np.ndarray]:
-    """Exact partition of a polygon (optionally with holes) into convex pieces.
-
-    Hertel-Mehlhorn over an ear-clipping triangulation made constrained-Delaunay by edge
-    flips: diagonals are removed, longest first, whenever the merged piece stays convex;
-    straight vertices are then dropped.
-
-    Args:
-        outer: counter-clockwise boundary, array of shape (N, 2).
-        holes: clockwise inner boundaries, each of shape (K, 2).
-
-    Returns:
-        Convex counter-clockwise pieces, each an array of shape (k, 2), k >= 3. They do not
-        overlap and their union is the polygon.
-
-    Raises:
-        SimError: as :func:`triangulate`.
-    """
-    poly, eps = _prepare(outer, holes)
     pts = [tuple(q) for q in poly.tolist()]
-    tris = _delaunay_flips(pts, _ear_clip(pts, eps), eps)
-    pieces: dict[int, list[int]] = {t: list(tri) for t, tri in enumerate(tris)}
-    owner: dict[tuple[int, int], int] = {}
-    for pid, loop in pieces.items():
-        for i, j in zip(loop, loop[1:] + loop[:1], strict=True):
-            owner[(i, j)] = pid
-    diagonals = [e for e in owner if e[0] < e[1] and (e[1], e[0]) in owner]
-    diagonals.sort(key=lambda e: -float(np.sum((poly[e[0]] - poly[e[1]]) ** 2)))
-    for u, v in diagonals:
-        pa, pb = owner.get((u, v)), owner.get((v, u))
-        if pa is None or pb is None or pa == pb:
-            continue
-        merged = _merge(pieces[pa], pieces[pb], u, v)
-        if not is_convex(poly[merged]):
-            continue
-        del owner[(u, v)], owner[(v, u)]
-        pieces[pa] = merged
-        del pieces[pb]
-        for i, j in zip(merged, merged[1:] + merged[:1], strict=True):
-            owner[(i, j)] = pa
-    out = []
-    for loop in pieces.values():
-        p = poly[loop]
-        e1 = np.roll(p, -1, axis=0) - p
-        e0 = p - np.roll(p, 1, axis=0)
-        turn = e0[:, 0] * e1[:, 1] - e0[:, 1] * e1[:, 0]
-        out.append(p[turn > 1e-12 * float(np.ptp(p, axis=0).max()) ** 2])
-    return out
-
-
-# ---------------------------------------------------------------------------------------
-# Meshes (CoACD, cached)
-
-
-@dataclass(frozen=True)
-class CoacdParams:
-    """CoACD settings, coarse enough for objects of a few centimetres to take seconds.
-
-    Attributes:
-        threshold: concavity threshold, relative to the mesh size (CoACD's ``threshold``).
-        max_convex_hull: largest number of pieces (-1: no limit).
-        preprocess_resolution: voxel resolution of the manifold pre-processing.
-        resolution: surface samples per cut evaluation.
-        mcts_nodes, mcts_iterations, mcts_max_depth: tree search for the cutting planes.
-        seed: CoACD's random seed (its result is deterministic for a seed).
-    """
-
-    threshold: float = 0.04
-    max_convex_hull: int = 12
-    preprocess_resolution: int = 30
-    resolution: int = 1000
-    mcts_nodes: int = 12
-    mcts_iterations: int = 60
-    mcts_max_depth: int = 2
-    seed: int = 0
-
-
-@dataclass(frozen=True)
-class MeshDecomposition:
-    """Convex pieces of a mesh.
-
-    Attributes:
-        pieces: vertices of each convex piece (their hull is the piece), arrays (K, 3).
-        cache_hit: True when read from the disk cache rather than computed.
-        seconds: wall time of the decomposition or of the cache read [s].
-        cache_file: the cache file holding this result.
-    """
-
-    pieces: tuple[np.ndarray, ...]
-    cache_hit: bool
-    seconds: float
-    cache_file: Path
-
-
-def cache_dir() -> Path:
-    """The decomposition cache directory: ``$SYMGRASP_CACHE`` or ``~/.cache/symgrasp``."""
-    env = os.environ.get("SYMGRASP_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "symgrasp"
-
-
-def clear_cache(directory: Path | None = None) -> int:
-    """Delete cached CoACD results; returns the number of files removed.
-
-    Args:
-        directory: cache directory; default :func:`cache_dir`.
-    """
-    d = Path(directory) if directory is not None else cache_dir()
-    files = list(d.glob("coacd-*.npz")) if d.is_dir() else []
-    for f in files:
-        f.unlink(missing_ok=True)
-    return len(files)
-
-
-def _mesh_key(vertices: np.ndarray, faces: np.ndarray, params: CoacdParams) -> str:
-    """Content hash of the mesh, the parameters and the CoACD version."""
-    h = hashlib.sha256()
-    h.update(np.ascontiguousarray(vertices, dtype=np.float64).tobytes())
-    h.update(np.ascontiguousarray(faces, dtype=np.int64).tobytes())
-    h.update(repr(params).encode())
-    h.update(importlib.metadata.version("coacd").encode())
-    return h.hexdigest()[:32]
-
-
-def decompose_mesh(
-    vertices: np.ndarray,
-    faces: np.ndarray,
-    params: CoacdParams = CoacdParams(),
-    directory: Path | None = None,
-) -> MeshDecomposition:
-    """Approximate convex decomposition of a triangle mesh with CoACD, cached on disk.
-
-    Args:
-        vertices: array of shape (V, 3) [m].
-        faces: triangle vertex indices, array of shape (F, 3).
-        params: CoACD settings (part of the cache key).
-        directory: cache directory; default :func:`cache_dir`.
-
-    Returns:
-        The convex pieces (hull vertices), whether they came from the cache, and the time.
-    """
-    t0 = time.perf_counter()
-    d = Path(directory) if directory is not None else cache_dir()
-    path = d / f"coacd-{_mesh_key(vertices, faces, params)}.npz"
-    if path.is_file():
-        with np.load(path) as z:
-            pieces = tuple(z[f"p{i}"] for i in range(len(z.files)))
-        return MeshDecomposition(pieces, True, time.perf_counter() - t0, path)
-    import coacd
-
-    coacd.set_log_level("error")
-    mesh = coacd.Mesh(np.asarray(vertices, dtype=float), np.asarray(faces, dtype=np.int32))
-    parts = coacd.run_coacd(
-        mesh,
-        threshold=params.threshold,
-        max_convex_hull=params.max_convex_hull,
-        preprocess_resolution=params.preprocess_resolution,
-        resolution=params.resolution,
-        mcts_nodes=params.mcts_nodes,
-        mcts_iterations=params.mcts_iterations,
-        mcts_max_depth=params.mcts_max_depth,
-        seed=params.seed,
-    )
-    pieces = tuple(np.asarray(v, dtype=float) for v, _ in parts if len(v) >= 4)
-    if not pieces:
-        raise SimError("CoACD returned no convex piece")
-    d.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-    np.savez(tmp, **{f"p{i}": p for i, p in enumerate(pieces)})
-    os.replace(tmp, path)
-    return MeshDecomposition(pieces, False, time.perf_counter() - t0, path)
+    tris = _ear_clip(pts, eps)
+    if delaunay:
+        tris = _delaunay_flips(pts, tris, eps)
+    return poly, np.asarray(tris, dtype=int).reshape(-1, 3)

@@ -1,0 +1,139 @@
+"""Approximate convex decomposition of triangle meshes with CoACD, cached on disk.
+
+MuJoCo collides every mesh geom as its convex hull, so a non-convex solid must be built
+from convex pieces for its concavities to be real in collision (extrusions are partitioned
+exactly instead, `sim.polygon_partition`). CoACD's results are cached on disk by a content
+hash of the mesh and the CoACD parameters, in ``$SYMGRASP_CACHE`` or, when that is not
+set, ``~/.cache/symgrasp`` (files ``coacd-<hash>.npz``), so a second load is fast.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sim.errors import SimError
+
+
+@dataclass(frozen=True)
+class CoacdParams:
+    """CoACD settings, coarse enough for objects of a few centimetres to take seconds.
+
+    Attributes:
+        threshold: concavity threshold, relative to the mesh size (CoACD's ``threshold``).
+        max_convex_hull: largest number of pieces (-1: no limit).
+        preprocess_resolution: voxel resolution of the manifold pre-processing.
+        resolution: surface samples per cut evaluation.
+        mcts_nodes, mcts_iterations, mcts_max_depth: tree search for the cutting planes.
+        seed: CoACD's random seed (its result is deterministic for a seed).
+    """
+
+    threshold: float = 0.04
+    max_convex_hull: int = 12
+    preprocess_resolution: int = 30
+    resolution: int = 1000
+    mcts_nodes: int = 12
+    mcts_iterations: int = 60
+    mcts_max_depth: int = 2
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class MeshDecomposition:
+    """Convex pieces of a mesh.
+
+    Attributes:
+        pieces: vertices of each convex piece (their hull is the piece), arrays (K, 3).
+        cache_hit: True when read from the disk cache rather than computed.
+        seconds: wall time of the decomposition or of the cache read [s].
+        cache_file: the cache file holding this result.
+    """
+
+    pieces: tuple[np.ndarray, ...]
+    cache_hit: bool
+    seconds: float
+    cache_file: Path
+
+
+def cache_dir() -> Path:
+    """The decomposition cache directory: ``$SYMGRASP_CACHE`` or ``~/.cache/symgrasp``."""
+    env = os.environ.get("SYMGRASP_CACHE")
+    return Path(env) if env else Path.home() / ".cache" / "symgrasp"
+
+
+def clear_cache(directory: Path | None = None) -> int:
+    """Delete cached CoACD results; returns the number of files removed.
+
+    Args:
+        directory: cache directory; default :func:`cache_dir`.
+    """
+    d = Path(directory) if directory is not None else cache_dir()
+    files = list(d.glob("coacd-*.npz")) if d.is_dir() else []
+    for f in files:
+        f.unlink(missing_ok=True)
+    return len(files)
+
+
+def _mesh_key(vertices: np.ndarray, faces: np.ndarray, params: CoacdParams) -> str:
+    """Content hash of the mesh, the parameters and the CoACD version."""
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(vertices, dtype=np.float64).tobytes())
+    h.update(np.ascontiguousarray(faces, dtype=np.int64).tobytes())
+    h.update(repr(params).encode())
+    h.update(importlib.metadata.version("coacd").encode())
+    return h.hexdigest()[:32]
+
+
+def decompose_mesh(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    params: CoacdParams = CoacdParams(),
+    directory: Path | None = None,
+) -> MeshDecomposition:
+    """Approximate convex decomposition of a triangle mesh with CoACD, cached on disk.
+
+    Args:
+        vertices: array of shape (V, 3) [m].
+        faces: triangle vertex indices, array of shape (F, 3).
+        params: CoACD settings (part of the cache key).
+        directory: cache directory; default :func:`cache_dir`.
+
+    Returns:
+        The convex pieces (hull vertices), whether they came from the cache, and the time.
+    """
+    t0 = time.perf_counter()
+    d = Path(directory) if directory is not None else cache_dir()
+    path = d / f"coacd-{_mesh_key(vertices, faces, params)}.npz"
+    if path.is_file():
+        with np.load(path) as z:
+            pieces = tuple(z[f"p{i}"] for i in range(len(z.files)))
+        return MeshDecomposition(pieces, True, time.perf_counter() - t0, path)
+    import coacd
+
+    coacd.set_log_level("error")
+    mesh = coacd.Mesh(np.asarray(vertices, dtype=float), np.asarray(faces, dtype=np.int32))
+    parts = coacd.run_coacd(
+        mesh,
+        threshold=params.threshold,
+        max_convex_hull=params.max_convex_hull,
+        preprocess_resolution=params.preprocess_resolution,
+        resolution=params.resolution,
+        mcts_nodes=params.mcts_nodes,
+        mcts_iterations=params.mcts_iterations,
+        mcts_max_depth=params.mcts_max_depth,
+        seed=params.seed,
+    )
+    pieces = tuple(np.asarray(v, dtype=float) for v, _ in parts if len(v) >= 4)
+    if not pieces:
+        raise SimError("CoACD returned no convex piece")
+    d.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+    np.savez(tmp, **{f"p{i}": p for i, p in enumerate(pieces)})
+    os.replace(tmp, path)
+    return MeshDecomposition(pieces, False, time.perf_counter() - t0, path)
