@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 
-class FailureKind(str, Enum):
+class FailureKind(StrEnum):
     """Every way a grasp episode can fail; the value is the short text of the kind."""
 
     # looking
@@ -81,11 +81,6 @@ class Failure:
             "values": {k: _plain(v) for k, v in self.values.items()},
             "phase": self.phase,
         }
-
-    @staticmethod
-    def from_dict(d: dict[str, Any]) -> Failure:
-        """Inverse of `to_dict`."""
-        return Failure(FailureKind(d["kind"]), d.get("detail", ""), d.get("values", {}), d.get("phase", ""))
 
 
 def _plain(v: Any) -> Any:

@@ -111,10 +111,11 @@ class Grasping:
         opening = st.grasp.width + 2.0 * setup.gripper.clearance
         if opening > setup.gripper.max_opening:
             raise ControlError(
-                f"grasp width {st.grasp.width * 1e3:.1f} mm, jaws open "
-                f"{setup.gripper.max_opening * 1e3:.1f} mm",
+                f"grasp width {st.grasp.width * 1e3:.1f} mm needs an opening of "
+                f"{opening * 1e3:.1f} mm, the jaws open {setup.gripper.max_opening * 1e3:.1f} mm",
                 FailureKind.TOO_WIDE,
                 width=st.grasp.width,
+                opening=opening,
                 max_opening=setup.gripper.max_opening,
             )
         st.yaw = self.grasp_yaw(st.grasp)
@@ -156,7 +157,9 @@ class Grasping:
             rig.move_to(target, st.yaw, APPROACH_SPEED, z_min=z_min)
         except ControlError as err:
             short = rig.tcp[0][2] - st.grasp_z
-            not_settled = err.failure is not None and err.failure.kind is FailureKind.ARM_NOT_SETTLED
+            not_settled = (
+                err.failure is not None and err.failure.kind is FailureKind.ARM_NOT_SETTLED
+            )
             if not not_settled or short < SETTLE_TOL:
                 raise
             raise ControlError(

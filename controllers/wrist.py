@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from controllers.ik import ScaraKinematics
+from controllers.scara import ScaraKinematics
 from sim.names import name_to_id
 from sim.robot import JAW_JOINTS, PAD_GEOMS, TCP_SITE, WRIST_CAMERA
 

@@ -3,8 +3,8 @@ single-threaded BLAS; property tests with a fixed seed."""
 
 import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+import sim  # noqa: F401  (sets MUJOCO_GL=egl, its one home, before anything imports mujoco)
+
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from hypothesis import settings

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from controllers.failures import FailureKind
 from planner.errors import SymgraspError
 from planner.grasps import FLAT_SIN
 from scripts.experiments.episode import LIFT_SUCCESS, SLIP_SUCCESS, EpisodeConfig, run_episode
@@ -96,10 +97,12 @@ def test_object_too_wide_for_the_jaws():
     # A 90 mm sphere: 90 mm + 2 x 10 mm clearance does not fit the 100 mm opening.
     symmetry = run_episode(EpisodeConfig("sphere", size=0.09, seed=0, planner="symmetry"))
     assert not symmetry.success
-    assert symmetry.failure_reason.startswith("no accessible grasp: best (type 1): too wide")
+    assert symmetry.failure.kind is FailureKind.NO_ACCESSIBLE_GRASP
+    assert symmetry.failure.detail.startswith("best (type 1): too wide")
     pca = run_episode(EpisodeConfig("sphere", size=0.09, seed=0, planner="pca"))
     assert not pca.success
-    assert pca.failure_reason.startswith("object too wide")
+    assert pca.failure.kind is FailureKind.TOO_WIDE and pca.failure.phase == "plan"
+    assert pca.failure.values["opening"] > pca.failure.values["max_opening"]
     assert [p["name"] for p in pca.phases][-1] == "plan"
 
 
@@ -109,7 +112,7 @@ def test_jaws_landing_on_the_object_are_named():
     record = run_episode(EpisodeConfig("t_shape", seed=2968811710, planner="pca"))
     assert not record.success
     assert record.grasp_accessible is False
-    assert record.failure_reason.startswith("blocked on the way down")
+    assert record.failure.kind is FailureKind.BLOCKED
     assert record.phases[-1]["name"] == "descend"
 
 
@@ -120,7 +123,7 @@ def test_physics_blow_up_is_a_failure_not_a_crash():
 
     record = run_episode(BOX, on_frame=inject)
     assert not record.success
-    assert record.failure_reason.startswith("physics blow-up")
+    assert record.failure.kind is FailureKind.BLOW_UP
     assert record.phases[-1]["name"] == "lift"
 
 
@@ -132,7 +135,7 @@ def test_object_off_the_table_is_a_failure():
 
     record = run_episode(BOX, on_frame=push_off)
     assert not record.success
-    assert record.failure_reason == "object fell off the table"
+    assert record.failure.kind is FailureKind.OFF_TABLE
     assert record.phases[-1]["name"] == "descend"
 
 
@@ -165,7 +168,7 @@ def test_command_line_prints_the_record_and_exits_0(capsys):
     # A failed episode is a result: exit 0 with its record.
     assert main(["episode", "--object", "sphere", "--size", "0.09", "--json"]) == 0
     out, _ = capsys.readouterr()
-    assert json.loads(out)["failure_reason"].startswith("no accessible grasp: best (type 1): too")
+    assert json.loads(out)["failure"]["kind"] == "no accessible grasp"
     # A bad argument is an error: one line, exit 2.
     assert main(["episode", "--object", "no_such_thing"]) == 2
     _, err = capsys.readouterr()
@@ -188,6 +191,26 @@ def test_coulomb_limit_of_the_lift_decides_drop_or_hold():
     assert 0.005 < mu_limit < 0.01
     dropped = run_episode(EpisodeConfig(object="box", size=None, seed=0, mu=0.85 * mu_limit))
     assert not dropped.success
-    assert dropped.failure_reason.startswith("dropped")
+    assert dropped.failure.kind is FailureKind.DROPPED
     held = run_episode(EpisodeConfig(object="box", size=None, seed=0, mu=1.15 * mu_limit))
     assert held.success, held.failure_reason
+
+
+def test_an_object_that_never_settled_is_not_scored(monkeypatch):
+    # Scene.settle reports the object still moving: the robot must not start, and the
+    # record fails with its own kind instead of scoring a grasp on a moving object.
+    import dataclasses
+
+    from sim import scene as sim_scene
+
+    settle = sim_scene.Scene.settle
+    monkeypatch.setattr(
+        sim_scene.Scene,
+        "settle",
+        lambda self, max_time=2.0: dataclasses.replace(settle(self, max_time), at_rest=False),
+    )
+    record = run_episode(EpisodeConfig(object="box", seed=0))
+    assert not record.success and not record.settled
+    assert record.failure.kind is FailureKind.NOT_SETTLED
+    assert record.phases == ()
+    assert record.to_dict()["failure"]["kind"] == "object did not settle"

@@ -6,27 +6,24 @@ import io
 import json
 import math
 import re
-import sys
 import types
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from scripts.experiments.evaluation import (
+from scripts.experiments.batch import (
     EpisodeSpec,
-    EvaluationError,
     EvaluationPlan,
     evaluation_keys,
     load_records,
     run_batch,
     run_spec,
-    success_rates,
-    summary_text,
     trial_seed,
-    wilson_interval,
-    write_summary,
 )
+from scripts.experiments.errors import EvaluationError
+from scripts.experiments.report import summary_text, write_summary
+from scripts.experiments.statistics import success_rates, wilson_interval
 
 
 @pytest.mark.parametrize(
@@ -127,7 +124,7 @@ def _fake_runner(spec: EpisodeSpec) -> dict:
     return {
         **evaluation_keys(spec, 0.0),
         "success": success,
-        "failure_reason": None if success else f"slip: {rng.random() * 10:.1f} mm",
+        "failure": None if success else {"kind": "slip", "values": {"slip": rng.random() / 100}},
     }
 
 
@@ -176,7 +173,7 @@ def test_batch_lines_parse_and_summary_matches_them(tmp_path):
         ]
         expected.append(_count([r for r in parsed if r["concave"]], planner=planner))
         assert [(int(a), int(b)) for a, b in cells] == expected
-    # Failure reasons lose their numbers and are counted per planner.
+    # Failures are counted by kind per planner.
     k, n = _count(parsed, planner="pca")
     assert re.search(rf"\| pca\s+\| slip\s+\| {n - k}\s+\|", text)
     per_object = text.split("## Failures per object")[1]
@@ -226,14 +223,16 @@ def test_crashing_episode_is_a_failure_and_the_batch_goes_on(tmp_path, monkeypat
             raise RuntimeError("physics exploded\nsecond line")
         return types.SimpleNamespace(to_dict=lambda: {"success": True, "failure_reason": None})
 
-    fake = types.ModuleType("scripts.experiments.episode")
-    fake.EpisodeConfig = Config
-    fake.run_episode = run_episode
-    monkeypatch.setitem(sys.modules, "scripts.experiments.episode", fake)
+    from scripts.experiments import batch
+
+    monkeypatch.setattr(batch, "EpisodeConfig", Config)
+    monkeypatch.setattr(batch, "run_episode", run_episode)
     plan = EvaluationPlan(("bad", "good"), (False, False), 1, (1.0,), ("symmetry",), 0)
     records = run_batch(plan.episodes(), tmp_path / "r.jsonl", progress=io.StringIO())
     assert [r["success"] for r in records] == [False, True]
     assert records[0]["failure_reason"] == "crash: RuntimeError: physics exploded"
+    assert records[0]["failure"]["kind"] == "crash"
+    assert records[0]["failure"]["values"] == {"type": "RuntimeError"}
     assert records[0]["object"] == "bad" and records[1]["object"] == "good"
     assert len(calls) == 2
     assert run_spec(plan.episodes()[1])["trial"] == 0
@@ -249,21 +248,6 @@ def test_load_records_names_the_bad_line(tmp_path):
 
 
 # ---------------------------------------------------------------- the friction experiment
-
-
-def test_jaw_line_keeps_midpoint_and_puts_the_chord_on_the_closing_direction():
-    from planner.grasps import Grasp
-    from scripts.experiments.friction import jaw_line
-
-    p1, p2 = np.array([0.0, 0.0]), np.array([0.3, 1.0])
-    angle = 1.2  # closing direction (the common normal), not the chord's direction
-    width = 0.9  # pad separation along it
-    grasp = Grasp("2a", 0.0, 1.0, 0.0, 1.0, p1, p2, width, angle, 0.3, True, None, True, "")
-    moved = jaw_line(grasp)
-    np.testing.assert_allclose(moved.midpoint, grasp.midpoint, atol=1e-15)
-    chord = moved.p2 - moved.p1
-    np.testing.assert_allclose(chord, width * np.array([np.cos(angle), np.sin(angle)]))
-    assert moved.mu_required == 0.3 and moved.kind == "2a"
 
 
 def test_sweep_specs_set_mu_to_ratio_times_the_reference(monkeypatch):
@@ -283,8 +267,8 @@ def test_sweep_specs_set_mu_to_ratio_times_the_reference(monkeypatch):
 
 def test_register_outline_recovers_a_known_rigid_motion():
     from planner.bspline import Contour
+    from planner.registration import register_outline
     from planner.shapes import get_outline
-    from scripts.experiments.friction import register_outline
 
     outline = 0.035 * get_outline("smile").points
     rng = np.random.default_rng(4)
@@ -298,7 +282,7 @@ def test_register_outline_recovers_a_known_rigid_motion():
         assert rms < 4e-4
 
 
-def test_friction_episode_executes_the_reference_grasp_on_its_jaw_line(monkeypatch):
+def test_friction_episode_executes_the_registered_reference_grasp(monkeypatch):
     # A stand-in for run_episode that plans like the real one: it applies the planner it is
     # handed to the smile as seen at a known pose.
     from planner.bspline import Contour
@@ -329,18 +313,18 @@ def test_friction_episode_executes_the_reference_grasp_on_its_jaw_line(monkeypat
     np.testing.assert_allclose(
         record["contacts_planned"], [R @ reference.p1 + t, R @ reference.p2 + t], atol=2e-4
     )
-    # the sequence got the jaw line: same midpoint, chord along the moved closing direction
+    # the sequence got the reference grasp carried by the rigid motion: its contacts and
+    # its closing direction (the common normal, along which the jaws close)
     jaw = executed[0]
-    np.testing.assert_allclose(jaw.midpoint, R @ reference.midpoint + t, atol=2e-4)
-    chord = jaw.p2 - jaw.p1
-    assert np.linalg.norm(chord) == pytest.approx(reference.width)
+    np.testing.assert_allclose([jaw.p1, jaw.p2], record["contacts_planned"], atol=1e-12)
     closing = R @ np.array([np.cos(reference.angle), np.sin(reference.angle)])
-    assert chord @ closing / reference.width == pytest.approx(1.0, abs=1e-6)
+    assert np.array([np.cos(jaw.angle), np.sin(jaw.angle)]) @ closing == pytest.approx(1.0)
+    assert jaw.width == reference.width
     assert jaw.mu_required == reference.mu_required
 
 
 def test_friction_report_matches_the_lines(tmp_path):
-    from scripts.experiments.friction import report_text, write_report
+    from scripts.experiments.friction_report import report_text, write_report
 
     rng = np.random.default_rng(2)
     records = []
@@ -357,7 +341,7 @@ def test_friction_report_matches_the_lines(tmp_path):
                         "ratio": ratio,
                         "mu": ratio * mu_ref,
                         "success": ok,
-                        "failure_reason": None if ok else "slipped: 9 mm",
+                        "failure": None if ok else {"kind": "slip"},
                         "mu_required_reference": mu_ref,
                         "registration_rms": 1e-4 * (trial + 1),
                         "registered": True,
@@ -365,9 +349,10 @@ def test_friction_report_matches_the_lines(tmp_path):
                     }
                 )
     # an episode without a registered grasp is left out of the tables and counted apart
-    lost = {**records[0], "registered": False, "success": False, "failure_reason": "lost: x"}
+    lost = {**records[0], "registered": False, "success": False}
+    lost["failure"] = {"kind": "lost the object"}
     text = report_text([*records, lost])
-    assert "Left out (no registered grasp): 1 episodes: lost x1." in text
+    assert "Left out (no registered grasp): 1 episodes: lost the object x1." in text
     closed_section, rest = text.split("## Held at the planned contacts")
     held_section, success_section = rest.split("## Lifted and held")
     closed_records = [{**r, "success": r["contact_offset"] < 0.003} for r in records]
@@ -407,7 +392,7 @@ def test_a_tiny_real_evaluation(tmp_path):
         assert isinstance(r["success"], bool)
         assert set(r["criteria"]) == {"is_grasped", "is_lifted", "is_held"}
         assert r["success"] == (
-            all(c["ok"] for c in r["criteria"].values()) and not r["failure_reason"]
+            all(c["ok"] for c in r["criteria"].values()) and not r["failure"]
         )
     text = summary_text(lines)
     k, n = _count(lines, planner="symmetry")

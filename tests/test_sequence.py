@@ -15,7 +15,9 @@ import pytest
 
 from controllers import sequence as seq
 from controllers.errors import ControlError
-from controllers.rig import Rig
+from controllers import grasping
+from controllers.failures import FailureKind
+from controllers.rig import CONTROL_DT, Rig
 from controllers.sequence import GraspSequence, SequenceSetup, WorldGrasp
 from planner.camera import PinholeCamera
 from planner.grasps import find_grasps
@@ -144,7 +146,7 @@ def test_vision_phases_recover_the_object_and_its_height(world):
     jaw = np.array([-np.sin(st.yaw), np.cos(st.yaw)])  # tcp y axis
     assert abs(abs(jaw @ d) / np.linalg.norm(d) - 1.0) < 1e-6
     half = 0.5 * sequence.setup.pad_height
-    assert st.grasp_z - half >= TABLE_HEIGHT + seq.TABLE_CLEARANCE - 1e-9
+    assert st.grasp_z - half >= TABLE_HEIGHT + grasping.TABLE_CLEARANCE - 1e-9
     assert st.grasp_z + half >= st.grasp.centre[2]
 
 
@@ -154,7 +156,7 @@ def test_jaws_close_along_the_contact_normal_not_the_chord(world):
     p1, p2 = np.array([0.5, 0.0, 0.52]), np.array([0.5 + 0.04, 0.01, 0.52])
     for closing in (0.3, -2.0, np.pi):
         grasp = WorldGrasp("2a", p1, p2, 0.04 * np.cos(0.3), 0.3, None, closing)
-        yaw = sequence._grasp_yaw(grasp)
+        yaw = sequence.grasping.grasp_yaw(grasp)
         jaw = np.array([-np.sin(yaw), np.cos(yaw)])  # tcp y: the left jaw's opening axis
         assert abs(abs(jaw @ [np.cos(closing), np.sin(closing)]) - 1.0) < 1e-12
 
@@ -162,15 +164,15 @@ def test_jaws_close_along_the_contact_normal_not_the_chord(world):
 def test_motion_phases_grasp_lift_and_hold(world):
     scene, obj, body, sequence = world.scene, world.obj, world.body, world.sequence
     sequence.state.grasp = _exact_grasp(scene, obj, body)
-    sequence.state.yaw = sequence._grasp_yaw(sequence.state.grasp)
+    sequence.state.yaw = sequence.grasping.grasp_yaw(sequence.state.grasp)
     sequence.state.grasp_z = TABLE_HEIGHT + 0.025  # pads 5 mm above the table
     for name in ("pre_grasp", "descend", "close", "lift", "hold", "release"):
         log = sequence.run_phase(name)
-        assert log.ok, f"{name}: {log.reason}"
+        assert log.ok, f"{name}: {log.failure}"
         assert log.sim_s <= seq.TIME_LIMITS[name]
         if name == "pre_grasp":
             width = sequence.rig.gripper.width(scene.data)
-            assert width == pytest.approx(sequence._open_width(), abs=1e-3)
+            assert width == pytest.approx(sequence.grasping.open_width(), abs=1e-3)
         if name == "close":
             st = sequence.state
             assert st.close_contacts.both
@@ -181,7 +183,7 @@ def test_motion_phases_grasp_lift_and_hold(world):
     assert st.slip < 0.005
     assert st.hold_contacts.both
     # Released: back on the table, near where it was grasped.
-    assert abs(sequence.lowest_point() - sequence.settled_low) < 5e-3
+    assert abs(sequence.grasping.lowest_point() - sequence.grasping.settled_low) < 5e-3
 
 
 def test_unreachable_grasp_fails_pre_grasp_with_its_reason(world):
@@ -194,9 +196,11 @@ def test_unreachable_grasp_fails_pre_grasp_with_its_reason(world):
     t0 = scene.data.time
     log = sequence.run_phase("pre_grasp")
     assert not log.ok
-    assert log.reason.startswith("unreachable: target outside the reach annulus")
+    assert log.failure.kind is FailureKind.UNREACHABLE
+    assert log.failure.text.startswith("unreachable: target outside the reach annulus")
+    assert log.failure.phase == "pre_grasp"
     assert scene.data.time == t0  # refused before moving
-    assert sequence.state.failure_reason == log.reason
+    assert sequence.state.failure == log.failure
 
 
 def test_a_phase_over_its_time_limit_fails(world, monkeypatch):
@@ -204,8 +208,8 @@ def test_a_phase_over_its_time_limit_fails(world, monkeypatch):
     monkeypatch.setitem(seq.TIME_LIMITS, "survey", 0.2)  # the first move takes longer
     log = sequence.run_phase("survey")
     assert not log.ok
-    assert log.reason == "survey timed out"
-    assert log.sim_s == pytest.approx(0.2, abs=seq.CONTROL_DT + 1e-9)
+    assert log.failure.kind is FailureKind.TIMED_OUT and log.failure.phase == "survey"
+    assert log.sim_s == pytest.approx(0.2, abs=CONTROL_DT + 1e-9)
 
 
 def test_a_monitor_abort_ends_the_phase_with_its_reason(world):
@@ -215,10 +219,11 @@ def test_a_monitor_abort_ends_the_phase_with_its_reason(world):
 
     def monitor():
         if scene.data.time > t_abort:
-            raise ControlError("physics blow-up: injected")
+            raise ControlError("injected", FailureKind.BLOW_UP)
 
     sequence.rig.monitor = monitor
     state = sequence.run()
+    assert state.failure.kind is FailureKind.BLOW_UP
     assert state.failure_reason == "physics blow-up: injected"
     assert [p.ok for p in state.phases] == [False]
 
@@ -226,7 +231,8 @@ def test_a_monitor_abort_ends_the_phase_with_its_reason(world):
 def test_no_object_in_view(world):
     sequence, camera = world.sequence, world.camera
     camera.capture = lambda: (np.full((480, 640, 3), TABLE_RGB, np.uint8), camera.camera())
-    sequence.capture = camera.capture
+    sequence.looking.capture = camera.capture
     log = sequence.run_phase("survey")
     assert not log.ok
-    assert log.reason.startswith("no object in view from 2 survey views")
+    assert log.failure.kind is FailureKind.NO_OBJECT_IN_VIEW
+    assert log.failure.values == {"views": 2}

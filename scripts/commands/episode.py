@@ -13,7 +13,8 @@ import json
 import sys
 from pathlib import Path
 
-from scripts.experiments.episode import PLANNERS, EpisodeConfig, EpisodeRecord, run_episode
+from scripts.experiments.episode import EpisodeConfig, EpisodeRecord, run_episode
+from scripts.experiments.planners import PLANNERS
 from sim.objects import DEFAULT_OBJECT
 
 

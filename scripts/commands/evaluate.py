@@ -6,6 +6,9 @@ overall, on concave and convex objects, per object) is printed and written besid
 results with two plots (``<out>.summary.md``, ``<out>.success_vs_mu.png``,
 ``<out>.per_object.png``).
 
+``--summary-of RESULTS.jsonl`` runs nothing: it rewrites the summary and plots of an
+existing results file (plain evaluation or friction sweep) from its lines.
+
 ``--friction-sweep`` runs the friction experiment instead: type 2 grasps of known
 mu_required executed at mu = ratio x mu_required for each ``--ratios`` value (see
 `scripts.experiments.friction`); ``--objects all`` means its default objects there.
@@ -67,12 +70,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=(0.5, 0.7, 0.85, 1.0, 1.15, 1.3, 1.6, 2.0),
         help="friction sweep: values of mu / mu_required",
     )
+    parser.add_argument(
+        "--summary-of",
+        type=Path,
+        metavar="RESULTS",
+        help="only rewrite the summary and plots of an existing results file",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    from scripts.experiments import evaluation, friction
+    from scripts.experiments import batch, friction, friction_report, report
 
-    if args.friction_sweep:
+    if args.summary_of is not None:
+        records = batch.load_records(args.summary_of)
+        sweep = bool(records) and all("ratio" in r for r in records)
+        write = friction_report.write_report if sweep else report.write_summary
+        paths = write(records, args.summary_of)
+    elif args.friction_sweep:
         names = None if args.objects.strip() == "all" else args.objects.split(",")
         records = friction.run_sweep(
             objects=None if names is None else [n.strip() for n in names if n.strip()],
@@ -82,12 +96,11 @@ def run(args: argparse.Namespace) -> int:
             out_path=args.out,
             jobs=args.jobs,
         )
-        paths = friction.write_report(records, args.out)
-        print(paths["summary"].read_text(encoding="utf-8"), end="")
+        paths = friction_report.write_report(records, args.out)
     else:
-        objects = evaluation.resolve_objects(args.objects)
-        planners = evaluation.PLANNERS if args.planner == ("all",) else args.planner
-        plan = evaluation.EvaluationPlan(
+        objects = batch.resolve_objects(args.objects)
+        planners = batch.PLANNERS if args.planner == ("all",) else args.planner
+        plan = batch.EvaluationPlan(
             objects=tuple(name for name, _ in objects),
             concave=tuple(concave for _, concave in objects),
             trials=args.trials,
@@ -95,10 +108,10 @@ def run(args: argparse.Namespace) -> int:
             planners=tuple(planners),
             seed=args.seed,
         )
-        records = evaluation.run_batch(plan.episodes(), args.out, jobs=args.jobs)
-        paths = evaluation.write_summary(records, args.out)
-        print(paths["summary"].read_text(encoding="utf-8"), end="")
-    print(f"results: {args.out}")
+        records = batch.run_batch(plan.episodes(), args.out, jobs=args.jobs)
+        paths = report.write_summary(records, args.out)
+    print(paths["summary"].read_text(encoding="utf-8"), end="")
+    print(f"results: {args.summary_of or args.out}")
     for path in paths.values():
         print(f"wrote {path}")
     return 0

@@ -13,7 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
-from scripts.experiments.episode import PLANNERS
+from scripts.experiments.planners import PLANNERS
 from sim.errors import SimError
 
 

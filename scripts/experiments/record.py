@@ -1,0 +1,155 @@
+"""The record of one episode: configuration, plan, measured outcome, JSON form.
+
+Success is the robosuite / ManiSkill way: named sub-criteria (`Criterion`), each with the
+measured value it was decided on, ANDed into ``success``. A failure is a typed value
+(`controllers.failures.Failure`); ``failure_reason`` is its text, derived, never parsed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from controllers.failures import Failure
+from controllers.gripper import PadContacts
+from controllers.state import WorldGrasp
+from scripts.experiments.planners import check_planner
+from sim.errors import SimError
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """One episode.
+
+    Attributes:
+        object: built-in object name or mesh file path.
+        size: the object's largest extent [m], or None for its default size.
+        seed: seed of the object's pose (and of the random baseline).
+        mu: pad-object sliding friction (the planner assumes the same value).
+        planner: one of `scripts.experiments.planners.PLANNERS`.
+    """
+
+    object: str
+    size: float | None = None
+    seed: int = 0
+    mu: float = 1.0
+    planner: str = "symmetry"
+
+    def __post_init__(self) -> None:
+        check_planner(self.planner)
+        if not (np.isfinite(self.mu) and self.mu > 0):
+            raise SimError(f"mu must be a positive number, got {self.mu}")
+        if self.size is not None and not (np.isfinite(self.size) and self.size > 0):
+            raise SimError(f"size must be a positive length [m], got {self.size}")
+        if int(self.seed) != self.seed or self.seed < 0:
+            raise SimError(f"seed must be a non-negative integer, got {self.seed}")
+
+
+@dataclass(frozen=True)
+class Criterion:
+    """One success sub-criterion and the value it was decided on."""
+
+    ok: bool
+    value: Any
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"ok": bool(self.ok), "value": self.value}
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """What happened in one episode (JSON-able through `to_dict`).
+
+    Attributes:
+        config: the episode's configuration.
+        grasp: the planned grasp in world coordinates, or None.
+        grasp_accessible: the planner's accessibility verdict of that grasp.
+        grasp_bridging: whether a pad of that grasp rests across a concavity (executed on
+            the bridge, not at the planned contact; `planner.gripper`).
+        measured_contacts: pad contacts after closing: per pad the force-weighted mean
+            point [m] and summed normal force [N], or None if the sequence never closed.
+        criteria: ``is_grasped``, ``is_lifted``, ``is_held``.
+        success: every criterion holds and nothing failed.
+        failure: the first failure, or None.
+        phases: per phase: name, simulated and wall time [s], ok, reason, failure kind.
+        contour_height: parallax height of the extremal contour [m], or None.
+        contour_planar: the parallax planarity verdict, or None.
+        settled: whether the object came to rest before the robot moved.
+        settle_time: simulated time the object took to settle [s].
+        hold_slip_rate: rate of the object's displacement relative to the pads over the
+            hold [m/s], or None without a hold.
+        sim_time: total simulated time [s].
+        wall_time: total wall time [s].
+    """
+
+    config: EpisodeConfig
+    grasp: WorldGrasp | None
+    grasp_accessible: bool | None
+    grasp_bridging: bool | None
+    measured_contacts: dict[str, Any] | None
+    criteria: dict[str, Criterion]
+    success: bool
+    failure: Failure | None
+    phases: tuple[dict[str, Any], ...]
+    contour_height: float | None
+    contour_planar: bool | None
+    settled: bool
+    settle_time: float
+    hold_slip_rate: float | None
+    sim_time: float
+    wall_time: float
+
+    @property
+    def failure_reason(self) -> str | None:
+        """The failure as one line of text (derived from `failure`), or None."""
+        return None if self.failure is None else self.failure.text
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record as plain JSON types."""
+        c = self.config
+        grasp = None
+        if self.grasp is not None:
+            grasp = {
+                **self.grasp.to_dict(),
+                "accessible": self.grasp_accessible,
+                "bridging": self.grasp_bridging,
+            }
+        return {
+            "object": c.object,
+            "size": c.size,
+            "seed": c.seed,
+            "mu": c.mu,
+            "planner": c.planner,
+            "grasp": grasp,
+            "measured_contacts": self.measured_contacts,
+            "success": self.success,
+            "criteria": {k: v.to_dict() for k, v in self.criteria.items()},
+            "failure": None if self.failure is None else self.failure.to_dict(),
+            "failure_reason": self.failure_reason,
+            "phases": list(self.phases),
+            "contour_height": self.contour_height,
+            "contour_planar": self.contour_planar,
+            "settled": self.settled,
+            "settle_time": self.settle_time,
+            "hold_slip_rate": self.hold_slip_rate,
+            "sim_time": self.sim_time,
+            "wall_time": self.wall_time,
+        }
+
+
+def contacts_dict(contacts: PadContacts | None) -> dict[str, Any] | None:
+    """Pad contacts as JSON: each pad's mean point [m] (or None) and normal force [N]."""
+    if contacts is None:
+        return None
+
+    def point(p):
+        return None if p is None else [float(v) for v in p]
+
+    return {
+        "left_point": point(contacts.left_point),
+        "right_point": point(contacts.right_point),
+        "left_force": float(contacts.left_force),
+        "right_force": float(contacts.right_force),
+    }
