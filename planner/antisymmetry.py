@@ -44,6 +44,7 @@ from scipy.spatial import cKDTree
 
 from planner.bspline import Contour
 from planner.errors import PlannerError
+from planner.periodic import periodic_gap, wrap_angle
 
 MAX_PIECE_TURN = 1.2  # [rad] largest tangent turn of one piece (< pi / 2)
 DIAGONAL_GAP = 1e-7  # [span parameter] points this close to s1 = s2 are dropped
@@ -88,11 +89,6 @@ class AntiSymmetrySet:
         return np.concatenate(self.branches_s)
 
 
-def _wrap_angle(angle: np.ndarray) -> np.ndarray:
-    """Angles wrapped into [-pi, pi) [rad]."""
-    return np.mod(angle + np.pi, 2 * np.pi) - np.pi
-
-
 def _pieces(contour: Contour) -> tuple[np.ndarray, np.ndarray]:
     """Sub-spans split evenly until each turns by at most MAX_PIECE_TURN: (M, 2), (M,)."""
     intervals, signs = contour.subspans()
@@ -101,7 +97,7 @@ def _pieces(contour: Contour) -> tuple[np.ndarray, np.ndarray]:
         u = intervals[:, :1] + (intervals[:, 1:] - intervals[:, :1]) * probe
         slope = contour.derivative(u)
         angle = np.arctan2(slope[..., 1], slope[..., 0])
-        turn = np.abs(_wrap_angle(np.diff(angle, axis=1))).sum(axis=1)  # monotonic angle
+        turn = np.abs(wrap_angle(np.diff(angle, axis=1))).sum(axis=1)  # monotonic angle
         parts = np.where(turn > MAX_PIECE_TURN, np.ceil(turn / (0.8 * MAX_PIECE_TURN)), 1)
         parts = parts.astype(int)
         if np.all(parts == 1):
@@ -185,16 +181,11 @@ class _Pieces:
     def box_empty(self) -> np.ndarray:
         """The fast null test for every box, (M, M) bool (diagonal boxes True)."""
         a_lo = np.arctan2(self.d_lo[:, 1], self.d_lo[:, 0])
-        turn = _wrap_angle(np.arctan2(self.d_hi[:, 1], self.d_hi[:, 0]) - a_lo)
+        turn = wrap_angle(np.arctan2(self.d_hi[:, 1], self.d_hi[:, 0]) - a_lo)
         start = np.mod(np.where(turn >= 0, a_lo, a_lo + turn), np.pi)
         empty = _null_test(start, np.abs(turn))
         np.fill_diagonal(empty, True)
         return empty
-
-
-def _circular_gap(a: np.ndarray, b: np.ndarray, period: float) -> np.ndarray:
-    d = np.mod(a - b, period)
-    return np.minimum(d, period - d)
 
 
 def _box_arcs(
@@ -271,7 +262,7 @@ def _box_arcs(
     sampled[end_row], other[end_row] = end_sampled, end_other
     sampled = np.where(sampled >= n_spans, sampled - n_spans, sampled)
     other = np.where(other >= n_spans, other - n_spans, other)
-    keep = np.isfinite(other) & (_circular_gap(sampled, other, n_spans) > DIAGONAL_GAP)
+    keep = np.isfinite(other) & (periodic_gap(sampled, other, n_spans) > DIAGONAL_GAP)
     arc = np.repeat(take, size)
     repeat = np.abs(np.diff(sampled)) + np.abs(np.diff(other)) < 1e-12
     keep[1:] &= ~(repeat & (arc[1:] == arc[:-1]))

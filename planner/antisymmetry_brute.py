@@ -1,13 +1,17 @@
 """Brute-force reference for the anti-symmetry set, and random smooth test curves.
 
-For tests and the benchmark only (cost O(N^2)); the planner uses `planner.antisymmetry`.
+A reference (cost O(N^2)) for the tests, the benchmark and the evaluation's "brute"
+comparison planner (`find_grasps(..., antisymmetry=antisymmetry_set_brute)`); the planner
+itself uses the fast `planner.antisymmetry`.
 
-a(s1, s2) = n(s1) . t(s2) = t(s1) x t(s2) is sampled on the grid s_k = k length / N. Each
-sign change of a between neighbouring cells of a row, s2 = s_j -> s_{j+1}, gives a point of
-A at the linearly interpolated zero. Because a(s2, s1) = -a(s1, s2), the column crossings
-are the mirrors of the row crossings, so the result holds both orderings (s1, s2) and
-(s2, s1), like the fast set. Cells within `DIAGONAL_CELLS` of s1 = s2 are skipped (a
-vanishes identically on the diagonal).
+a(s1, s2) = n(s1) . t(s2) = t(s1) x t(s2) is sampled on the grid s_k = k length / N, and
+every sign change of a along an edge of the grid (a row edge s2 = s_j -> s_{j+1} or a
+column edge s1 = s_i -> s_{i+1}) gives a point of A at the linearly interpolated zero
+(`_grid_crossings`, the one grid of this module). Because a(s2, s1) = -a(s1, s2), the
+column-edge crossings mirror the row-edge ones, so the result holds both orderings
+(s1, s2) and (s2, s1), like the fast set. One diagonal band is left out: grid nodes within
+`DIAGONAL_CELLS` steps of s1 = s2 (a vanishes identically on the diagonal), and every edge
+with an end among them.
 """
 
 from __future__ import annotations
@@ -18,9 +22,60 @@ from scipy.spatial import cKDTree
 from planner.antisymmetry import AntiSymmetrySet, antisymmetry_set, cusps
 from planner.bspline import Contour
 from planner.errors import PlannerError
+from planner.periodic import periodic_gap
 
-DIAGONAL_CELLS = 2
+DIAGONAL_CELLS = 2  # grid nodes this many steps or fewer from s1 = s2 are left out
+BRUTE_SAMPLES_PER_SPAN = 8  # default grid samples per span (each axis) of the A set
 _ROWS_PER_BLOCK = 256
+
+
+def _grid_crossings(contour: Contour, n_samples: int) -> tuple[np.ndarray, ...]:
+    """Zero crossings of a(s1, s2) on the edges of the N x N grid, outside the band.
+
+    An edge joins two grid nodes off the diagonal band (`DIAGONAL_CELLS`); it holds a
+    crossing where the sign bits of a at its ends differ (a node where a is exactly +0
+    counts as positive), at the linearly interpolated zero.
+
+    Args:
+        contour: the closed counter-clockwise contour.
+        n_samples: N, grid samples per axis (>= 16); the grid step is length / N.
+
+    Returns:
+        (kind, row, col, frac, tangent): the crossing on the edge from node (row, col) to
+        (row, col + 1) (kind 0, a row edge) or to (row + 1, col) (kind 1, a column edge),
+        indices mod N, lies at the fraction ``frac`` of the edge, arrays of shape (P,),
+        kind 0 first, each kind in row-major order of its node; and the unit tangents at
+        the grid nodes, (N, 2), from which a[i, j] = t_i x t_j.
+
+    Raises:
+        PlannerError: for a non-integer N or N < 16.
+    """
+    if int(n_samples) != n_samples or n_samples < 16:
+        raise PlannerError(f"n_samples must be an integer >= 16, got {n_samples}")
+    n = int(n_samples)
+    u, _ = contour.sample(n)
+    tangent = contour.tangent(u)
+    tx, ty = tangent[:, 0], tangent[:, 1]
+    found: list[list[tuple[np.ndarray, ...]]] = [[], []]
+    for first in range(0, n, _ROWS_PER_BLOCK):  # blocks of rows: N x N does not fit
+        rows = np.arange(first, min(first + _ROWS_PER_BLOCK, n) + 1) % n  # and the next
+        a = tx[rows, None] * ty[None, :] - ty[rows, None] * tx[None, :]  # a[i, j]
+        negative = np.signbit(a)
+        here = a[:-1]
+        for kind, ahead, ahead_negative in (
+            (0, np.roll(here, -1, axis=1), np.roll(negative[:-1], -1, axis=1)),
+            (1, a[1:], negative[1:]),
+        ):
+            r, c = np.nonzero((negative[:-1] != ahead_negative) & (here != ahead))
+            i = rows[r]
+            off_band = periodic_gap(c, i, n) > DIAGONAL_CELLS
+            off_band &= periodic_gap(c + 1 - kind, i + kind, n) > DIAGONAL_CELLS
+            r, c = r[off_band], c[off_band]
+            a0, a1 = here[r, c], ahead[r, c]
+            found[kind].append((rows[r], c, a0 / (a0 - a1)))
+    row, col, frac = (np.concatenate(x) for x in zip(*found[0], *found[1], strict=True))
+    kind = np.repeat([0, 1], [sum(len(f[0]) for f in found[k]) for k in (0, 1)])
+    return kind, row, col, frac, tangent
 
 
 def antisymmetry_points_brute(contour: Contour, n_samples: int) -> np.ndarray:
@@ -31,31 +86,12 @@ def antisymmetry_points_brute(contour: Contour, n_samples: int) -> np.ndarray:
         n_samples: N, grid samples per axis (>= 16); the grid step is length / N.
 
     Returns:
-        Points (s1, s2) of A, both orderings, array of shape (P, 2) [units].
+        Points (s1, s2) of A, both orderings (row and column edges), array of shape
+        (P, 2) [units].
     """
-    if int(n_samples) != n_samples or n_samples < 16:
-        raise PlannerError(f"n_samples must be an integer >= 16, got {n_samples}")
-    n = int(n_samples)
-    step = contour.length / n
-    u, _ = contour.sample(n)
-    tangent = contour.tangent(u)
-    tx, ty = tangent[:, 0], tangent[:, 1]
-    tx_next, ty_next = np.roll(tx, -1), np.roll(ty, -1)
-    columns = np.arange(n)
-    found = []
-    for first in range(0, n, _ROWS_PER_BLOCK):
-        rows = np.arange(first, min(first + _ROWS_PER_BLOCK, n))
-        here = tx[rows, None] * ty[None, :] - ty[rows, None] * tx[None, :]
-        ahead = tx[rows, None] * ty_next[None, :] - ty[rows, None] * tx_next[None, :]
-        offset = np.mod(columns[None, :] - rows[:, None], n)  # cell j -> j + 1 from s1
-        crossing = (np.signbit(here) != np.signbit(ahead)) & (here != ahead)
-        crossing &= (offset > DIAGONAL_CELLS) & (offset < n - 1 - DIAGONAL_CELLS)
-        r, c = np.nonzero(crossing)
-        a0, a1 = here[r, c], ahead[r, c]
-        found.append(np.c_[rows[r] * step, (c + a0 / (a0 - a1)) * step])
-    points = np.concatenate(found)
-    points[:, 1] = np.mod(points[:, 1], contour.length)
-    return np.concatenate([points, points[:, ::-1]])
+    kind, row, col, frac, _ = _grid_crossings(contour, n_samples)
+    points = np.c_[row + frac * (kind == 1), col + frac * (kind == 0)]
+    return np.mod(points * (contour.length / int(n_samples)), contour.length)
 
 
 def _torus_polyline(branch: np.ndarray, closed: bool, period: float, per: int) -> np.ndarray:
@@ -92,8 +128,7 @@ def reference_distances(
         return cKDTree(np.mod(points, length) * shrink, boxsize=length)
 
     fast = aset.points_s()
-    gap = np.abs(fast[:, 0] - fast[:, 1])
-    fast = fast[np.minimum(gap, length - gap) > (DIAGONAL_CELLS + 2) * h]
+    fast = fast[periodic_gap(fast[:, 0], fast[:, 1], length) > (DIAGONAL_CELLS + 2) * h]
     if len(reference) == 0 or len(fast) == 0:
         return float("nan"), float("nan")
     dense = np.vstack(
@@ -157,43 +192,31 @@ def cusp_census(n_curves: int = 100, seed: int = 0, n_samples: int = 1024) -> di
     return dict(sorted(counts.items()))
 
 
-def antisymmetry_set_brute(contour: Contour, n_samples: int) -> AntiSymmetrySet:
+def antisymmetry_set_brute(contour: Contour, n_samples: int | None = None) -> AntiSymmetrySet:
     """The anti-symmetry set from the N x N grid, chained into ordered branches.
 
-    The zero crossings of a(s1, s2) on the edges of the grid cells (both directions: a row
-    edge s2 = s_j -> s_{j+1} and a column edge s1 = s_i -> s_{i+1}) are joined as in
-    marching squares: a cell with two crossing edges links them; a saddle cell (four) links
-    them in the two pairs that keep the corners with the sign of the cell's mean together.
-    Every crossing then has at most two links, so the links form open paths (ending at the
-    skipped band of `DIAGONAL_CELLS` around s1 = s2) and closed loops: the branches. Both
-    finger orderings appear (a is antisymmetric, so each branch has a mirror, or is its
-    own). The grid has no pieces or boxes: those fields are empty arrays. Consecutive
-    branch points are at most about one grid step apart.
+    The zero crossings of a(s1, s2) on the edges of the grid cells (`_grid_crossings`) are
+    joined as in marching squares: a cell with two crossing edges links them; a saddle
+    cell (four) links them in the two pairs that keep the corners with the sign of the
+    cell's mean together. Every crossing then has at most two links, so the links form
+    open paths (ending at the diagonal band left out, `DIAGONAL_CELLS`) and closed loops:
+    the branches. Both finger orderings appear (a is antisymmetric, so each branch has a
+    mirror, or is its own). The grid has no pieces or boxes: those fields are empty
+    arrays. Consecutive branch points are at most about one grid step apart.
 
     Args:
         contour: the closed counter-clockwise contour.
-        n_samples: N, grid samples per axis (>= 16); the grid step is length / N.
+        n_samples: N, grid samples per axis (>= 16); the grid step is length / N. Default
+            (None): max(64, `BRUTE_SAMPLES_PER_SPAN` x spans), the "brute" planner's grid.
 
     Returns:
         The set in the fast algorithm's form (`planner.antisymmetry.AntiSymmetrySet`).
     """
-    if int(n_samples) != n_samples or n_samples < 16:
-        raise PlannerError(f"n_samples must be an integer >= 16, got {n_samples}")
+    if n_samples is None:
+        n_samples = max(64, BRUTE_SAMPLES_PER_SPAN * contour.n_spans)
+    kind, row, col, frac, t = _grid_crossings(contour, n_samples)
     n = int(n_samples)
-    step = contour.length / n
-    u, _ = contour.sample(n)
-    t = contour.tangent(u)
-    a = t[:, None, 0] * t[None, :, 1] - t[:, None, 1] * t[None, :, 0]  # a[i, j], (N, N)
-    offset = np.mod(np.arange(n)[None, :] - np.arange(n)[:, None], n)
-    node_ok = np.minimum(offset, n - offset) > DIAGONAL_CELLS
-    # edge crossings: kind 0 from node (i, j) to (i, j + 1), kind 1 to (i + 1, j)
-    ahead = np.stack([np.roll(a, -1, axis=1), np.roll(a, -1, axis=0)])
-    ok_ahead = np.stack([np.roll(node_ok, -1, axis=1), np.roll(node_ok, -1, axis=0)])
-    crossing = (np.signbit(a) != np.signbit(ahead)) & (a != ahead) & node_ok & ok_ahead
-    kind, row, col = np.nonzero(crossing)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        frac = a[row, col] / (a[row, col] - ahead[kind, row, col])
-    points = np.c_[row + frac * (kind == 1), col + frac * (kind == 0)] * step
+    points = np.c_[row + frac * (kind == 1), col + frac * (kind == 0)] * (contour.length / n)
     ident = np.full((2, n, n), -1)
     ident[kind, row, col] = np.arange(len(kind))
     # cell (i, j): bottom (i, j) -> (i, j+1), top (i+1, j) -> (i+1, j+1), left, right
@@ -207,9 +230,14 @@ def antisymmetry_set_brute(contour: Contour, n_samples: int) -> AntiSymmetrySet:
     links = [np.take_along_axis(cell_edges[:, ci, cj], order, axis=0).T]
     si, sj = np.nonzero(count == 4)
     if len(si):
-        corners = a[si, sj] + a[(si + 1) % n, sj] + a[si, (sj + 1) % n]
-        corners += a[(si + 1) % n, (sj + 1) % n]
-        same = np.signbit(corners) == np.signbit(a[si, sj])  # (i, j) joins (i+1, j+1)
+
+        def a(i: np.ndarray, j: np.ndarray) -> np.ndarray:
+            i, j = i % n, j % n
+            return t[i, 0] * t[j, 1] - t[i, 1] * t[j, 0]
+
+        corners = a(si, sj) + a(si + 1, sj) + a(si, sj + 1)
+        corners += a(si + 1, sj + 1)
+        same = np.signbit(corners) == np.signbit(a(si, sj))  # (i, j) joins (i+1, j+1)
         bottom, top, left, right = cell_edges[:, si, sj]
         links.append(np.c_[bottom, np.where(same, right, left)])
         links.append(np.c_[top, np.where(same, left, right)])

@@ -168,10 +168,21 @@ def mu_from_friction(friction: np.ndarray) -> np.ndarray:
         return f / np.sqrt(1.0 - f * f)
 
 
-def grasp_geometry(contour: Contour, s1: np.ndarray, s2: np.ndarray) -> GraspGeometry:
-    """`GraspGeometry` of fingers at arc lengths ``s1``, ``s2`` [units] (broadcast shapes)."""
-    s1, s2 = np.broadcast_arrays(np.asarray(s1, dtype=float), np.asarray(s2, dtype=float))
-    u = contour.param(np.concatenate([s1.ravel(), s2.ravel()]))
-    f1 = curve_frames(contour, u[: s1.size].reshape(s1.shape))
-    f2 = curve_frames(contour, u[s1.size :].reshape(s2.shape))
-    return GraspGeometry.from_frames(f1, f2)
+def frame_pair(contour: Contour, u: np.ndarray) -> tuple[CurveFrames, CurveFrames]:
+    """Frames at the first and at the second contact of parameter pairs u (M, 2).
+
+    One `curve_frames` evaluation for both contacts (the per-call cost dominates for the
+    few dozen pairs of a plan); elementwise, so equal to two separate evaluations.
+    """
+    f = curve_frames(contour, np.asarray(u).T)
+    first, second = (
+        CurveFrames(
+            u=f.u[k],
+            point=f.point[k],
+            tangent=f.tangent[k],
+            curvature=f.curvature[k],
+            speed=f.speed[k],
+        )
+        for k in (0, 1)
+    )
+    return first, second

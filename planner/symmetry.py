@@ -34,6 +34,7 @@ from scipy.ndimage import maximum_filter
 from planner.bspline import Contour
 from planner.errors import PlannerError
 from planner.grasp_map import CurveFrames, GraspGeometry, curve_frames
+from planner.periodic import periodic_gap
 
 _NEWTON_ITERATIONS = 4
 SIGMA_FLOOR = 1e-4  # grid points with |sin(a1 + a2)| below this all round are not contoured
@@ -104,9 +105,9 @@ def symmetry_set(contour: Contour, n_grid: int | None = None) -> SymmetrySet:
         phase = chord**2 * np.conj(z_tangent)[None, :] * np.conj(z_tangent)[:, None]
         phase = phase / np.abs(chord) ** 2
     k = np.arange(n)
-    gap = np.abs(k[None, :] - k[:, None])
+    gap = periodic_gap(k[None, :], k[:, None], n)
     flat = maximum_filter(np.abs(np.nan_to_num(phase.imag)), size=3, mode="wrap") < SIGMA_FLOOR
-    masked = (np.minimum(gap, n - gap) < _DIAGONAL_BAND) | ~(phase.real > 0) | flat
+    masked = (gap < _DIAGONAL_BAND) | ~(phase.real > 0) | flat
     wrap = np.r_[k, 0]
     z = np.ma.masked_array(phase.imag[np.ix_(wrap, wrap)], mask=masked[np.ix_(wrap, wrap)])
     generator = contourpy.contour_generator(
@@ -175,8 +176,7 @@ def _refine(
 
 
 def _same_point(p: np.ndarray, q: np.ndarray, period: float) -> bool:
-    d = np.abs(p - q) % period
-    return bool(np.all(np.minimum(d, period - d) < 1e-9 * period))
+    return bool(np.all(periodic_gap(p, q, period) < 1e-9 * period))
 
 
 def _join_periodic(pieces: list[np.ndarray], period: float) -> list[np.ndarray]:

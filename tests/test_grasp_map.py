@@ -5,7 +5,8 @@ import pytest
 
 from planner import shapes
 from planner.bspline import Contour
-from planner.grasp_map import grasp_geometry, mu_from_friction
+from planner.grasp_map import mu_from_friction
+from tests.grasp_support import grasp_geometry
 
 
 @pytest.fixture(scope="module")

@@ -9,10 +9,10 @@ from planner import shapes
 from planner.antisymmetry import antisymmetry_set
 from planner.bspline import Contour
 from planner.errors import PlannerError, SymgraspError
-from planner.grasp_map import grasp_geometry
 from planner.grasps import find_grasps, squeeze_stability
 from planner.gripper import ParallelJawGripper
 from planner.symmetry import symmetry_set
+from tests.grasp_support import grasp_geometry
 
 # pads half as deep as a unit-size object: contacts of a 2a grasp may be offset across them
 WIDE_PADS = ParallelJawGripper(jaw_thickness=0.1, jaw_depth=0.5, max_opening=3.0, clearance=0.05)
@@ -424,14 +424,18 @@ def test_brute_force_planner_finds_the_fast_planners_type1_grasps(name):
     ordered (neighbours within a grid step) and lie within a grid step of the fast set, and
     after Newton refinement its type 1 grasps are the fast ones, well within the grid step
     h = length / N."""
-    from planner.antisymmetry_brute import antisymmetry_set_brute, reference_distances
-    from planner.grasps import BRUTE_SAMPLES_PER_SPAN
+    from planner.antisymmetry_brute import (
+        BRUTE_SAMPLES_PER_SPAN,
+        antisymmetry_set_brute,
+        reference_distances,
+    )
 
     points = shapes.ellipse(400, 1.0, 0.6) if name == "ellipse" else getattr(shapes, name)(400)
     contour = Contour.fit(points)
     n = max(64, BRUTE_SAMPLES_PER_SPAN * contour.n_spans)
     h = contour.length / n
-    brute = antisymmetry_set_brute(contour, n)
+    brute = antisymmetry_set_brute(contour)  # the default grid: the brute planner's
+    np.testing.assert_array_equal(brute.points_s(), antisymmetry_set_brute(contour, n).points_s())
     for branch, closed in zip(brute.branches_s, brute.closed, strict=True):
         step = np.diff(np.vstack([branch, branch[:1]]) if closed else branch, axis=0)
         step -= contour.length * np.round(step / contour.length)
@@ -439,7 +443,8 @@ def test_brute_force_planner_finds_the_fast_planners_type1_grasps(name):
     to_fast, to_brute = reference_distances(antisymmetry_set(contour, 1024), brute.points_s(), n)
     assert to_fast < 1.0 and to_brute < 1.0
     fast = [g for g in find_grasps(contour) if g.kind == "1"]
-    slow = [g for g in find_grasps(contour, brute_force=True) if g.kind == "1"]
+    slow = find_grasps(contour, antisymmetry=antisymmetry_set_brute)
+    slow = [g for g in slow if g.kind == "1"]
     assert len(fast) == len(slow) >= 2
     for g in fast:
         gap = min(max(abs(g.s1 - b.s1), abs(g.s2 - b.s2)) for b in slow)

@@ -6,8 +6,8 @@ import pytest
 from planner import shapes
 from planner.bspline import Contour
 from planner.errors import PlannerError
-from planner.grasp_map import grasp_geometry
 from planner.symmetry import symmetry_set
+from tests.grasp_support import grasp_geometry
 
 
 @pytest.fixture(scope="module")

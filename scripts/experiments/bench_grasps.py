@@ -14,9 +14,8 @@ import os
 import numpy as np
 
 from planner import shapes
-from planner.antisymmetry import antisymmetry_set
 from planner.bspline import Contour
-from planner.grasps import A_SAMPLES_PER_SPAN, find_grasps
+from planner.grasps import default_antisymmetry, find_grasps
 from planner.gripper import ParallelJawGripper
 from planner.symmetry import symmetry_set
 from scripts.experiments.timing import median_cpu_seconds, median_seconds
@@ -43,7 +42,6 @@ def run(quick: bool) -> None:
 
 def _measure(points: np.ndarray, repeats: int) -> tuple[list[float], int]:
     contour = Contour.fit(points)
-    n_samples = max(16, A_SAMPLES_PER_SPAN * contour.n_spans)
 
     def plan_a() -> None:
         find_grasps(Contour.fit(points), GRIPPER)
@@ -53,7 +51,7 @@ def _measure(points: np.ndarray, repeats: int) -> tuple[list[float], int]:
 
     times = [
         median_seconds(lambda: Contour.fit(points), repeats),
-        median_seconds(lambda: antisymmetry_set(contour, n_samples), repeats),
+        median_seconds(lambda: default_antisymmetry(contour), repeats),
         median_seconds(lambda: symmetry_set(contour), repeats),
         median_seconds(plan_a, repeats),
         median_cpu_seconds(plan_a, repeats),

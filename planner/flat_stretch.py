@@ -1,0 +1,100 @@
+"""Type 1 grasps across two parallel flat sides, moved to the middle of their overlap.
+
+Across two parallel flat sides (a box, a lying cylinder) the double normals form a
+continuum: any line across the overlap of the two sides is one. On a fitted contour the
+sides are not exactly straight, and the ripple of the fit decides where G vanishes, so the
+refined type 1 grasps land anywhere along the sides, often near an end. Such a grasp is
+moved to the line through the middle of the sides' overlap, along their mean normal, so
+that the pads are centred and square to the sides (`centre_on_flat_stretches`); its
+squeeze-stability index is then 1 (`planner.grasps`: a flat contact has an infinite radius
+of curvature, and the fitted curvature of a flat face is ripple of either sign).
+
+The flat stretch of a contact is the run of contour through it on which the normal stays
+within asin(`FLAT_SIN`) of the closing line (the contacts' common normal); both runs must
+extend at least `FLAT_STRETCH` x width across the jaws. The centred contacts need the
+little friction of the sides' ripple, |tan a| <= about `FLAT_SIN`, recomputed from the
+contour like every grasp's. A convex or concave stretch passes as flat only if its radius
+of curvature exceeds about FLAT_STRETCH / (2 FLAT_SIN) = 2.5 widths.
+
+The ripple is set by the fit's smoothing (`planner.bspline`, `SMOOTHING_WORLD`): too little
+and a noisy side is not flat to `FLAT_SIN` over `FLAT_STRETCH` widths, nor free of the
+bumps that the gripper's accessibility check reads as blocking.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner.bspline import Contour
+
+FLAT_SIN = 0.1  # flat stretch: |sin| of the normal's angle to the closing line at most this
+FLAT_STRETCH = 0.5  # least extent of a flat stretch across the jaws (x width)
+FLAT_SAMPLES = 720  # contour samples (uniform in u) searched for the flat runs
+
+
+def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Type 1 grasps (K, 2) whose contacts both lie on flat stretches, moved to their middle.
+
+    When both contacts' runs (module doc) extend at least `FLAT_STRETCH` x width across the
+    jaws, the grasp moves to the line along the two runs' mean normal through the middle of
+    their overlap (the runs projected across that line).
+
+    Args:
+        contour: the closed curve.
+        u: refined type 1 grasps as parameter pairs (u1, u2), shape (K, 2).
+
+    Returns:
+        The grasps (K, 2), and (K,) bool: True where the grasp was centred (both contacts
+        flat: its stability index is 1).
+    """
+    flat_pair = np.zeros(len(u), dtype=bool)
+    if len(u) == 0:
+        return u, flat_pair
+    samples = np.linspace(0.0, contour.n_spans, FLAT_SAMPLES, endpoint=False)
+    outline, normal = contour.position(samples), contour.normal(samples)
+    p1, p2 = contour.position(u[:, 0]), contour.position(u[:, 1])
+    chord = p2 - p1
+    width = np.linalg.norm(chord, axis=1)
+    across = np.column_stack([-chord[:, 1], chord[:, 0]]) / width[:, None]
+    n = FLAT_SAMPLES
+    flat = np.abs(normal @ across.T).T <= FLAT_SIN  # (K, N)
+    # each contact's run, as indices rolled to start at the contact's sample: (K, 2, N)
+    start = np.round(u * n / contour.n_spans).astype(int) % n
+    rolled_index = (start[..., None] + np.arange(n)) % n
+    rolled = flat[np.arange(len(u))[:, None, None], rolled_index]
+    whole = rolled.all(axis=2)
+    forward = np.where(whole, n, rolled.argmin(axis=2))
+    backward = np.where(whole, 0, rolled[..., ::-1].argmin(axis=2))
+    position = np.arange(n)
+    in_run = (position < forward[..., None]) | (position >= n - backward[..., None])
+    eta = np.einsum("knd,kd->kn", outline[None] - p1[:, None], across)
+    eta = eta[np.arange(len(u))[:, None, None], rolled_index]
+    extent = np.where(in_run, eta, -np.inf).max(axis=2) - np.where(in_run, eta, np.inf).min(axis=2)
+    # candidates by the old closing line; decided below along the sides' mean normal
+    candidates = rolled[..., 0].all(axis=1) & (extent.min(axis=1) >= 0.9 * FLAT_STRETCH * width)
+    moved = u.copy()
+    for k in np.flatnonzero(candidates):
+        runs = [
+            (start[k, f] - backward[k, f] + np.arange(backward[k, f] + forward[k, f])) % n
+            for f in (0, 1)
+        ]  # in curve order
+        # close along the sides' mean normal, not the ripple's normal at the old contacts
+        closing = normal[runs[0]].mean(axis=0) - normal[runs[1]].mean(axis=0)
+        closing_norm = float(np.linalg.norm(closing))
+        if np.intersect1d(runs[0], runs[1]).size or closing_norm < 1e-6:
+            continue  # one stretch holds both contacts, or the sides are not opposed
+        side = (outline - p1[k]) @ np.array([-closing[1], closing[0]]) / closing_norm
+        lows = [side[r].min() for r in runs]
+        highs = [side[r].max() for r in runs]
+        if min(h - lo for lo, h in zip(lows, highs, strict=True)) < FLAT_STRETCH * width[k]:
+            continue
+        middle = 0.5 * (max(lows) + min(highs))
+        centred = np.empty(2)
+        for finger, run in enumerate(runs):  # the run is monotonic in eta: interpolate u
+            order = np.argsort(side[run])
+            unwrapped = np.unwrap(samples[run], period=contour.n_spans)
+            target = np.interp(middle, side[run][order], unwrapped[order])
+            centred[finger] = np.mod(target, contour.n_spans)
+        if np.all(np.isfinite(centred)):
+            moved[k], flat_pair[k] = centred, True
+    return moved, flat_pair

@@ -1,0 +1,177 @@
+"""Candidate grasps on the ordered branches of A or S: seeds, then Newton refinement.
+
+The branches (`planner.antisymmetry`, `planner.symmetry`) are polylines of parameter pairs
+(u1, u2). On them, the critical points of section 6 are seeded at the sampled vertices and
+refined by Newton's method in the spline parameters (u1, u2) (the conditions are invariant
+under reparameterisation):
+
+    type 1   zeros of G = (sin a1, sin a2) (A and S meet): seeded where sin a1 changes sign
+             along a branch, refined by damped Newton on G = 0 with the analytic Jacobian
+             (`GraspGeometry.jacobian`); converged to |step| < `_STEP_TOLERANCE` in s.
+    type 2a  local minima of F = |sin a1| along A (valid part, a1 = a2), F > 0: seeded at
+             the local minima of F over the branch vertices, refined by Newton on
+             {a1 - a2 = 0, grad a1 x grad(a1 - a2) = 0} (F stationary along A).
+    type 2s  the same along S (a1 = -a2, sigma = a1 + a2 = 0).
+
+Type 2 minima must have a prominence of `MIN_PROMINENCE` in F along their branch: ripples
+of a fitted spline (its curvature is only piecewise linear) make shallow local minima.
+Rows that do not converge are dropped; the survivors are parameter pairs, not yet grasps
+(validity, merging and ranking: `planner.grasps`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from planner.bspline import Contour
+from planner.grasp_map import GraspGeometry, frame_pair
+from planner.periodic import periodic_difference, wrap_angle
+from planner.symmetry import sigma
+
+MIN_PROMINENCE = 0.01  # least rise of F around a type 2 minimum [sin of an angle]
+_NEWTON_ITERATIONS = 12
+_STEP_TOLERANCE = 1e-9  # Newton converged when its last step is below this [s units]
+_FD_STEP = 1e-6  # finite-difference step for the type 2 Jacobians [span parameter]
+
+
+def seeds(
+    contour: Contour, branches: tuple[np.ndarray, ...], closed: tuple[bool, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Seeds on ordered branches of (u1, u2): type 1 zeros and type 2 minima of F.
+
+    Type 1: between consecutive valid vertices where sin a1 changes sign (linearly
+    interpolated). Type 2: vertices where F has a local minimum of prominence at least
+    `MIN_PROMINENCE`: a minimum counts when F rises by that much on both sides before
+    reaching a lower value (invalid vertices count as F = 1). Minima next to a sign change
+    of sin a1 are type 1 zeros, not type 2 minima.
+
+    Args:
+        contour: the closed curve.
+        branches: polylines of parameter pairs, each of shape (K, 2).
+        closed: per branch, whether it is a loop (its last vertex joins its first).
+
+    Returns:
+        type 1 seeds (K1, 2) and type 2 seeds (K2, 2), as parameters (u1, u2).
+    """
+    if not branches:
+        return np.zeros((0, 2)), np.zeros((0, 2))
+    sizes = np.array([len(b) for b in branches])
+    start = np.repeat(np.cumsum(sizes) - sizes, sizes)
+    size = np.repeat(sizes, sizes)
+    local = np.arange(sizes.sum()) - start
+    is_closed = np.repeat(np.asarray(closed, dtype=bool), sizes)
+    nxt = np.where(~is_closed & (local == size - 1), -1, start + (local + 1) % size)
+    prv = np.where(~is_closed & (local == 0), -1, start + (local - 1) % size)
+    u = np.vstack(branches)
+    g = GraspGeometry.from_frames(*frame_pair(contour, u))
+    sin_a1, valid = g.sin_a1, g.valid
+    # type 1
+    k = np.flatnonzero(nxt >= 0)
+    j = nxt[k]
+    change = valid[k] & valid[j] & (np.sign(sin_a1[k]) != np.sign(sin_a1[j]))
+    k, j = k[change], j[change]
+    weight = (sin_a1[k] / (sin_a1[k] - sin_a1[j]))[:, None]
+    step = periodic_difference(u[j], u[k], contour.n_spans)
+    type1 = np.mod(u[k] + weight * step, contour.n_spans)
+    # type 2: one signal -F over all branches (closed ones three times round), separated
+    # by barriers higher than any -F so that no prominence reaches across branches
+    f = np.where(valid & np.isfinite(g.friction), g.friction, 1.0)
+    index, core = [np.array([-1])], [np.array([False])]
+    for first, n, loop in zip(np.cumsum(sizes) - sizes, sizes, closed, strict=True):
+        ids = np.arange(first, first + n)
+        index += [np.tile(ids, 3) if loop else ids, np.array([-1])]
+        middle = np.ones(n, dtype=bool)
+        core += [np.r_[~middle, middle, ~middle] if loop else middle, np.array([False])]
+    index, core = np.concatenate(index), np.concatenate(core)
+    signal = np.where(index >= 0, -f[index], 2.0)
+    peaks, _ = find_peaks(signal, prominence=MIN_PROMINENCE)
+    k = index[peaks[core[peaks]]]
+    sign = np.sign(sin_a1)
+    k = k[(sign[k] == sign[prv[k]]) & (sign[k] == sign[nxt[k]]) & (f[k] < 1.0)]
+    return type1, u[k]
+
+
+def _geometry(contour: Contour, u: np.ndarray) -> tuple[GraspGeometry, np.ndarray, np.ndarray]:
+    """Geometry at parameter pairs u (M, 2), with the speeds ds/du at both contacts."""
+    f1, f2 = frame_pair(contour, u)
+    return GraspGeometry.from_frames(f1, f2), f1.speed, f2.speed
+
+
+def refine_type1(contour: Contour, u: np.ndarray) -> np.ndarray:
+    """Damped Newton on G(u1, u2) = 0 from seeds u (K, 2); returns the converged rows."""
+    converged = np.zeros(len(u), dtype=bool)
+    for _ in range(_NEWTON_ITERATIONS):
+        if len(u) == 0:
+            break
+        g, v1, v2 = _geometry(contour, u)
+        jac = g.jacobian * np.stack([v1, v2], axis=-1)[:, None, :]  # dG/du
+        step_u = -_damped_solve(jac, g.G)
+        u = np.mod(u + step_u, contour.n_spans)
+        step_s = np.abs(step_u) * np.stack([v1, v2], axis=-1)
+        converged = np.nan_to_num(step_s.max(axis=1), nan=np.inf) < _STEP_TOLERANCE
+        if converged.all():
+            break
+    return u[converged & np.isfinite(u).all(axis=1)]
+
+
+def _type2_residual(contour: Contour, u: np.ndarray, kind: str) -> np.ndarray:
+    """(set equation, stationarity of F along the set) at (u1, u2), shape (M, 2)."""
+    g, _, _ = _geometry(contour, u)
+    c1, c2, r = g.cos_a1, g.cos_a2, g.distance
+    da1 = np.stack([c1 / r - g.kappa1, c2 / r], axis=-1)  # grad of a1 in s
+    if kind == "2a":
+        on_set = wrap_angle(np.arctan2(g.sin_a1, c1) - np.arctan2(g.sin_a2, c2))
+        d_set = np.stack([-g.kappa1, g.kappa2], axis=-1)
+    else:
+        on_set = sigma(g)
+        d_set = np.stack([2 * c1 / r - g.kappa1, 2 * c2 / r - g.kappa2], axis=-1)
+    stationary = (da1[:, 0] * d_set[:, 1] - da1[:, 1] * d_set[:, 0]) * r
+    return np.stack([on_set, stationary], axis=-1)
+
+
+def refine_type2(contour: Contour, u: np.ndarray, kind: str) -> np.ndarray:
+    """Newton (finite-difference Jacobian) on the type 2 conditions; converged rows.
+
+    Args:
+        contour: the closed curve.
+        u: seeds (K, 2) from `seeds`.
+        kind: "2a" (on A) or "2s" (on S).
+
+    Returns:
+        The minima (K', 2), K' <= K: rows that converged within one span of their seed
+        to a point needing no more friction than the seed.
+    """
+    if len(u) == 0:
+        return u
+    start = u.copy()
+    converged = np.zeros(len(u), dtype=bool)
+    h = _FD_STEP
+    for _ in range(_NEWTON_ITERATIONS):
+        dx, dy = np.array([h, 0.0]), np.array([0.0, h])
+        probes = np.concatenate([u + dx, u - dx, u + dy, u - dy, u])
+        res = _type2_residual(contour, probes, kind).reshape(5, len(u), 2)
+        jac = np.stack([(res[0] - res[1]) / (2 * h), (res[2] - res[3]) / (2 * h)], axis=-1)
+        step_u = -_damped_solve(jac, res[4])
+        # keep the step local: a type 2 minimum lies within a few samples of its seed
+        size = np.abs(step_u).max(axis=1, keepdims=True)
+        step_u *= np.minimum(1.0, 0.25 / np.maximum(size, 1e-300))
+        u = np.mod(u + step_u, contour.n_spans)
+        step_s = np.nan_to_num(size[:, 0], nan=np.inf) * contour.length / contour.n_spans
+        converged = step_s < _STEP_TOLERANCE
+        if converged.all():
+            break
+    near = np.abs(periodic_difference(u, start, contour.n_spans)).max(axis=1) < 1.0
+    # Newton finds any stationary point: keep it only if it is no worse than its seed
+    both = _geometry(contour, np.concatenate([u, start]))[0].friction
+    rises = both[: len(u)] > both[len(u) :] + 1e-9
+    return u[converged & near & ~rises & np.isfinite(u).all(axis=1)]
+
+
+def _damped_solve(jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve jac x = rhs per row (M, 2, 2), (M, 2); Levenberg damping when near-singular."""
+    jt = np.swapaxes(jac, -1, -2)
+    normal = jt @ jac
+    scale = np.trace(normal, axis1=-2, axis2=-1)
+    normal = normal + (1e-14 * scale + 1e-300)[:, None, None] * np.eye(2)
+    return np.linalg.solve(normal, (jt @ rhs[..., None]))[..., 0]
