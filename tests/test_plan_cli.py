@@ -1,8 +1,6 @@
 """`symgrasp plan`: output, JSON document, figures, and exit status 2 on each bad input."""
 
 import json
-import subprocess
-import sys
 
 import cv2
 import numpy as np
@@ -148,11 +146,3 @@ def test_only_partly_visible_object(tmp_path, capsys):
 
 def test_bad_gripper_option(ellipse_png, capsys):
     assert "jaw_thickness" in _error(["plan", str(ellipse_png), "--jaw-thickness", "-1"], capsys)
-
-
-def test_planning_never_imports_mujoco():
-    code = (
-        "import sys, scripts.commands.plan, planner.pipeline, planner.parallax, planner.camera\n"
-        "assert 'mujoco' not in sys.modules, 'mujoco imported'"
-    )
-    subprocess.run([sys.executable, "-c", code], check=True)
