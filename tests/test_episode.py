@@ -108,8 +108,11 @@ def test_object_too_wide_for_the_jaws():
 
 def test_jaws_landing_on_the_object_are_named():
     """The principal-minor-axis baseline on the T: its outer contacts put a jaw over the
-    T's bar, so the jaws come down on the object instead of beside it."""
-    record = run_episode(EpisodeConfig("t_shape", seed=2968811710, planner="pca"))
+    T's bar, so the jaws come down on the object instead of beside it (on the pose of the
+    evaluation's first trial)."""
+    from scripts.experiments.batch import trial_seed
+
+    record = run_episode(EpisodeConfig("t_shape", seed=trial_seed(0, 0), planner="pca"))
     assert not record.success
     assert record.grasp_accessible is False
     assert record.failure.kind is FailureKind.BLOCKED
