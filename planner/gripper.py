@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.errors import PlannerError
+from planner.shapes import point_in_polygon
 
 CONTACT_TOLERANCE_OF_DEPTH = 0.02  # default contact_tolerance, as a fraction of jaw_depth
 
@@ -175,7 +176,7 @@ class ParallelJawGripper:
             0.5 * separation + self.clearance + 0.5 * self.jaw_thickness
         )
         pad_centres = centre + pad_offset[..., None] * axis
-        inside = _inside(outline, pad_centres.reshape(-1, 2)).reshape(2, n_grasps)
+        inside = point_in_polygon(outline, pad_centres.reshape(-1, 2)).reshape(2, n_grasps)
         contacts = np.stack([p1, p2])
         nearest = np.argmin(
             np.linalg.norm(outline[None, None] - contacts[:, :, None], axis=3), axis=2
@@ -269,14 +270,3 @@ def _runs_through(mask: np.ndarray, index: np.ndarray) -> np.ndarray:
     run = np.zeros_like(mask)
     np.put_along_axis(run, order, run_rolled, axis=1)
     return run
-
-
-def _inside(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Even-odd point-in-polygon test of points (G, 2) in a closed polyline (N, 2)."""
-    x, y = polygon[:, 0], polygon[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    px, py = points[:, :1], points[:, 1:]
-    crosses = (y > py) != (yn > py)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x_at = x + (py - y) * (xn - x) / (yn - y)
-    return np.count_nonzero(crosses & (x_at > px), axis=1) % 2 == 1

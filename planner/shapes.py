@@ -5,6 +5,8 @@ Every outline is about unit size (largest extent 1.5 to 2.5), centred near the o
 counter-clockwise, in a right-handed (x, y) frame with y up. Smooth shapes are sampled at
 ``n`` points (uniform in their own parameter); polygonal shapes return their exact vertices
 (``n`` is ignored) and are flagged ``polygonal`` so that a convex partition can be exact.
+The polygon measures every layer shares live here too: `signed_area`, `polygon_centroid`
+and `point_in_polygon`.
 
 The generic egg is defined by its support function
 ``h(theta) = 1 + 0.15 cos 2 theta + 0.04 cos 3(theta - 0.4)``, so its width function is
@@ -63,6 +65,26 @@ def polygon_centroid(points: np.ndarray) -> np.ndarray:
     xn, yn = np.roll(x, -1), np.roll(y, -1)
     cross = x * yn - xn * y
     return np.array([np.sum((x + xn) * cross), np.sum((y + yn) * cross)]) / (3.0 * np.sum(cross))
+
+
+def point_in_polygon(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Even-odd test: which points lie inside a closed polygon.
+
+    Args:
+        polygon: vertices (N, 2), either orientation, not repeating the first at the end.
+        points: query points (G, 2).
+
+    Returns:
+        bool array (G,): True inside (a horizontal ray to +x crosses the boundary an odd
+        number of times); points on the boundary may fall either way.
+    """
+    x, y = polygon[:, 0], polygon[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    px, py = points[:, :1], points[:, 1:]
+    crosses = (y > py) != (yn > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_at = x + (py - y) * (xn - x) / (yn - y)
+    return np.count_nonzero(crosses & (x_at > px), axis=1) % 2 == 1
 
 
 def ellipse(n: int = 256, a: float = 1.0, b: float = 0.6) -> np.ndarray:

@@ -15,6 +15,7 @@ from planner.antisymmetry_brute import (
 )
 from planner.bspline import Contour
 from planner.errors import PlannerError
+from planner.periodic import periodic_gap
 
 
 def ellipse_contour(a: float, b: float, n_spans: int = 32) -> Contour:
@@ -27,11 +28,6 @@ def wobbly_contour() -> Contour:
     theta = np.linspace(0.0, 2 * np.pi, 600, endpoint=False)
     radius = 1.0 + 0.3 * np.cos(3 * theta) + 0.1 * np.sin(5 * theta)
     return Contour.fit(np.c_[radius * np.cos(theta), radius * np.sin(theta)], n_spans=24)
-
-
-def torus_gap(a: np.ndarray, b: np.ndarray, period: float) -> np.ndarray:
-    d = np.mod(a - b, period)
-    return np.minimum(d, period - d)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -64,14 +60,14 @@ def test_ellipse_antisymmetry_set_is_the_centre() -> None:
     assert np.abs(np.concatenate(aset.midpoints)).max() < 1e-6 * a
     # and the pairs are antipodal: s2 = s1 + length / 2
     s = aset.branches_s[0]
-    assert torus_gap(s[:, 1], s[:, 0] + aset.length / 2, aset.length).max() < 1e-6 * a
+    assert periodic_gap(s[:, 1], s[:, 0] + aset.length / 2, aset.length).max() < 1e-6 * a
 
 
 def test_circle_antisymmetry_set_collapses_to_the_centre() -> None:
     aset = antisymmetry_set(ellipse_contour(1.5, 1.5), 1024)
     assert np.abs(np.concatenate(aset.midpoints)).max() < 1e-6 * 1.5
     s = aset.points_s()
-    assert torus_gap(s[:, 1], s[:, 0] + aset.length / 2, aset.length).max() < 1e-6
+    assert periodic_gap(s[:, 1], s[:, 0] + aset.length / 2, aset.length).max() < 1e-6
 
 
 def test_branch_points_have_parallel_tangents_and_are_consistent() -> None:
@@ -83,7 +79,7 @@ def test_branch_points_have_parallel_tangents_and_are_consistent() -> None:
         assert np.abs(parallel).max() < 1e-9
         assert np.allclose(contour.arclength(u), s, atol=1e-12)
         assert np.allclose(0.5 * (contour.position(u[:, 0]) + contour.position(u[:, 1])), mid)
-        assert torus_gap(s[:, 0], s[:, 1], contour.length).min() > 0
+        assert periodic_gap(s[:, 0], s[:, 1], contour.length).min() > 0
         assert np.all((s >= 0) & (s < contour.length))
 
 
@@ -94,7 +90,7 @@ def test_branches_are_continuous_and_hold_both_orderings() -> None:
     h_u = contour.n_spans / n
     for u, closed in zip(aset.branches_u, aset.closed, strict=True):
         ring = np.vstack([u, u[:1]]) if closed else u
-        step = torus_gap(ring[1:], ring[:-1], contour.n_spans)
+        step = periodic_gap(ring[1:], ring[:-1], contour.n_spans)
         # points are at most about one sample apart in the longer coordinate
         assert step.min(axis=1).max() <= 1.01 * h_u
         assert step.max() < 0.5

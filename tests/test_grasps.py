@@ -11,6 +11,7 @@ from planner.bspline import Contour
 from planner.errors import PlannerError, SymgraspError
 from planner.grasps import find_grasps, squeeze_stability
 from planner.gripper import ParallelJawGripper
+from planner.periodic import periodic_gap
 from planner.symmetry import symmetry_set
 from tests.grasp_support import grasp_geometry
 
@@ -130,10 +131,8 @@ def test_egg_image_space_sets_meet_at_spurious_points_too():
         if all(np.linalg.norm(p - q) > 1e-2 for q in points):
             points.append(p)
 
-    def pair_gap(p, q):
-        d = np.abs(p - q)
-        e = np.abs(p - q[::-1])
-        return min(np.minimum(d, contour.length - d).max(), np.minimum(e, contour.length - e).max())
+    def pair_gap(p, q):  # either finger order
+        return min(periodic_gap(p, r, contour.length).max() for r in (q, q[::-1]))
 
     near_type1 = [min(np.linalg.norm(g.midpoint - p) for g in type1) < 1e-2 for p in points]
     spurious = 0
@@ -165,15 +164,14 @@ def test_type1_against_dense_grid_search(name):
         return signs.min(axis=0) != signs.max(axis=0)
 
     cell = changes(g.sin_a1) & changes(g.sin_a2) & (g.cos_a1 * g.cos_a2 > 0.5)
-    gap = np.abs(s[:, None] - s[None, :])
-    cell &= np.minimum(gap, contour.length - gap) > 5 * h
+    cell &= periodic_gap(s[:, None], s[None, :], contour.length) > 5 * h
     grid = np.column_stack(np.nonzero(cell)) * h + 0.5 * h
     found = np.array([(g.s1, g.s2) for g in find_grasps(contour) if g.kind == "1"])
     found = np.vstack([found, found[:, ::-1]])
 
     def distance(p, q):
-        d = np.abs(p[:, None, :] - q[None, :, :])
-        return np.minimum(d, contour.length - d).max(axis=2).min(axis=1)
+        d = periodic_gap(p[:, None, :], q[None, :, :], contour.length)
+        return d.max(axis=2).min(axis=1)
 
     assert len(grid) >= 2
     assert distance(found, grid).max() < 2 * h
@@ -371,15 +369,14 @@ def test_type2_grasps_are_local_minima_of_friction_on_their_set(name):
         best = None
         for branch in dense[g.kind]:
             for pair in ([g.s1, g.s2], [g.s2, g.s1]):
-                gap = np.abs(branch - pair)
-                gap = np.minimum(gap, length - gap).max(axis=1)
+                gap = periodic_gap(branch, pair, length).max(axis=1)
                 j = int(np.argmin(gap))
                 if best is None or gap[j] < best[0]:
                     best = (gap[j], branch, j)
         gap, branch, j = best
         assert gap < 0.005 * length
-        step = np.abs(np.diff(branch, axis=0))
-        path = np.r_[0.0, np.cumsum(np.hypot(*np.minimum(step, length - step).T))]
+        step = periodic_gap(branch[1:], branch[:-1], length)
+        path = np.r_[0.0, np.cumsum(np.hypot(*step.T))]
         near = branch[np.abs(path - path[j]) < 0.01 * length]
         around = grasp_geometry(contour, near[:, 0], near[:, 1])
         assert np.min(around.friction[around.valid]) >= geo.friction - 1e-7

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from planner.errors import PlannerError
-from planner.shapes import OUTLINE_NAMES, egg, get_outline, signed_area
+from planner.shapes import OUTLINE_NAMES, egg, get_outline, point_in_polygon, signed_area
 
 
 def _segments_cross(points: np.ndarray) -> bool:
@@ -70,3 +70,25 @@ def test_egg_is_convex_and_not_mirror_symmetric():
 def test_unknown_outline_lists_names():
     with pytest.raises(PlannerError, match="known: ellipse"):
         get_outline("dodecahedron")
+
+
+@pytest.mark.parametrize("clockwise", [False, True])
+def test_point_in_polygon_against_analytic_regions(clockwise):
+    """The L shape (unit squares at (0, 0), (1, 0), (0, 1)) and a 400-gon inscribed in the
+    unit circle: grid points off the boundaries are inside exactly where the region's
+    formula says, for either orientation of the vertices."""
+    xy = np.random.default_rng(0).uniform(-1.5, 2.5, (4000, 2))
+    l_shape = np.array([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)], dtype=float)
+    circle = np.c_[np.cos(np.linspace(0, 2 * np.pi, 400, endpoint=False)),
+                   np.sin(np.linspace(0, 2 * np.pi, 400, endpoint=False))]  # fmt: skip
+    in_l = (xy >= 0).all(axis=1) & (xy <= 2).all(axis=1) & ~((xy > 1).all(axis=1))
+    near_l = np.min(np.abs(np.c_[xy, xy - 1, xy - 2]), axis=1) < 1e-9
+    radius = np.linalg.norm(xy, axis=1)
+    for polygon, inside, skip in (
+        (l_shape, in_l, near_l),
+        (circle, radius < 1, np.abs(radius - 1) < 1e-4),  # the chords cut 3e-5 deep
+    ):
+        polygon = polygon[::-1] if clockwise else polygon
+        found = point_in_polygon(polygon, xy)
+        assert np.array_equal(found[~skip], inside[~skip])
+        assert 0.1 < inside.mean() < 0.9

@@ -6,6 +6,7 @@ import pytest
 from planner import shapes
 from planner.bspline import Contour
 from planner.errors import PlannerError
+from planner.periodic import periodic_gap
 from planner.symmetry import symmetry_set
 from tests.grasp_support import grasp_geometry
 
@@ -61,8 +62,7 @@ def test_symmetric_under_finger_exchange(egg):
     sym = symmetry_set(egg)
     s = np.vstack(sym.branches)
     swapped = s[:, ::-1]
-    gap = np.abs(swapped[:, None, :] - s[None, :, :])
-    gap = np.minimum(gap, egg.length - gap).max(axis=2).min(axis=1)
+    gap = periodic_gap(swapped[:, None, :], s[None, :, :], egg.length).max(axis=2).min(axis=1)
     step = egg.length / 240  # grid spacing
     assert np.all(gap < step)
 
@@ -89,18 +89,17 @@ def test_against_brute_force_grid(egg):
         point[:, axis] += frac * h
         crossings.append(point)
     crossings = np.vstack(crossings)
-    gap_diag = np.abs(crossings[:, 0] - crossings[:, 1])
-    crossings = crossings[np.minimum(gap_diag, egg.length - gap_diag) > 0.12 * egg.length]
+    gap_diag = periodic_gap(crossings[:, 0], crossings[:, 1], egg.length)
+    crossings = crossings[gap_diag > 0.12 * egg.length]
     vertices = np.vstack(symmetry_set(egg).branches)
 
     def distance(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-        d = np.abs(p[:, None, :] - q[None, :, :])
-        return np.hypot(*np.minimum(d, egg.length - d).transpose(2, 0, 1)).min(axis=1)
+        d = periodic_gap(p[:, None, :], q[None, :, :], egg.length)
+        return np.hypot(*d.transpose(2, 0, 1)).min(axis=1)
 
     assert len(crossings) > 100
     assert distance(crossings, vertices).max() < 2 * h
-    far_from_diagonal = np.abs(vertices[:, 0] - vertices[:, 1])
-    far = np.minimum(far_from_diagonal, egg.length - far_from_diagonal) > 0.13 * egg.length
+    far = periodic_gap(vertices[:, 0], vertices[:, 1], egg.length) > 0.13 * egg.length
     assert distance(vertices[far], crossings).max() < 2 * h
 
 
@@ -137,9 +136,7 @@ def test_closed_branches_join_up_and_open_ones_do_not():
     sym = symmetry_set(contour)
     assert any(sym.closed) and not all(sym.closed)
     for branch, closed in zip(sym.branches, sym.closed, strict=True):
-        step = np.abs(np.diff(branch, axis=0))
-        step = np.minimum(step, contour.length - step).max(axis=1)
-        end = np.abs(branch[0] - branch[-1])
-        end = np.minimum(end, contour.length - end).max()
+        step = periodic_gap(branch[1:], branch[:-1], contour.length).max(axis=1)
+        end = periodic_gap(branch[0], branch[-1], contour.length).max()
         if closed:
             assert end <= 3 * step.max()
