@@ -124,13 +124,6 @@ class PinholeCamera:
         K = np.array([[f, 0.0, 0.5 * (width - 1)], [0.0, f, 0.5 * (height - 1)], [0, 0, 1.0]])
         return cls(width, height, K, T_world_cam)
 
-    @classmethod
-    def from_intrinsics(
-        cls, K: np.ndarray, width: int, height: int, T_world_cam: np.ndarray
-    ) -> PinholeCamera:
-        """Camera from an intrinsic matrix K (3, 3) in the convention of this module."""
-        return cls(width, height, K, T_world_cam)
-
     @property
     def R_world_cam(self) -> np.ndarray:
         """Rotation camera -> world, shape (3, 3)."""
@@ -146,19 +139,10 @@ class PinholeCamera:
         """Focal lengths (fx, fy) [px]."""
         return float(self.K[0, 0]), float(self.K[1, 1])
 
-    def with_pose(self, T_world_cam: np.ndarray) -> PinholeCamera:
-        """The same camera (intrinsics, size) at another pose."""
-        return PinholeCamera(self.width, self.height, self.K, T_world_cam)
-
     def world_to_cam(self, p_world: np.ndarray) -> np.ndarray:
         """World points (N, 3) [m] -> camera-frame points (N, 3) [m]."""
         p_world = _as_points(p_world, 3, "p_world")
         return (p_world - self.position) @ self.R_world_cam
-
-    def cam_to_world(self, p_cam: np.ndarray) -> np.ndarray:
-        """Camera-frame points (N, 3) [m] -> world points (N, 3) [m]."""
-        p_cam = _as_points(p_cam, 3, "p_cam")
-        return p_cam @ self.R_world_cam.T + self.position
 
     def depth(self, p_world: np.ndarray) -> np.ndarray:
         """Depth along the optical axis, -z_cam [m], of world points (N, 3); shape (N,)."""

@@ -12,6 +12,11 @@ def _down_camera(width=640, height=480, fovy=60.0, eye=(0.0, 0.0, 0.3)):
     return PinholeCamera.from_fovy(width, height, fovy, look_at(eye, (eye[0], eye[1], 0.0)))
 
 
+def _cam_to_world(cam: PinholeCamera, p_cam: np.ndarray) -> np.ndarray:
+    """Camera-frame points (N, 3) -> world, from T_world_cam itself: p = R p_cam + t."""
+    return p_cam @ cam.T_world_cam[:3, :3].T + cam.T_world_cam[:3, 3]
+
+
 def test_from_fovy_focal_and_principal_point():
     cam = _down_camera(640, 480, 90.0)
     # tan(45 deg) = 1: half the image height is one focal length.
@@ -47,14 +52,14 @@ def test_camera_frame_is_mujoco_convention():
     # The camera looks along its -z axis: the table point below it has z_cam = -0.3.
     np.testing.assert_allclose(cam.world_to_cam(np.array([[0.0, 0.0, 0.0]])), [[0, 0, -0.3]])
     # +y_cam is up in the image (smaller v), +x_cam is right (larger u).
-    uv = cam.project(cam.cam_to_world(np.array([[0.0, 0.0, -1.0], [0.1, 0.1, -1.0]])))
+    uv = cam.project(_cam_to_world(cam, np.array([[0.0, 0.0, -1.0], [0.1, 0.1, -1.0]])))
     assert uv[1, 0] > uv[0, 0] and uv[1, 1] < uv[0, 1]
 
 
-def test_from_intrinsics_matches_explicit_formula():
+def test_explicit_intrinsics_match_the_formula():
     K = np.array([[500.0, 0.0, 300.0], [0.0, 520.0, 210.0], [0.0, 0.0, 1.0]])
     T = look_at((0.1, -0.2, 0.5), (0.0, 0.05, 0.0), up=(0.0, 0.0, 1.0))
-    cam = PinholeCamera.from_intrinsics(K, 600, 400, T)
+    cam = PinholeCamera(600, 400, K, T)
     p_world = np.array([[0.02, 0.03, 0.01], [-0.05, 0.1, 0.0]])
     p_cam = (p_world - T[:3, 3]) @ T[:3, :3]
     u = 500.0 * p_cam[:, 0] / -p_cam[:, 2] + 300.0
@@ -79,7 +84,7 @@ def test_round_trips_to_1e9():
     np.testing.assert_allclose(cam.intersect_plane(uv, 0.03), p_world, atol=1e-9)
     uv_pix = rng.uniform([0, 0], [640, 480], (200, 2))
     np.testing.assert_allclose(cam.project(cam.intersect_plane(uv_pix, -0.02)), uv_pix, atol=1e-9)
-    np.testing.assert_allclose(cam.cam_to_world(cam.world_to_cam(p_world)), p_world, atol=1e-12)
+    np.testing.assert_allclose(_cam_to_world(cam, cam.world_to_cam(p_world)), p_world, atol=1e-12)
     origins, dirs = cam.backproject(uv_pix)
     np.testing.assert_allclose(np.linalg.norm(dirs, axis=1), 1.0, atol=1e-12)
     np.testing.assert_allclose(cam.project(origins + 0.7 * dirs), uv_pix, atol=1e-9)
@@ -87,10 +92,9 @@ def test_round_trips_to_1e9():
     assert np.all(cam.depth(origins + 0.1 * dirs) > 0)
 
 
-def test_with_pose_keeps_intrinsics():
+def test_moving_the_camera_shifts_the_image():
     cam = _down_camera()
-    moved = cam.with_pose(look_at((0.02, 0.0, 0.3), (0.02, 0.0, 0.0)))
-    np.testing.assert_array_equal(moved.K, cam.K)
+    moved = PinholeCamera(cam.width, cam.height, cam.K, look_at((0.02, 0.0, 0.3), (0.02, 0, 0)))
     # Moving the camera +2 cm in x moves a table point 2 cm * f / Z pixels to the left.
     p = np.array([[0.0, 0.0, 0.0]])
     f = cam.focal[0]
@@ -108,7 +112,7 @@ def test_is_immutable():
     [
         lambda: PinholeCamera.from_fovy(640, 480, 0.0, np.eye(4)),
         lambda: PinholeCamera.from_fovy(0, 480, 45.0, np.eye(4)),
-        lambda: PinholeCamera.from_intrinsics(np.eye(2), 640, 480, np.eye(4)),
+        lambda: PinholeCamera(640, 480, np.eye(2), np.eye(4)),
         lambda: PinholeCamera.from_fovy(640, 480, 45.0, np.diag([1.0, 1.0, -1.0, 1.0])),
         lambda: look_at((0, 0, 1), (0, 0, 0), up=(0, 0, 1)),
     ],
