@@ -14,8 +14,10 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from mink.utils import get_subtree_geom_ids
 
 from controllers.errors import ControlError
+from sim.names import name_to_id, names_to_ids
 from sim.robot import GRIPPER_ACTUATOR, JAW_JOINTS, PAD_GEOMS
 
 
@@ -46,21 +48,14 @@ class PadContacts:
         return self.left_count > 0 and self.right_count > 0
 
 
-def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
-    i = mujoco.mj_name2id(model, kind, name)
-    if i < 0:
-        raise ControlError(f"no {kind.name[6:].lower()} {name!r} in the model")
-    return i
-
-
 class GripperControl:
     """Commands and senses the parallel-jaw gripper of a compiled model."""
 
     def __init__(self, model: mujoco.MjModel):
         self.model = model
-        self.actuator = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, GRIPPER_ACTUATOR)
-        self.pads = tuple(_id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in PAD_GEOMS)
-        joints = [_id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in JAW_JOINTS]
+        self.actuator = name_to_id(model, "actuator", GRIPPER_ACTUATOR)
+        self.pads = tuple(name_to_id(model, "geom", n) for n in PAD_GEOMS)
+        joints = names_to_ids(model, "joint", JAW_JOINTS)
         self._jaw_qadr = [int(model.jnt_qposadr[j]) for j in joints]
         self.ctrl_range = model.actuator_ctrlrange[self.actuator].copy()
         self.force_limit = float(np.max(np.abs(model.actuator_forcerange[self.actuator])))
@@ -116,6 +111,7 @@ class GripperControl:
     def contacts(self, data: mujoco.MjData, body: int) -> PadContacts:
         """Contacts between each pad and the subtree rooted at `body` (a body id)."""
         model = self.model
+        geoms = set(get_subtree_geom_ids(model, body))
         counts, forces, points = [0, 0], [0.0, 0.0], [np.zeros(3), np.zeros(3)]
         wrench = np.zeros(6)
         for i in range(data.ncon):
@@ -123,7 +119,7 @@ class GripperControl:
             g1, g2 = int(contact.geom1), int(contact.geom2)
             for side, pad in enumerate(self.pads):
                 other = g2 if g1 == pad else g1 if g2 == pad else -1
-                if other < 0 or not _in_subtree(model, int(model.geom_bodyid[other]), body):
+                if other < 0 or other not in geoms:
                     continue
                 mujoco.mj_contactForce(model, data, i, wrench)
                 counts[side] += 1
@@ -131,11 +127,3 @@ class GripperControl:
                 points[side] += float(wrench[0]) * contact.pos
         mean = [p / f if f > 0 else None for p, f in zip(points, forces, strict=True)]
         return PadContacts(counts[0], counts[1], forces[0], forces[1], mean[0], mean[1])
-
-
-def _in_subtree(model: mujoco.MjModel, body: int, root: int) -> bool:
-    while body > 0:
-        if body == root:
-            return True
-        body = int(model.body_parentid[body])
-    return root == 0

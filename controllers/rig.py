@@ -1,7 +1,8 @@
 """The robot on a running scene: arm and gripper commands, the control loop, monitors.
 
 `Rig` is the robot's input/output: the control loop (one IK target per control period,
-`substeps` physics steps per period), the health monitors (physics blow-up, the object off
+`substeps` physics steps per period, a whole number: see `control_substeps`), the health
+monitors (physics blow-up, the object off
 the table, given by the caller), and the frame callback at `FRAME_RATE` of simulated time.
 """
 
@@ -15,7 +16,10 @@ import numpy as np
 from controllers.errors import ControlError
 from controllers.failures import FailureKind
 from controllers.gripper import GripperControl
-from controllers.ik import ArmIK, tcp_yaw
+from controllers.ik import ArmIK
+from controllers.scara import tcp_yaw
+from sim.frames import pose_matrix
+from sim.names import name_to_id, names_to_ids
 from sim.robot import ARM_ACTUATORS, ARM_JOINTS, TCP_SITE
 
 CONTROL_DT = 0.01  # control period [s]
@@ -25,6 +29,36 @@ MOVE_SPEED = 0.4  # peak tcp speed of the free moves [m/s]
 SETTLE_TOL = 1e-3
 SETTLE_SPEED = 0.02
 SETTLE_TIME = 1.0  # longest wait for the servos after a path [s]
+DIVISIBLE_RTOL = 1e-9  # tolerated relative rounding of control period / physics timestep
+
+
+def control_substeps(control_dt: float, timestep: float) -> int:
+    """Physics steps per control period, refusing a timestep that does not divide it.
+
+    The IK integrates over `control_dt` while the physics advances `substeps` timesteps,
+    so the two must agree: like dm_control's ``_check_timesteps_divisible``, a period that
+    is not a whole multiple of the timestep (within `DIVISIBLE_RTOL`) is an error, not
+    silently rounded.
+
+    Args:
+        control_dt: control period [s].
+        timestep: physics timestep (``model.opt.timestep``) [s].
+
+    Returns:
+        control_dt / timestep as an int, >= 1.
+
+    Raises:
+        ControlError: the timestep does not divide the control period.
+    """
+    ratio = control_dt / timestep
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > DIVISIBLE_RTOL * ratio:
+        raise ControlError(
+            f"the physics timestep {timestep:g} s does not divide the control period "
+            f"{control_dt:g} s ({ratio:.6g} steps per period): use {control_dt:g} s / k "
+            "for a whole number k"
+        )
+    return n
 
 
 class Rig:
@@ -49,15 +83,15 @@ class Rig:
         self.data = data
         self.ik = ArmIK(model, CONTROL_DT)
         self.gripper = GripperControl(model)
-        self.substeps = max(1, round(CONTROL_DT / model.opt.timestep))
+        self.substeps = control_substeps(CONTROL_DT, model.opt.timestep)
         self.monitor = monitor
         self.on_frame = on_frame
         self._next_frame = data.time
-        joints = [model.joint(n).id for n in ARM_JOINTS]
+        joints = names_to_ids(model, "joint", ARM_JOINTS)
         self._qadr = np.array([model.jnt_qposadr[j] for j in joints])
         self._dofadr = np.array([model.jnt_dofadr[j] for j in joints])
-        self._act = np.array([model.actuator(n).id for n in ARM_ACTUATORS])
-        self.tcp_site = model.site(TCP_SITE).id
+        self._act = names_to_ids(model, "actuator", ARM_ACTUATORS)
+        self.tcp_site = name_to_id(model, "site", TCP_SITE)
         self.deadline = np.inf  # simulated time at which the current phase times out
         self.phase = ""
 
@@ -75,10 +109,7 @@ class Rig:
     @property
     def T_world_tcp(self) -> np.ndarray:
         """Measured tcp pose, shape (4, 4)."""
-        T = np.eye(4)
-        T[:3, :3] = self.data.site_xmat[self.tcp_site].reshape(3, 3)
-        T[:3, 3] = self.data.site_xpos[self.tcp_site]
-        return T
+        return pose_matrix(self.data.site_xmat[self.tcp_site], self.data.site_xpos[self.tcp_site])
 
     def step(self) -> None:
         """One control period of physics, then the monitors and the frame callback."""

@@ -1,7 +1,7 @@
 """Off-screen rendering of a `Scene`: the wrist camera (RGB, depth, segmentation) and the
 scene camera, plus the wrist camera's pinhole model for the planner.
 
-Rendering goes through EGL: importing `sim` sets ``MUJOCO_GL=egl`` before mujoco loads.
+Rendering goes through EGL: importing `sim` sets ``MUJOCO_GL`` before mujoco loads.
 Renderers are created on first use and reused; nothing renders unless asked. Images follow
 the convention of `planner/__init__.py`: row 0 is the top of the picture, (H, W, 3) uint8
 RGB. Depth and segmentation are for tests and ground truth only: the planner sees RGB.
@@ -19,7 +19,10 @@ import mujoco
 import numpy as np
 
 from planner.camera import PinholeCamera
+from sim import GL_BACKEND
 from sim.errors import SimError
+from sim.frames import pose_matrix
+from sim.names import name_to_id
 from sim.robot import WRIST_CAMERA
 from sim.scene import Scene
 
@@ -29,10 +32,11 @@ SCENE_RESOLUTION = (1280, 720)  # (width, height) of scene-camera frames for vid
 def _gl_help() -> str:
     """What to do when no renderer can be made, naming the GL backend mujoco chose."""
     backend = getattr(mujoco.GLContext, "__module__", "?").rpartition(".")[2]
-    if backend != "egl":
+    if backend != GL_BACKEND:
         return (
             f"off-screen rendering failed: mujoco chose the {backend!r} GL backend; set "
-            "MUJOCO_GL=egl before mujoco is first imported (import sim first, or export it)"
+            f"MUJOCO_GL={GL_BACKEND} before mujoco is first imported (import sim first, or "
+            "export it)"
         )
     return (
         f"off-screen rendering failed (MUJOCO_GL={os.environ.get('MUJOCO_GL', 'unset')}): "
@@ -42,7 +46,8 @@ def _gl_help() -> str:
 
 def wrist_resolution(model: mujoco.MjModel) -> tuple[int, int]:
     """(width, height) of the wrist camera's images [px], from the compiled model."""
-    width, height = (int(x) for x in model.cam_resolution[model.camera(WRIST_CAMERA).id])
+    cam = name_to_id(model, "camera", WRIST_CAMERA)
+    width, height = (int(x) for x in model.cam_resolution[cam])
     return width, height
 
 
@@ -55,9 +60,7 @@ def wrist_camera(scene: Scene) -> PinholeCamera:
     """
     m, d = scene.model, scene.data
     cam = scene.ids.wrist_cam
-    T_world_cam = np.eye(4)
-    T_world_cam[:3, :3] = d.cam_xmat[cam].reshape(3, 3)
-    T_world_cam[:3, 3] = d.cam_xpos[cam]
+    T_world_cam = pose_matrix(d.cam_xmat[cam], d.cam_xpos[cam])
     width, height = wrist_resolution(m)
     return PinholeCamera.from_fovy(width, height, float(m.cam_fovy[cam]), T_world_cam)
 

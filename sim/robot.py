@@ -17,6 +17,7 @@ import numpy as np
 from dm_control import mjcf
 
 from sim.errors import SimError
+from sim.names import name_to_id
 
 ASSET_DIR = Path(__file__).resolve().parent.parent / "assets" / "adept1"
 MODEL_PATH = ASSET_DIR / "adept1.xml"  # the robot alone
@@ -80,14 +81,6 @@ class GripperGeometry:
     grip_force: float
 
 
-def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
-    i = mujoco.mj_name2id(model, obj, name)
-    if i < 0:
-        kind = mujoco.mju_type2Str(obj)
-        raise SimError(f"the model has no {kind} named {name!r} (is it the ADEPT-1 model?)")
-    return i
-
-
 def _box_interval(model: mujoco.MjModel, data: mujoco.MjData, geom: int, axis: np.ndarray):
     """Interval (lo, hi) [m] covered by box `geom` along the world unit vector `axis` (3,)."""
     R = data.geom_xmat[geom].reshape(3, 3)
@@ -112,20 +105,20 @@ def gripper_geometry(model: mujoco.MjModel) -> GripperGeometry:
         SimError: a name is missing or a jaw geom is not a box.
     """
     data = mujoco.MjData(model)
-    joints = [_id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in JAW_JOINTS]
+    joints = [name_to_id(model, "joint", n) for n in JAW_JOINTS]
     for j in joints:
         data.qpos[model.jnt_qposadr[j]] = model.jnt_range[j, 1]
     mujoco.mj_kinematics(model, data)
 
-    pads = [_id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in PAD_GEOMS]
+    pads = [name_to_id(model, "geom", n) for n in PAD_GEOMS]
     closing = data.xaxis[joints[0]]  # world direction in which the left jaw opens
-    vertical = data.xmat[_id(model, mujoco.mjtObj.mjOBJ_BODY, WRIST_BODY)].reshape(3, 3)[:, 2]
+    vertical = data.xmat[name_to_id(model, "body", WRIST_BODY)].reshape(3, 3)[:, 2]
     across = np.cross(vertical, closing)
 
     faces, backs = [], []
     for side, (pad, body_name) in enumerate(zip(pads, JAW_BODIES, strict=True)):
         sign = 1.0 if side == 0 else -1.0  # outward direction of this jaw along `closing`
-        body = _id(model, mujoco.mjtObj.mjOBJ_BODY, body_name)
+        body = name_to_id(model, "body", body_name)
         coll = [
             g
             for g in range(model.ngeom)
@@ -157,10 +150,10 @@ def grip_force_limit(model: mujoco.MjModel) -> float:
         SimError: the gripper actuator is missing, not force limited, or the tendon does
             not couple the two jaws with equal coefficients.
     """
-    act = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, GRIPPER_ACTUATOR)
+    act = name_to_id(model, "actuator", GRIPPER_ACTUATOR)
     if not model.actuator_forcelimited[act]:
         raise SimError(f"actuator {GRIPPER_ACTUATOR!r} has no force limit")
-    tendon = _id(model, mujoco.mjtObj.mjOBJ_TENDON, JAW_TENDON)
+    tendon = name_to_id(model, "tendon", JAW_TENDON)
     adr, num = model.tendon_adr[tendon], model.tendon_num[tendon]
     coefs = model.wrap_prm[adr : adr + num]
     if num != 2 or not np.isclose(coefs[0], coefs[1]):

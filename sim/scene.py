@@ -21,14 +21,17 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 from dm_control import mjcf
+from mink.utils import get_subtree_geom_ids
 
 from sim import robot
 from sim.errors import SimError
+from sim.names import name_to_id, names_to_ids
 from sim.objects import SimObject
 from sim.poses import sample_pose
 
 # Height of the table top above the floor [m] (table_top geom in scene.xml).
 TABLE_HEIGHT = 0.5
+TABLE_GEOM = "table_top"  # in scene.xml
 # Torsional friction of the pads per unit mu [m]: a contact patch radius of about 5 mm, so
 # that with mu = 0 the pads hold nothing at all.
 PAD_TORSION_PER_MU = 0.005
@@ -118,32 +121,32 @@ class SceneIds:
 
     @staticmethod
     def resolve(model: mujoco.MjModel, object_bodies: Sequence[int]) -> SceneIds:
-        def named(obj: mujoco.mjtObj, name: str) -> int:
-            i = mujoco.mj_name2id(model, obj, name)
-            if i < 0:
-                raise SimError(f"the scene has no {mujoco.mju_type2Str(obj)} named {name!r}")
-            return i
+        """Look every name up once (`sim.names`: an unknown name is a `SimError`).
 
-        joints = [named(mujoco.mjtObj.mjOBJ_JOINT, n) for n in robot.ARM_JOINTS]
+        Args:
+            model: the compiled scene.
+            object_bodies: body id of each object, in scene order.
+        """
+        joints = names_to_ids(model, "joint", robot.ARM_JOINTS)
         bodies = np.asarray(object_bodies, dtype=int)
         free = [model.body_jntadr[b] for b in bodies]
         return SceneIds(
             arm_qpos=model.jnt_qposadr[joints].copy(),
             arm_dof=model.jnt_dofadr[joints].copy(),
-            arm_actuators=np.array(
-                [named(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in robot.ARM_ACTUATORS]
-            ),
-            gripper_actuator=named(mujoco.mjtObj.mjOBJ_ACTUATOR, robot.GRIPPER_ACTUATOR),
-            jaw_tendon=named(mujoco.mjtObj.mjOBJ_TENDON, robot.JAW_TENDON),
-            pad_geoms=np.array([named(mujoco.mjtObj.mjOBJ_GEOM, n) for n in robot.PAD_GEOMS]),
-            tcp_site=named(mujoco.mjtObj.mjOBJ_SITE, robot.TCP_SITE),
-            wrist_cam=named(mujoco.mjtObj.mjOBJ_CAMERA, robot.WRIST_CAMERA),
-            scene_cam=named(mujoco.mjtObj.mjOBJ_CAMERA, robot.SCENE_CAMERA),
-            table_geom=named(mujoco.mjtObj.mjOBJ_GEOM, "table_top"),
+            arm_actuators=names_to_ids(model, "actuator", robot.ARM_ACTUATORS),
+            gripper_actuator=name_to_id(model, "actuator", robot.GRIPPER_ACTUATOR),
+            jaw_tendon=name_to_id(model, "tendon", robot.JAW_TENDON),
+            pad_geoms=names_to_ids(model, "geom", robot.PAD_GEOMS),
+            tcp_site=name_to_id(model, "site", robot.TCP_SITE),
+            wrist_cam=name_to_id(model, "camera", robot.WRIST_CAMERA),
+            scene_cam=name_to_id(model, "camera", robot.SCENE_CAMERA),
+            table_geom=name_to_id(model, "geom", TABLE_GEOM),
             object_bodies=bodies,
             object_qpos=model.jnt_qposadr[free].copy(),
             object_dof=model.jnt_dofadr[free].copy(),
-            object_geoms=tuple(_subtree_geoms(model, b) for b in bodies),
+            object_geoms=tuple(
+                np.array(sorted(get_subtree_geom_ids(model, b)), dtype=int) for b in bodies
+            ),
         )
 
 
@@ -196,7 +199,7 @@ class Scene:
         self.mu = mu
         self.seed = seed
         self.initial_poses = initial_poses
-        self.home_key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, robot.HOME_KEY)
+        self.home_key = name_to_id(model, "key", robot.HOME_KEY)
         self.reset()
 
     def reset(self) -> None:
@@ -278,15 +281,6 @@ class Scene:
         }
 
 
-def _subtree_geoms(model: mujoco.MjModel, root: int) -> np.ndarray:
-    """Ids of every geom on body `root` or its descendants."""
-    in_tree = np.zeros(model.nbody, dtype=bool)
-    in_tree[root] = True
-    for b in range(root + 1, model.nbody):  # bodies are numbered parents first
-        in_tree[b] = in_tree[model.body_parentid[b]]
-    return np.flatnonzero(in_tree[model.geom_bodyid])
-
-
 def _horizontal_radius(model: mujoco.MjModel, body: int, geoms: np.ndarray) -> float:
     """Radius [m] of a vertical cylinder about `body`'s origin holding all its geoms."""
     data = mujoco.MjData(model)
@@ -345,7 +339,7 @@ def build_scene(objects: Sequence[SimObject], mu: float, seed: int) -> Scene:
         model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
     except ValueError as err:
         raise SimError(f"the scene does not compile: {err}") from None
-    bodies = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{name}/") for name in names]
+    bodies = [name_to_id(model, "body", f"{name}/") for name in names]
     ids = SceneIds.resolve(model, bodies)
 
     rng = np.random.default_rng(seed)

@@ -6,7 +6,7 @@ import pytest
 
 from controllers.errors import ControlError
 from controllers.gripper import GripperControl
-from controllers.ik import tcp_yaw
+from controllers.scara import tcp_yaw
 from sim.robot import HOME_KEY, JAW_TENDON, SCENE_PATH
 
 # A 50 mm wide box fixed in the world (no joint) between the open jaws of the home pose.

@@ -1,15 +1,12 @@
-"""IK of the ADEPT-1: closed-form kinematics against MuJoCo, mink paths against closed form."""
+"""Mink IK paths of the ADEPT-1 against the closed form (itself checked in test_scara.py)."""
 
 import mujoco
 import numpy as np
 import pytest
 
-from controllers.errors import ControlError
-from controllers.ik import JOINT_SPEED, POSITION_TOL, ArmIK, ScaraKinematics, tcp_yaw
-from sim.robot import ARM_JOINTS, SCENE_PATH, TCP_SITE
-
-CONTROL_DT = 0.01
-TABLE_Z = 0.5
+from controllers.ik import JOINT_SPEED, POSITION_TOL, ArmIK
+from controllers.rig import CONTROL_DT
+from sim.robot import SCENE_PATH
 
 
 @pytest.fixture(scope="module")
@@ -20,81 +17,6 @@ def model():
 @pytest.fixture(scope="module")
 def ik(model):
     return ArmIK(model, CONTROL_DT)
-
-
-def _mujoco_tcp(model, q):
-    data = mujoco.MjData(model)
-    for name, value in zip(ARM_JOINTS, q, strict=True):
-        data.qpos[model.jnt_qposadr[model.joint(name).id]] = value
-    mujoco.mj_kinematics(model, data)
-    site = model.site(TCP_SITE).id
-    return data.site_xpos[site].copy(), tcp_yaw(data.site_xmat[site])
-
-
-def _random_q(kin, rng):
-    return rng.uniform(kin.ranges[:, 0], kin.ranges[:, 1])
-
-
-def test_forward_matches_mujoco(model):
-    kin = ScaraKinematics.from_model(model)
-    rng = np.random.default_rng(1)
-    for _ in range(50):
-        q = _random_q(kin, rng)
-        p, yaw = kin.forward(q)
-        p_ref, yaw_ref = _mujoco_tcp(model, q)
-        np.testing.assert_allclose(p, p_ref, atol=1e-12)
-        assert abs(np.angle(np.exp(1j * (yaw - yaw_ref)))) < 1e-12
-
-
-def test_reach_at_full_extension_is_0_8_m(model):
-    kin = ScaraKinematics.from_model(model)
-    r_in, r_out = kin.wrist_reach
-    assert r_out == pytest.approx(0.800, abs=1e-9)
-    assert r_in == pytest.approx(0.050, abs=1e-9)
-
-
-def test_inverse_round_trip_on_the_same_branch(model):
-    kin = ScaraKinematics.from_model(model)
-    rng = np.random.default_rng(2)
-    for _ in range(200):
-        q = _random_q(kin, rng)
-        p, yaw = kin.forward(q)
-        # q_near on the same elbow branch, other joints perturbed: the exact q comes back.
-        q_near = q + rng.normal(scale=0.05, size=4)
-        q_near[1] = q[1]
-        q_back = kin.inverse(p, yaw, q_near)
-        p_back, yaw_back = kin.forward(q_back)
-        np.testing.assert_allclose(p_back, p, atol=1e-9)
-        assert abs(np.angle(np.exp(1j * (yaw_back - yaw)))) < 1e-9
-        np.testing.assert_allclose(q_back, q, atol=1e-7)
-
-
-@pytest.mark.parametrize(
-    ("target", "z_min", "cause"),
-    [
-        ((0.9, 0.0, 0.55), -np.inf, "outside the reach annulus"),  # beyond 0.8 m
-        ((0.02, 0.0, 0.55), -np.inf, "outside the reach annulus"),  # inside the hole
-        ((-0.79, 0.0, 0.55), -np.inf, "shoulder joint beyond its limit"),  # behind the base
-        ((0.6, 0.0, 0.80), -np.inf, "beyond the quill stroke"),  # above the raised quill
-        ((0.6, 0.0, 0.505), 0.52, "below the table"),
-    ],
-)
-def test_unreachable_targets_name_their_cause(model, target, z_min, cause):
-    kin = ScaraKinematics.from_model(model)
-    with pytest.raises(ControlError, match=cause):
-        kin.inverse(np.array(target), 0.0, np.array([0.0, 1.2, 0.0, 0.0]), z_min=z_min)
-
-
-def test_behind_the_base_is_unreachable_by_brute_force(model):
-    """The closed form's "beyond a joint limit" verdict, checked on a dense joint grid."""
-    kin = ScaraKinematics.from_model(model)
-    q1 = np.linspace(*kin.ranges[0], 721)
-    q2 = np.linspace(*kin.ranges[1], 721)
-    Q1, Q2 = np.meshgrid(q1, q2)
-    x = 0.425 * np.cos(Q1) + 0.375 * np.cos(Q1 + Q2)
-    y = 0.425 * np.sin(Q1) + 0.375 * np.sin(Q1 + Q2)
-    dist = np.hypot(x + 0.79, y)
-    assert dist.min() > 0.02  # no in-range (q1, q2) within 2 cm of the target
 
 
 def test_mink_path_reaches_the_closed_form_solution(ik):

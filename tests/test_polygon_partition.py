@@ -7,8 +7,8 @@ from matplotlib.path import Path as MplPath
 
 from planner import shapes
 from planner.shapes import signed_area
-from sim.polygon_partition import convex_partition, is_convex, simplify_polygon
 from sim.errors import SimError
+from sim.polygon_partition import convex_partition, is_convex, simplify_polygon
 from sim.triangulation import triangulate
 
 

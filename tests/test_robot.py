@@ -4,6 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from planner.periodic import wrap_angle
 from sim import robot
 from sim.errors import SimError
 
@@ -57,7 +58,7 @@ def test_forward_kinematics_matches_the_planar_scara_formula(model):
         ]
         np.testing.assert_allclose(p, expected, atol=1e-9)
         yaw = np.arctan2(data.site(robot.TCP_SITE).xmat[3], data.site(robot.TCP_SITE).xmat[0])
-        assert np.angle(np.exp(1j * (yaw - (q1 + q2 + q4)))) == pytest.approx(0, abs=1e-9)
+        assert wrap_angle(yaw - (q1 + q2 + q4)) == pytest.approx(0, abs=1e-9)
 
 
 def test_joint_limits_as_specified(model):
@@ -173,7 +174,7 @@ def test_wrist_camera_looks_down_and_turns_with_joint_4(model):
         np.testing.assert_allclose(R[:, 2], [0, 0, 1], atol=1e-12)  # looks along -z
         offset = cam.xpos[:2] - data.site(robot.TCP_SITE).xpos[:2]
         heading = np.arctan2(offset[1], offset[0])
-        assert np.angle(np.exp(1j * (heading - (0.3 - 0.7 + q4)))) == pytest.approx(0, abs=1e-9)
+        assert wrap_angle(heading - (0.3 - 0.7 + q4)) == pytest.approx(0, abs=1e-9)
         assert np.linalg.norm(offset) > 0.06  # beside the jaws, not above them
     assert list(model.cam_resolution[model.cam(robot.WRIST_CAMERA).id]) == [640, 480]
 
@@ -182,3 +183,15 @@ def test_a_model_without_the_gripper_is_a_clear_error():
     bare = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
     with pytest.raises(SimError, match="no joint named 'left_jaw_joint'"):
         robot.gripper_geometry(bare)
+
+
+def test_physics_options_are_those_the_scene_compiles_with():
+    """`physics_options` reads the XML; a scratch model given them steps like the scene."""
+    scene = mujoco.MjModel.from_xml_path(str(robot.SCENE_PATH))
+    options = robot.physics_options()
+    assert {"timestep", "integrator", "cone", "impratio"} <= set(options)
+    assert options["timestep"] == scene.opt.timestep
+    attrs = " ".join(f'{k}="{v}"' for k, v in options.items())
+    scratch = mujoco.MjModel.from_xml_string(f"<mujoco><option {attrs}/></mujoco>")
+    for field in ("timestep", "integrator", "cone", "impratio"):
+        assert getattr(scratch.opt, field) == getattr(scene.opt, field), field

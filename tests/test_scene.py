@@ -13,7 +13,6 @@ from sim.errors import SimError
 from sim.objects import load_object
 from sim.scene import TABLE_HEIGHT, TABLE_TOP, WORKSPACE, build_scene
 
-HOME_YAW = 1.2  # tcp yaw at the home keyframe: q1 + q2 + q4 [rad]
 TCP_Z_RAISED = 0.69  # tcp height with the quill raised [m] (checked below)
 
 
@@ -67,8 +66,10 @@ def _gripped_box(mu, mass=0.2):
     box = _box(mass)
     scene = build_scene([box], mu=mu, seed=0)
     tcp = scene.data.site_xpos[scene.ids.tcp_site].copy()
+    R_tcp = scene.data.site_xmat[scene.ids.tcp_site].reshape(3, 3)
+    home_yaw = np.arctan2(R_tcp[1, 0], R_tcp[0, 0])  # box axes along the tcp's
     z_box = TABLE_HEIGHT + box.extent[2] / 2
-    scene.place(0, np.array([tcp[0], tcp[1], z_box + 1e-4]), _quat_z(HOME_YAW))
+    scene.place(0, np.array([tcp[0], tcp[1], z_box + 1e-4]), _quat_z(home_yaw))
     assert scene.settle().ok
     depth = TCP_Z_RAISED - (TABLE_HEIGHT + 0.022)
     _run(scene, depth / 0.2 + 0.3, quill=lambda t: min(depth, 0.2 * t))
@@ -178,14 +179,24 @@ def test_table_camera_and_stroke_heights():
 
 
 def test_workspace_is_on_the_table_and_reachable_with_the_camera_offset():
+    """Link lengths, elbow limit and camera offset read from the compiled model."""
+    m = build_scene([], mu=0.5, seed=0).model
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    shoulder, elbow, _, wrist = (
+        d.xanchor[m.joint(n).id, :2] for n in robot.ARM_JOINTS
+    )  # at qpos0: the arm stretched along x
+    l1, l2 = np.linalg.norm(elbow - shoulder), np.linalg.norm(wrist - elbow)
+    q2_max = m.jnt_range[m.joint(robot.ARM_JOINTS[1]).id, 1]
+    camera_offset = np.linalg.norm(d.cam_xpos[m.camera(robot.WRIST_CAMERA).id, :2] - wrist)
+    assert (l1, l2) == pytest.approx((0.425, 0.375), abs=1e-12)  # the ADEPT One's links
     corners = np.array(
         [[x, y] for x in WORKSPACE.x_range for y in WORKSPACE.y_range] + [[WORKSPACE.x_min, 0]]
     )
-    r = np.linalg.norm(corners, axis=1)
-    # quill reach annulus: |l1 - l2 e^{i q2}| over |q2| <= 147 deg, up to 0.800 m
-    r_min = np.hypot(0.425 + 0.375 * np.cos(np.deg2rad(147)), 0.375 * np.sin(np.deg2rad(147)))
-    camera_offset = 0.08
-    assert np.all(r - camera_offset > r_min) and np.all(r + camera_offset < 0.8)
+    r = np.linalg.norm(corners - shoulder, axis=1)
+    # quill reach annulus: |l1 + l2 e^{i q2}| over |q2| <= q2_max, up to l1 + l2
+    r_min = np.abs(l1 + l2 * np.exp(1j * q2_max))
+    assert np.all(r - camera_offset > r_min) and np.all(r + camera_offset < l1 + l2)
     assert all(TABLE_TOP.contains(c) for c in corners)
 
 

@@ -15,7 +15,7 @@ import cv2
 import mujoco
 import numpy as np
 
-from controllers.ik import ScaraKinematics
+from controllers.scara import ScaraKinematics
 from sim.errors import SimError
 from sim.objects import list_objects, load_object
 from sim.render import SceneRenderer

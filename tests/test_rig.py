@@ -1,0 +1,29 @@
+"""The control loop: whole physics steps per control period, or a clear refusal."""
+
+import mujoco
+import pytest
+
+from controllers.errors import ControlError
+from controllers.rig import CONTROL_DT, Rig, control_substeps
+from sim import robot
+
+
+def test_substeps_are_the_whole_ratio():
+    assert control_substeps(0.01, 0.002) == 5
+    assert control_substeps(0.01, 0.01) == 1
+    assert control_substeps(0.01, 0.001) == 10
+    assert control_substeps(0.3, 0.1) == 3  # 0.3 / 0.1 = 2.9999999999999996: rounding only
+
+
+@pytest.mark.parametrize("timestep", [0.003, 0.0021, 0.02, 0.01 / 5 * (1 + 1e-7)])
+def test_a_timestep_that_does_not_divide_the_period_is_refused(timestep):
+    with pytest.raises(ControlError, match="does not divide the control period"):
+        control_substeps(0.01, timestep)
+
+
+def test_the_rig_refuses_such_a_model_and_takes_the_scene_as_it_is():
+    model = mujoco.MjModel.from_xml_path(str(robot.SCENE_PATH))
+    assert Rig(model, mujoco.MjData(model)).substeps == round(CONTROL_DT / model.opt.timestep)
+    model.opt.timestep = 0.003
+    with pytest.raises(ControlError, match=r"timestep 0.003 s does not divide .* 0.01 s"):
+        Rig(model, mujoco.MjData(model))
