@@ -5,7 +5,13 @@
        cylinder shapes (exact solid formulas), so no inertia tensor is guessed. -->
   <compiler angle="radian" autolimits="true"/>
 
-  <option integrator="implicitfast" timestep="0.002" cone="elliptic" impratio="10"/>
+  <!-- Contact settings (measured in README.md, "Contact settings"; tests/test_friction.py):
+       elliptic friction cones with impratio 10, and the no-slip post-solver, which re-solves
+       the friction forces without the soft solver's regularisation: below the friction
+       limit a held object creeps 0.0001-0.01 mm/s instead of 1-3 mm/s (at 90 % of the
+       limit). 5 iterations converge that far; tolerance 1e-8 lets them all run. -->
+  <option integrator="implicitfast" timestep="0.002" cone="elliptic" impratio="10"
+      noslip_iterations="5" noslip_tolerance="1e-8"/>
 
   <default>
     <default class="adept1">
@@ -52,7 +58,9 @@
         <geom group="3"/>
         <!-- Pads: flat rubber faces. priority 1 makes the pad's friction, condim and solver
              parameters decide every pad contact; sim/scene.py sets the sliding friction to
-             the episode's mu. -->
+             the episode's mu and the torsional one to mu x 5 mm, the (2/3) a mu of a
+             uniformly pressed contact disc of radius a = 7.5 mm (condim 4: sliding and
+             torsion; no rolling friction for a flat face). -->
         <!-- solimp width 5 mm: a slightly soft rubber face. With the stiffer default
              impedance (0.95 0.99 0.001) the damped jaws chatter against a held box at
              this timestep (pad force 30 +- 11 N); with this one it is 30.00 +- 0.00 N. -->
