@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from controllers.errors import ControlError
+from controllers.failures import FailureKind
 from controllers.scara import ScaraKinematics, tcp_yaw
 from planner.periodic import wrap_angle
 from sim.names import name_to_id, names_to_ids
@@ -117,7 +118,7 @@ class ArmIK:
                 constraints=self.constraints,
             )
         except mink.NoSolutionFound:
-            raise ControlError("ik did not converge: the QP has no solution") from None
+            raise ControlError("the QP has no solution", FailureKind.IK_NOT_CONVERGED) from None
         self.configuration.integrate_inplace(v, self.control_dt)
 
     def path(self, q_start: np.ndarray, q_goal: np.ndarray, speed: float) -> ArmPath:

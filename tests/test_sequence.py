@@ -13,9 +13,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from controllers import grasping
 from controllers import sequence as seq
 from controllers.errors import ControlError
-from controllers import grasping
 from controllers.failures import FailureKind
 from controllers.rig import CONTROL_DT, Rig
 from controllers.sequence import GraspSequence, SequenceSetup, WorldGrasp

@@ -2,7 +2,7 @@
 
 Each object gets its own scene (seeded pose in the workspace, settled); the arm is then
 posed with the quill raised so that the wrist camera is straight above the object's
-centre of mass (closed-form SCARA inverse kinematics, `controllers.ik`), and the wrist
+centre of mass (closed-form SCARA inverse kinematics, `controllers.scara`), and the wrist
 camera's 640 x 480 image is shrunk into a labelled grid cell. Output: one PNG.
 """
 
@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from controllers.scara import ScaraKinematics
+from controllers.wrist import Wrist
 from sim.errors import SimError
 from sim.objects import list_objects, load_object
 from sim.render import SceneRenderer
@@ -42,14 +43,10 @@ def camera_over(scene: Scene, p_world: np.ndarray) -> None:
     """
     m, d = scene.model, scene.data
     kin = ScaraKinematics.from_model(m)
-    cam, tcp = scene.ids.wrist_cam, scene.ids.tcp_site
-    R_tcp = d.site_xmat[tcp].reshape(3, 3)
-    offset_tcp = R_tcp.T @ (d.cam_xpos[cam] - d.site_xpos[tcp])  # camera in the tcp frame
+    wrist = Wrist.from_model(m)
     heading = np.arctan2(p_world[1], p_world[0])
-    yaw = heading - np.arctan2(offset_tcp[1], offset_tcp[0]) + kin.yaw0
-    R_yaw = kin.rotation(yaw)
-    p_tcp = np.array(p_world, dtype=float) - R_yaw @ offset_tcp
-    p_tcp[2] = kin.z0  # quill raised: the inspection height
+    yaw = heading - np.arctan2(wrist.p_tcp_cam[1], wrist.p_tcp_cam[0]) + kin.yaw0
+    p_tcp = wrist.camera_over(kin, p_world, yaw)  # quill raised: the inspection height
     q = kin.inverse(p_tcp, yaw, q_near=d.qpos[scene.ids.arm_qpos])
     d.qpos[scene.ids.arm_qpos] = q
     d.ctrl[scene.ids.arm_actuators] = q

@@ -26,7 +26,6 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-import mujoco
 import numpy as np
 
 from controllers.errors import ControlError
@@ -43,6 +42,7 @@ from scripts.experiments.record import (
     EpisodeRecord,
     contacts_dict,
 )
+from sim.frames import lowest_point
 from sim.objects import load_object
 from sim.render import SceneRenderer, wrist_camera
 from sim.robot import gripper_from_model, gripper_geometry
@@ -74,12 +74,6 @@ SURVEY_XY = np.array(
 
 # on_frame(scene, phase name, planned grasp or None), at ~30 Hz of simulated time.
 FrameCallback = Callable[[Scene, str, WorldGrasp | None], None]
-
-
-def lowest_point(data: mujoco.MjData, body: int, vertices: np.ndarray) -> float:
-    """World z of the lowest of `vertices` (object frame, (V, 3)) on `body` [m]."""
-    R = data.xmat[body].reshape(3, 3)
-    return float(data.xpos[body, 2] + np.min(vertices @ R[2]))
 
 
 class GraspEpisode:
