@@ -298,7 +298,9 @@ def _unique_names(objects: Sequence[SimObject]) -> tuple[str, ...]:
     return tuple(names)
 
 
-def build_scene(objects: Sequence[SimObject], mu: float, seed: int) -> Scene:
+def build_scene(
+    objects: Sequence[SimObject], mu: float, seed: int, grip_force: float | None = None
+) -> Scene:
     """Compose the ADEPT-1 scene with `objects` and compile it.
 
     Each object gets a free joint and a rest pose in `WORKSPACE` drawn by
@@ -311,6 +313,8 @@ def build_scene(objects: Sequence[SimObject], mu: float, seed: int) -> Scene:
         objects: the objects to place (may be empty).
         mu: pad-object friction coefficient, >= 0.
         seed: seed of the pose draws.
+        grip_force: squeeze force limit of each pad [N] (`robot.grip_force_limit`), or
+            None for the model's own (30 N).
 
     Returns:
         The compiled scene, reset (robot at home, objects at their drawn poses) but not
@@ -318,8 +322,10 @@ def build_scene(objects: Sequence[SimObject], mu: float, seed: int) -> Scene:
 
     Raises:
         SimError: mu is negative or not finite, the model does not compile, or the
-            objects cannot be placed without overlapping.
+            objects cannot be placed without overlapping, or grip_force is not positive.
     """
+    if grip_force is not None and not (np.isfinite(grip_force) and grip_force > 0):
+        raise SimError(f"grip force must be a positive force [N], got {grip_force}")
     if not np.isfinite(mu) or mu < 0:
         raise SimError(f"friction coefficient mu must be finite and >= 0, got {mu}")
     root = mjcf.from_path(str(robot.SCENE_PATH))
@@ -339,6 +345,9 @@ def build_scene(objects: Sequence[SimObject], mu: float, seed: int) -> Scene:
         model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
     except ValueError as err:
         raise SimError(f"the scene does not compile: {err}") from None
+    if grip_force is not None:
+        act = name_to_id(model, "actuator", robot.GRIPPER_ACTUATOR)
+        model.actuator_forcerange[act] *= grip_force / robot.grip_force_limit(model)
     bodies = [name_to_id(model, "body", f"{name}/") for name in names]
     ids = SceneIds.resolve(model, bodies)
 

@@ -217,3 +217,12 @@ def test_an_object_that_never_settled_is_not_scored(monkeypatch):
     assert record.failure.kind is FailureKind.NOT_SETTLED
     assert record.phases == ()
     assert record.to_dict()["failure"]["kind"] == "object did not settle"
+
+
+def test_mass_and_grip_force_reach_the_simulation_and_the_record():
+    record = run_episode(EpisodeConfig(object="box", seed=0, mu=0.5, mass=0.3, grip_force=12.0))
+    d = record.to_dict()
+    assert d["mass"] == pytest.approx(0.3, rel=1e-9) and d["grip_force"] == pytest.approx(12.0)
+    assert record.success, record.failure_reason  # 2 mu F = 12 N > m g = 2.9 N
+    with pytest.raises(SymgraspError, match="mass"):
+        EpisodeConfig(object="box", mass=-1.0)

@@ -391,9 +391,37 @@ def test_a_tiny_real_evaluation(tmp_path):
     for r in lines:
         assert isinstance(r["success"], bool)
         assert set(r["criteria"]) == {"is_grasped", "is_lifted", "is_held"}
-        assert r["success"] == (
-            all(c["ok"] for c in r["criteria"].values()) and not r["failure"]
-        )
+        assert r["success"] == (all(c["ok"] for c in r["criteria"].values()) and not r["failure"])
     text = summary_text(lines)
     k, n = _count(lines, planner="symmetry")
     assert f"({k}/{n})" in text.split("## All objects")[1].splitlines()[4]
+
+
+def test_mu_range_draws_one_mu_per_trial_shared_by_every_planner_mass_and_force():
+    plan = EvaluationPlan(
+        ("egg", "box"),
+        (False, False),
+        4,
+        (),
+        ("symmetry", "pca"),
+        seed=5,
+        masses=(0.1, 0.4),
+        grip_forces=(10.0,),
+        mu_range=(0.3, 0.8),
+    )
+    specs = plan.episodes()
+    assert len(specs) == 2 * 4 * 2 * 1 * 2
+    by_trial = {}
+    for s in specs:
+        by_trial.setdefault((s.object, s.trial), set()).add(s.mu)
+        assert s.grip_force == 10.0 and s.mass in (0.1, 0.4)
+    # one mu per trial, the same for both objects (paired), inside the range
+    assert all(len(mus) == 1 for mus in by_trial.values())
+    mus = [by_trial[("egg", t)].pop() for t in range(4)]
+    assert mus == [by_trial[("box", t)].pop() for t in range(4)]
+    assert all(0.3 <= mu <= 0.8 for mu in mus) and len(set(mus)) == 4
+    assert [s.mu for s in plan.episodes()] == [s.mu for s in specs]  # deterministic
+    with pytest.raises(EvaluationError, match="mu range"):
+        EvaluationPlan(("egg",), (False,), 1, (), ("symmetry",), mu_range=(0.8, 0.3))
+    with pytest.raises(EvaluationError, match="mass"):
+        EvaluationPlan(("egg",), (False,), 1, (1.0,), ("symmetry",), masses=(0.0,))

@@ -212,3 +212,15 @@ def test_settle_reports_an_object_that_fell_off_the_table():
 def test_bad_mu_is_a_clear_error(mu):
     with pytest.raises(SimError, match="friction coefficient mu"):
         build_scene([], mu=mu, seed=0)
+
+
+def test_grip_force_sets_the_squeeze_limit_of_each_pad():
+    from sim.robot import grip_force_limit
+
+    obj = load_object("box")
+    assert grip_force_limit(build_scene([obj], 0.5, 0).model) == pytest.approx(30.0)
+    assert grip_force_limit(build_scene([obj], 0.5, 0, grip_force=12.5).model) == pytest.approx(
+        12.5
+    )
+    with pytest.raises(SimError, match="grip force"):
+        build_scene([obj], 0.5, 0, grip_force=0.0)

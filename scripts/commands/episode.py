@@ -28,6 +28,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="pose seed (default 0)")
     parser.add_argument("--mu", type=float, default=1.0, help="pad friction (default 1.0)")
     parser.add_argument("--planner", choices=PLANNERS, default="symmetry")
+    parser.add_argument("--mass", type=float, help="object mass [kg] (default: its density)")
+    parser.add_argument(
+        "--grip-force", type=float, help="squeeze force limit of each pad [N] (default 30)"
+    )
     parser.add_argument("--video", metavar="OUT.mp4", help="also record an H.264 video")
     parser.add_argument("--json", action="store_true", help="print the record as JSON")
     parser.add_argument("--record", metavar="OUT.json", type=Path, help="write the record here")
@@ -37,6 +41,8 @@ def summary(record: EpisodeRecord) -> str:
     """One line: the episode, its outcome and its times."""
     c = record.config
     head = f"{c.object} seed {c.seed} mu {c.mu:g} {c.planner}"
+    if c.mass is not None or c.grip_force is not None:
+        head += f" ({record.object_mass:.3g} kg, grip {record.grip_force:g} N)"
     if record.success:
         lift, slip = record.criteria["is_lifted"].value, record.criteria["is_held"].value
         outcome = (
@@ -52,7 +58,13 @@ def summary(record: EpisodeRecord) -> str:
 
 def run(args: argparse.Namespace) -> int:
     config = EpisodeConfig(
-        object=args.object, size=args.size, seed=args.seed, mu=args.mu, planner=args.planner
+        object=args.object,
+        size=args.size,
+        seed=args.seed,
+        mu=args.mu,
+        planner=args.planner,
+        mass=args.mass,
+        grip_force=args.grip_force,
     )
     if args.video:
         from scripts.experiments.video import record_episode

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import NamedTuple
 
 
 def _floats(text: str) -> tuple[float, ...]:
@@ -32,6 +33,24 @@ def _floats(text: str) -> tuple[float, ...]:
     return values
 
 
+class MuRange(NamedTuple):
+    """``--mu LOW:HIGH``: one mu per trial drawn uniformly (checked by the plan)."""
+
+    low: float
+    high: float
+
+
+def _mus(text: str) -> tuple[float, ...] | MuRange:
+    """A comma-separated mu list, or a range ``LOW:HIGH``."""
+    if ":" not in text:
+        return _floats(text)
+    try:
+        low, high = (float(x) for x in text.split(":"))
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"not a range LOW:HIGH: {text!r}") from err
+    return MuRange(low, high)
+
+
 def _names(text: str) -> tuple[str, ...]:
     return tuple(x.strip() for x in text.split(",") if x.strip())
 
@@ -44,7 +63,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--trials", type=int, default=10, help="poses per object (default 10)")
     parser.add_argument(
-        "--mu", type=_floats, default=(1.0,), help="comma-separated mu values (default 1.0)"
+        "--mu",
+        type=_mus,
+        default=(1.0,),
+        help="comma-separated mu values (default 1.0), or a range LOW:HIGH sampled per trial",
+    )
+    parser.add_argument(
+        "--mass", type=_floats, help="comma-separated object masses [kg] (default: densities)"
+    )
+    parser.add_argument(
+        "--grip-force", type=_floats, help="comma-separated pad force limits [N] (default 30)"
     )
     parser.add_argument(
         "--planner",
@@ -104,9 +132,12 @@ def run(args: argparse.Namespace) -> int:
             objects=tuple(name for name, _ in objects),
             concave=tuple(concave for _, concave in objects),
             trials=args.trials,
-            mus=args.mu,
+            mus=() if isinstance(args.mu, MuRange) else args.mu,
             planners=tuple(planners),
             seed=args.seed,
+            masses=args.mass or (None,),
+            grip_forces=args.grip_force or (None,),
+            mu_range=tuple(args.mu) if isinstance(args.mu, MuRange) else None,
         )
         records = batch.run_batch(plan.episodes(), args.out, jobs=args.jobs)
         paths = report.write_summary(records, args.out)

@@ -11,6 +11,7 @@ as a failure of kind ``crash`` and the batch goes on.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import multiprocessing
@@ -31,6 +32,8 @@ from scripts.experiments.planners import PLANNERS
 from scripts.experiments.progress import ProgressBar
 from sim.errors import SimError
 from sim.objects import list_objects, load_object
+
+MU_STREAM = 7  # third seed word of the per-trial mu draw (independent of the pose seed)
 
 
 def resolve_objects(text: str) -> list[tuple[str, bool]]:
@@ -71,6 +74,8 @@ class EpisodeSpec:
         mu: pad-object sliding friction coefficient.
         planner: one of `PLANNERS`.
         concave: whether the object's outline has concavities.
+        mass: the object's mass [kg], or None for the catalogue's density.
+        grip_force: the pads' squeeze force limit [N], or None for the model's.
     """
 
     index: int
@@ -80,11 +85,13 @@ class EpisodeSpec:
     mu: float
     planner: str
     concave: bool
+    mass: float | None = None
+    grip_force: float | None = None
 
 
 @dataclass(frozen=True)
 class EvaluationPlan:
-    """The batch: objects x trials x mu values x planners.
+    """The batch: objects x trials x masses x grip forces x mu values x planners.
 
     Attributes:
         objects: object names or mesh paths.
@@ -93,6 +100,10 @@ class EvaluationPlan:
         mus: friction coefficients.
         planners: planner names from `PLANNERS`.
         seed: base seed.
+        masses: object masses [kg] (None: the catalogue's density).
+        grip_forces: squeeze force limits [N] (None: the model's 30 N).
+        mu_range: (low, high): instead of `mus`, one mu per trial drawn uniformly from
+            the trial's seed (every planner, mass and force of a trial sees the same mu).
     """
 
     objects: tuple[str, ...]
@@ -101,6 +112,9 @@ class EvaluationPlan:
     mus: tuple[float, ...]
     planners: tuple[str, ...]
     seed: int = 0
+    masses: tuple[float | None, ...] = (None,)
+    grip_forces: tuple[float | None, ...] = (None,)
+    mu_range: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if not self.objects:
@@ -109,25 +123,44 @@ class EvaluationPlan:
             raise EvaluationError("need one concavity flag per object")
         if self.trials < 1:
             raise EvaluationError(f"--trials must be at least 1, got {self.trials}")
-        if not self.mus or any(not (mu > 0 and math.isfinite(mu)) for mu in self.mus):
+        if self.mu_range is None and not self.mus:
+            raise EvaluationError("no mu values to evaluate")
+        if any(not (mu > 0 and math.isfinite(mu)) for mu in self.mus):
             raise EvaluationError(f"every mu must be positive and finite, got {list(self.mus)}")
+        for label, values in (("mass", self.masses), ("grip force", self.grip_forces)):
+            bad = [v for v in values if v is not None and not (v > 0 and math.isfinite(v))]
+            if not values or bad:
+                raise EvaluationError(f"every {label} must be positive and finite, got {bad}")
+        if self.mu_range is not None:
+            low, high = self.mu_range
+            if not (0 < low <= high and math.isfinite(high)):
+                raise EvaluationError(f"mu range needs 0 < low <= high, got {low}:{high}")
         unknown = [p for p in self.planners if p not in PLANNERS]
         if not self.planners or unknown:
             raise EvaluationError(
                 f"unknown planner(s) {unknown}; choose from {', '.join(PLANNERS)}"
             )
 
+    def trial_mus(self, trial: int) -> tuple[float, ...]:
+        """The mu values of one trial: `mus`, or one draw from `mu_range`."""
+        if self.mu_range is None:
+            return self.mus
+        rng = np.random.default_rng([int(self.seed), int(trial), MU_STREAM])
+        return (round(float(rng.uniform(*self.mu_range)), 4),)
+
     def episodes(self) -> list[EpisodeSpec]:
-        """All episodes in batch order: object, then trial, then mu, then planner."""
-        specs = []
-        for name, concave in zip(self.objects, self.concave, strict=True):
-            for trial in range(self.trials):
-                seed = trial_seed(self.seed, trial)
-                for mu in self.mus:
-                    for planner in self.planners:
-                        specs.append(
-                            EpisodeSpec(len(specs), name, trial, seed, mu, planner, concave)
-                        )
+        """All episodes in batch order: object, trial, mass, grip force, mu, planner."""
+        specs: list[EpisodeSpec] = []
+        for (name, concave), trial in itertools.product(
+            zip(self.objects, self.concave, strict=True), range(self.trials)
+        ):
+            seed = trial_seed(self.seed, trial)
+            for mass, force, mu, planner in itertools.product(
+                self.masses, self.grip_forces, self.trial_mus(trial), self.planners
+            ):
+                specs.append(
+                    EpisodeSpec(len(specs), name, trial, seed, mu, planner, concave, mass, force)
+                )
         return specs
 
 
@@ -139,7 +172,14 @@ def run_spec(spec: EpisodeSpec) -> dict[str, Any]:
     """
     t0 = time.perf_counter()
     try:
-        config = EpisodeConfig(object=spec.object, seed=spec.seed, mu=spec.mu, planner=spec.planner)
+        config = EpisodeConfig(
+            object=spec.object,
+            seed=spec.seed,
+            mu=spec.mu,
+            planner=spec.planner,
+            mass=spec.mass,
+            grip_force=spec.grip_force,
+        )
         record = run_episode(config).to_dict()
     except Exception as err:  # an evaluation never loses results
         record = crash_record(spec, err)

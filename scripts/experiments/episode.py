@@ -45,7 +45,7 @@ from scripts.experiments.record import (
 from sim.frames import lowest_point
 from sim.objects import load_object
 from sim.render import SceneRenderer, wrist_camera
-from sim.robot import gripper_from_model, gripper_geometry
+from sim.robot import grip_force_limit, gripper_from_model, gripper_geometry
 from sim.scene import TABLE_HEIGHT, TABLE_TOP, WORKSPACE, Scene, SettleReport, build_scene
 
 __all__ = [
@@ -110,7 +110,10 @@ class GraspEpisode:
         """Build the scene from the configuration and let the object settle."""
         c = self.config
         self.object = load_object(c.object, size=c.size)
-        self.scene = build_scene([self.object], c.mu, c.seed)
+        if c.mass is not None:
+            density = self.object.density * c.mass / self.object.mass
+            self.object = load_object(c.object, size=c.size, density=density)
+        self.scene = build_scene([self.object], c.mu, c.seed, grip_force=c.grip_force)
         self.body = int(self.scene.ids.object_bodies[0])
         self._vertices = np.asarray(self.object.vertices)
         self.settle = self.scene.settle(SETTLE_MAX_TIME)
@@ -252,6 +255,8 @@ class GraspEpisode:
             phases=tuple(p.to_dict() for p in st.phases),
             contour_height=None if plane is None else float(plane.height),
             contour_planar=None if plane is None else bool(plane.is_planar),
+            object_mass=round(float(self.object.mass), 9),
+            grip_force=grip_force_limit(self.scene.model),
             settled=bool(self.settle.at_rest),
             settle_time=float(self.settle.time),
             hold_slip_rate=st.slip_rate,

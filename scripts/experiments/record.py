@@ -29,6 +29,9 @@ class EpisodeConfig:
         seed: seed of the object's pose (and of the random baseline).
         mu: pad-object sliding friction (the planner assumes the same value).
         planner: one of `scripts.experiments.planners.PLANNERS`.
+        mass: the object's mass [kg] (its density scaled to it), or None for the density
+            of the catalogue.
+        grip_force: the squeeze force limit of each pad [N], or None for the model's (30).
     """
 
     object: str
@@ -36,6 +39,8 @@ class EpisodeConfig:
     seed: int = 0
     mu: float = 1.0
     planner: str = "symmetry"
+    mass: float | None = None
+    grip_force: float | None = None
 
     def __post_init__(self) -> None:
         check_planner(self.planner)
@@ -43,6 +48,9 @@ class EpisodeConfig:
             raise SimError(f"mu must be a positive number, got {self.mu}")
         if self.size is not None and not (np.isfinite(self.size) and self.size > 0):
             raise SimError(f"size must be a positive length [m], got {self.size}")
+        for label, value, unit in (("mass", self.mass, "kg"), ("grip force", self.grip_force, "N")):
+            if value is not None and not (np.isfinite(value) and value > 0):
+                raise SimError(f"{label} must be a positive number [{unit}], got {value}")
         if int(self.seed) != self.seed or self.seed < 0:
             raise SimError(f"seed must be a non-negative integer, got {self.seed}")
 
@@ -76,6 +84,8 @@ class EpisodeRecord:
         phases: per phase: name, simulated and wall time [s], ok, reason, failure kind.
         contour_height: parallax height of the extremal contour [m], or None.
         contour_planar: the parallax planarity verdict, or None.
+        object_mass: the simulated object's mass [kg].
+        grip_force: the squeeze force limit of each pad in the simulation [N].
         settled: whether the object came to rest before the robot moved.
         settle_time: simulated time the object took to settle [s].
         hold_slip_rate: rate of the object's displacement relative to the pads over the
@@ -95,6 +105,8 @@ class EpisodeRecord:
     phases: tuple[dict[str, Any], ...]
     contour_height: float | None
     contour_planar: bool | None
+    object_mass: float
+    grip_force: float
     settled: bool
     settle_time: float
     hold_slip_rate: float | None
@@ -122,6 +134,8 @@ class EpisodeRecord:
             "seed": c.seed,
             "mu": c.mu,
             "planner": c.planner,
+            "mass": self.object_mass,
+            "grip_force": self.grip_force,
             "grasp": grasp,
             "measured_contacts": self.measured_contacts,
             "success": self.success,
