@@ -102,8 +102,9 @@ def refine_type1(contour: Contour, u: np.ndarray) -> np.ndarray:
     """Damped Newton on G(u1, u2) = 0 from seeds u (K, 2); returns the converged rows."""
     converged = np.zeros(len(u), dtype=bool)
     for _ in range(_NEWTON_ITERATIONS):
+        u = u[np.isfinite(u).all(axis=1)]  # a singular step leaves NaN: that seed is lost
         if len(u) == 0:
-            break
+            return u
         g, v1, v2 = _geometry(contour, u)
         jac = g.jacobian * np.stack([v1, v2], axis=-1)[:, None, :]  # dG/du
         step_u = -_damped_solve(jac, g.G)
@@ -148,6 +149,10 @@ def refine_type2(contour: Contour, u: np.ndarray, kind: str) -> np.ndarray:
     converged = np.zeros(len(u), dtype=bool)
     h = _FD_STEP
     for _ in range(_NEWTON_ITERATIONS):
+        finite = np.isfinite(u).all(axis=1)  # a singular step leaves NaN: that seed is lost
+        u, start = u[finite], start[finite]
+        if len(u) == 0:
+            return u
         dx, dy = np.array([h, 0.0]), np.array([0.0, h])
         probes = np.concatenate([u + dx, u - dx, u + dy, u - dy, u])
         res = _type2_residual(contour, probes, kind).reshape(5, len(u), 2)

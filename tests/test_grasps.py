@@ -179,6 +179,71 @@ def test_type1_against_dense_grid_search(name):
     assert distance(grid, found).max() < 0.01 * contour.length + 2 * h
 
 
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _exact_friction_minimum(piece1, t1, piece2, t2, on_set):
+    """Least F over the pairs of a set (A or S) with contacts on two pieces of an exact
+    outline, by brute force: on the grid t1 x t2 of the pieces' own parameters, the zero
+    crossings of ``on_set`` along t2 (linearly interpolated, re-evaluated exactly), valid
+    and compressive, F = max |sin a_i| at each (paper eq. 3-4, 10).
+
+    Args:
+        piece1, piece2: t -> (points (N, 2), derivatives (N, 2)) of the outline, with
+            the derivative along the counter-clockwise direction.
+        t1, t2: parameter grids, shapes (N1,), (N2,).
+        on_set: (p1, T1, p2, T2) -> the set's equation, zero on the set (broadcasting).
+
+    Returns:
+        (F, p1, p2, index of the minimum in t1).
+    """
+    p1, d1 = piece1(t1)
+    p2, d2 = piece2(t2)
+    T1, T2 = _unit(d1), _unit(d2)
+    c = on_set(p1[:, None], T1[:, None], p2[None], T2[None])
+    i, j = np.nonzero(np.signbit(c[:, :-1]) != np.signbit(c[:, 1:]))
+    w = c[i, j] / (c[i, j] - c[i, j + 1])
+    q2, e2 = piece2(t2[j] + w * (t2[j + 1] - t2[j]))
+    q1, e1, e2 = p1[i], T1[i], _unit(e2)
+    chord = _unit(q1 - q2)
+    n1, n2 = np.c_[-e1[:, 1], e1[:, 0]], np.c_[-e2[:, 1], e2[:, 0]]
+    compressive = (-np.sum(n1 * chord, -1) > 0) & (np.sum(n2 * chord, -1) > 0)
+    friction = np.maximum(np.abs(np.sum(e1 * chord, -1)), np.abs(np.sum(e2 * chord, -1)))
+    k = int(np.argmin(np.where(compressive, friction, np.inf)))
+    return friction[k], q1[k], q2[k], int(i[k])
+
+
+def _on_a(p1, T1, p2, T2):  # parallel tangents
+    return T1[..., 0] * T2[..., 1] - T1[..., 1] * T2[..., 0]
+
+
+def _on_s(p1, T1, p2, T2):  # equal and opposite angles: chord along t1 + t2
+    return np.sum((T1 - T2) * (p1 - p2), axis=-1)
+
+
+def _mu(friction: float) -> float:
+    return float(friction / np.sqrt(1.0 - friction**2))
+
+
+def _smile_type2a_reference() -> tuple[float, np.ndarray, np.ndarray]:
+    """mu and contacts of the smile's type 2a minimum from the left mouth corner down to
+    the right half of the lower lip, on the exact curve (cos t, b sin t + k cos^2 t)
+    (`shapes.smile` with its defaults b = 0.35, k = 0.8): 3001 x 3001 grid, corner
+    t in [2.8, 3.14], lip t in [5.0, 5.8]. The minimum must be inside the corner's window
+    (a local minimum along A, not the window's edge)."""
+    b, k = 0.35, 0.8
+
+    def smile(t):
+        points = np.c_[np.cos(t), b * np.sin(t) + k * np.cos(t) ** 2]
+        return points, np.c_[-np.sin(t), b * np.cos(t) - k * np.sin(2 * t)]
+
+    t1 = np.linspace(2.8, 3.14, 3001)
+    f, p1, p2, i = _exact_friction_minimum(smile, t1, smile, np.linspace(5.0, 5.8, 3001), _on_a)
+    assert 100 < i < len(t1) - 100
+    return _mu(f), p1, p2
+
+
 def test_smile_axis_grasp_is_inaccessible_and_type2a_grasps_rank_first(capsys):
     """Figure 9a: the type 1 grasp on the axis cannot be made as planned, the mouth's lips
     stand in front of the top contact (0, b). Flat 0.5-deep pads rest on the lips at their
@@ -203,8 +268,32 @@ def test_smile_axis_grasp_is_inaccessible_and_type2a_grasps_rank_first(capsys):
         for g in near:
             print(f"\nsmile type 2a: mu_required {g.mu_required:.3f} at {g.p1.round(3)}, "
                   f"{g.p2.round(3)}")  # fmt: skip
-    assert 0.1 < near[0].mu_required < 0.5
     assert all(g.compressive for g in near)
+    # the corner-to-lip minima (and their mirror images) of the exact curve are among them;
+    # this 62-span fit rounds the mouth corners (by up to 0.008), which moves them by 3 %
+    mu, p1, p2 = _smile_type2a_reference()
+    for q1, q2 in ((p1, p2), (p1 * [-1, 1], p2 * [-1, 1])):
+        match = [g for g in near if _contacts_gap(g, q1, q2) < 0.015]
+        assert len(match) == 1
+        assert match[0].mu_required == pytest.approx(mu, rel=0.04)
+
+
+def _contacts_gap(g, q1: np.ndarray, q2: np.ndarray) -> float:
+    """Distance of a grasp's contacts to (q1, q2), in either finger order."""
+    same = max(np.linalg.norm(g.p1 - q1), np.linalg.norm(g.p2 - q2))
+    return min(same, max(np.linalg.norm(g.p1 - q2), np.linalg.norm(g.p2 - q1)))
+
+
+def test_smile_type2a_minimum_matches_the_exact_curve():
+    """On a fit that follows the exact curve closely (4000 samples, 400 spans), the
+    corner-to-lip type 2a grasp needs the friction of the exact curve's minimum of F along
+    A (mu = 0.2112, from an independent grid search), to 0.2 %, at its contacts."""
+    contour = Contour.fit(shapes.smile(4000), n_spans=400)
+    mu, p1, p2 = _smile_type2a_reference()
+    for q1, q2 in ((p1, p2), (p1 * [-1, 1], p2 * [-1, 1])):
+        match = [g for g in find_grasps(contour, WIDE_PADS) if _contacts_gap(g, q1, q2) < 2e-3]
+        assert len(match) == 1 and match[0].kind == "2a" and match[0].accessible
+        assert match[0].mu_required == pytest.approx(mu, rel=2e-3)
 
 
 def _banana_band() -> np.ndarray:
@@ -246,17 +335,56 @@ def test_banana_like_band_is_grasped_across_its_middle_by_bridging_its_concave_s
     assert groups == sorted(groups)
 
 
-def test_gaussian_bell_has_a_type2s_grasp_from_its_top(capsys):
+def test_gaussian_bell_type2s_grasps_across_its_flanks_and_from_its_top(capsys):
+    """Across the flanks of the bell y = exp(-x^2 / (2 sigma^2)), a horizontal chord
+    (mirror pairs are on S) needs mu = tan a = 1 / |y'(x)|, least at the inflection
+    x = sigma: mu = sigma exp(1/2) (sigma = 0.35). From its top to a vertical side, S
+    on the exact outline joins contacts within a few hundredths of the apex to the side,
+    and F falls along it until the side ends at the tail's corner (next test): the fitted
+    outline's rounded corner decides where that minimum is and what it needs (mu 0.8 to
+    1.1 for fits of 48 to 400 spans), so only its existence is checked here."""
+    sigma = 0.35
     contour = Contour.fit(shapes.gaussian_bell(500))
     grasps = [g for g in find_grasps(contour, include_symmetric=True) if g.kind == "2s"]
     _check_every_grasp(contour, grasps)
+    inflection = np.array([sigma, np.exp(-0.5)])
+    # F is flat at its minimum: where it lies is ill-conditioned (the fit moves it by
+    # 0.02), what it needs is not
+    flanks = [g for g in grasps if _contacts_gap(g, inflection, inflection * [-1, 1]) < 0.05]
+    assert len(flanks) == 1
+    assert flanks[0].mu_required == pytest.approx(sigma * np.exp(0.5), rel=5e-3)
     top = [g for g in grasps if max(g.p1[1], g.p2[1]) > 0.95]
     assert top
     with capsys.disabled():
-        for g in top:
+        for g in [*flanks, *top]:
             print(f"\nbell type 2s: mu_required {g.mu_required:.3f} at {g.p1.round(3)}, "
                   f"{g.p2.round(3)}")  # fmt: skip
-    assert 0.6 < min(g.mu_required for g in top) < 1.1
+
+
+def test_type2s_from_the_bells_top_is_corner_limited_on_the_exact_outline():
+    """By an independent grid search on the exact outline: the least F on S between the
+    top near the apex (x in [-0.05, 0.05]) and the left side x = -1 (y from the tail's
+    corner down to the base) is at the corner, mu = 0.981: the end of the side, not a
+    smooth minimum. Fits round the corner and find their own minimum near it."""
+    sigma, base = 0.35, -0.25
+    corner = float(np.exp(-1 / (2 * sigma**2)))
+
+    def top(x):  # counter-clockwise: x decreasing
+        return np.c_[x, np.exp(-(x**2) / (2 * sigma**2))], -np.c_[
+            np.ones_like(x), -x / sigma**2 * np.exp(-(x**2) / (2 * sigma**2))
+        ]
+
+    def left(y):  # downwards
+        return np.c_[-np.ones_like(y), y], np.c_[np.zeros_like(y), -np.ones_like(y)]
+
+    y = np.linspace(corner, base, 1501)
+    f, _, p2, _ = _exact_friction_minimum(top, np.linspace(-0.05, 0.05, 2001), left, y, _on_s)
+    assert _mu(f) == pytest.approx(0.981, abs=2e-3)
+    assert corner - p2[1] < 1e-3  # at the corner: the side's end, not a smooth minimum
+    for n, n_spans in ((500, None), (1000, 120), (2000, 200)):
+        grasps = find_grasps(Contour.fit(shapes.gaussian_bell(n), n_spans), include_symmetric=True)
+        top_mu = [g.mu_required for g in grasps if g.kind == "2s" and max(g.p1[1], g.p2[1]) > 0.95]
+        assert 0.8 < min(top_mu) < 1.2
 
 
 def test_friction_filter_and_ranking():
