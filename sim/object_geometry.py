@@ -76,14 +76,17 @@ class ObjectGeometry:
 
 
 def extrusion_geometry(name: str, size: float, height: float) -> ObjectGeometry:
-    """An outline of `planner.shapes` scaled to `size` [m] (largest extent), extruded.
+    """An outline of `planner.shapes` scaled to `size` [m] (largest extent), extruded."""
+    return outline_extrusion(shapes.get_outline(name, OUTLINE_SAMPLES), size, height)
 
-    The visual mesh is the exact outline (`OUTLINE_SAMPLES` samples for a smooth one);
-    the collision pieces are the exact convex partition of the outline, simplified within
-    `COLLISION_TOL` when it is smooth. Origin at the centroid, outline in the x-y plane,
-    z in [-height/2, height/2] [m].
+
+def outline_extrusion(out: shapes.Outline, size: float, height: float) -> ObjectGeometry:
+    """An outline (CCW, holes CW) scaled to `size` [m] (largest extent), extruded.
+
+    The visual mesh is the exact outline (as sampled); the collision pieces are the exact
+    convex partition of the outline, simplified within `COLLISION_TOL` when it is smooth.
+    Origin at the centroid, outline in the x-y plane, z in [-height/2, height/2] [m].
     """
-    out = shapes.get_outline(name, OUTLINE_SAMPLES)
     k = size / float(np.ptp(out.points, axis=0).max())
     loops = [out.points * k, *(h * k for h in out.holes)]
     areas = [shapes.signed_area(p) for p in loops]

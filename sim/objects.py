@@ -24,7 +24,7 @@ import trimesh
 from dm_control import mjcf
 
 from planner import shapes
-from sim import mesh_decompose, poses, rest_poses, solids
+from sim import mesh_decompose, novel, poses, rest_poses, solids
 from sim.errors import SimError
 from sim.frames import quat_axis_angle
 from sim.object_geometry import (
@@ -33,6 +33,7 @@ from sim.object_geometry import (
     extrusion_geometry,
     mesh_geometry,
     object_mjcf,
+    outline_extrusion,
     primitive_geometry,
 )
 
@@ -144,6 +145,14 @@ def _builtin_geometry(name: str, size: float) -> ObjectGeometry:
     return extrusion_geometry(name, size, EXTRUSION_HEIGHT)
 
 
+@functools.lru_cache(maxsize=128)
+def _novel_geometry(k: int, size: float) -> ObjectGeometry:
+    spec = novel.novel_spec(k)
+    if spec["family"] == "superquadric":
+        return _mesh_solid(_scaled(novel.superquadric_mesh(spec), size), "solid", f"novel:{k}")
+    return outline_extrusion(novel.novel_outline(spec), size, spec["height"])
+
+
 def clear_cache(disk: bool = True) -> int:
     """Forget the memoised built-in geometry and (with ``disk``) the disk cache of CoACD.
 
@@ -156,6 +165,7 @@ def clear_cache(disk: bool = True) -> int:
         The number of cache files removed.
     """
     _builtin_geometry.cache_clear()
+    _novel_geometry.cache_clear()
     return mesh_decompose.clear_cache() if disk else 0
 
 
@@ -188,7 +198,8 @@ def load_object(
     """A built-in object by name, or a mesh file (anything trimesh reads) by path.
 
     Args:
-        name_or_path: one of `list_objects()`, or a path to an OBJ/STL/PLY/GLB file.
+        name_or_path: one of `list_objects()`, ``novel:K`` (procedural object K of
+            `sim.novel`), or a path to an OBJ/STL/PLY/GLB file.
         size: largest extent of the object [m] (a built-in's outline for extrusions).
         scale: factor on the built-in's default size, or on a mesh file's own units (which
             are taken as metres). Give at most one of ``size`` and ``scale``.
@@ -208,6 +219,10 @@ def load_object(
         default = _SOLIDS[key][0] if key in _SOLIDS else EXTRUSION_SIZE
         s = size if size is not None else default * (scale or 1.0)
         geom, name = _builtin_geometry(key, float(s)), key
+    elif novel.is_novel(key):
+        k = novel.novel_seed(key)
+        s = size if size is not None else novel.novel_spec(k)["size"] * (scale or 1.0)
+        geom, name = _novel_geometry(k, float(s)), f"novel_{k}"
     elif Path(key).suffix.lower() in MESH_FILE_SUFFIXES or Path(key).exists():
         geom, name = _file_geometry(Path(key), size, scale), Path(key).stem
     else:

@@ -31,6 +31,7 @@ from scripts.experiments.errors import EvaluationError
 from scripts.experiments.planners import PLANNERS
 from scripts.experiments.progress import ProgressBar
 from sim.errors import SimError
+from sim import novel
 from sim.objects import list_objects, load_object
 
 MU_STREAM = 7  # third seed word of the per-trial mu draw (independent of the pose seed)
@@ -40,7 +41,10 @@ def resolve_objects(text: str) -> list[tuple[str, bool]]:
     """Objects of an ``--objects`` argument with their concavity flags.
 
     Args:
-        text: ``"all"`` (every built-in object) or comma-separated names and mesh paths.
+        text: comma-separated items, each ``all`` (every built-in object), a built-in name,
+            a mesh path, ``novel:N`` (the first N novel objects of the report range,
+            `sim.novel.REPORT_SEEDS`), ``novel:A..B`` (novel objects A to B inclusive; the
+            tuning range is `sim.novel.TUNING_SEEDS`) or ``novel:K..K`` for one.
 
     Returns:
         (name or path, concave) pairs in the given order.
@@ -48,11 +52,30 @@ def resolve_objects(text: str) -> list[tuple[str, bool]]:
     Raises:
         SimError: for an unknown name or an unreadable mesh (from `sim.objects`).
     """
-    names = list_objects() if text.strip() == "all" else [x.strip() for x in text.split(",")]
-    names = [name for name in names if name]
+    names = [name for item in text.split(",") for name in _expand(item.strip())]
     if not names:
         raise EvaluationError("--objects names no object")
     return [(name, bool(load_object(name).concave)) for name in names]
+
+
+def _expand(item: str) -> list[str]:
+    """One ``--objects`` item as object names (see `resolve_objects`)."""
+    if item == "all":
+        return list(list_objects())
+    if not novel.is_novel(item):
+        return [item] if item else []
+    arg = item[len(novel.NOVEL_PREFIX) :]
+    try:
+        if ".." in arg:
+            low, high = (int(x) for x in arg.split(".."))
+        else:
+            low = novel.REPORT_SEEDS.start
+            high = low + int(arg) - 1
+    except ValueError:
+        raise EvaluationError(f"--objects: {item!r} is not novel:N or novel:A..B") from None
+    if low < 0 or high < low:
+        raise EvaluationError(f"--objects: {item!r} names no novel object")
+    return [f"{novel.NOVEL_PREFIX}{k}" for k in range(low, high + 1)]
 
 
 def trial_seed(base_seed: int, trial: int) -> int:
