@@ -35,7 +35,31 @@ BSPLINE_BASIS = (
 
 MIN_POINTS = 6
 MIN_SPANS = 4
-DEFAULT_SMOOTHING = 1e-4
+# Smoothing of `Contour.fit`: the weight of its second-difference penalty. It is
+# dimensionless (the same value serves pixels and metres) and shrinks a circle of L spans
+# by about smoothing (2 pi / L)^4 of its radius. One value per kind of input:
+#
+# Exact or densely sampled outlines (shapes, tests, figures, the objects' own outlines): a
+# near-interpolating fit; the penalty only keeps spans with few samples well posed.
+SMOOTHING_DEFAULT = 1e-4
+# Silhouette boundaries in pixels (`planner.pipeline`): damps their sub-pixel noise, which
+# tilts normals and so slides grasps along flat sides, while shrinking a circle by < 1e-5
+# of its radius for L >= 24.
+SMOOTHING_IMAGE = 1e-2
+# The world contour [m] the grasp sequence plans on (back-projected silhouette points,
+# about 0.8 mm apart, sub-pixel noise about 0.01 mm on flat faces). Next to a sharp corner
+# a light fit rings: a flat face between corners (the base of a bell or of the cookie
+# cutter) gets ripple whose curvature at a contact has either sign and exceeds the flat
+# threshold (`planner.grasps.FLAT_CURVATURE`: |kappa w| < 1e-2). Read as concave, the
+# base makes the squeeze-stable apex-to-base grasp look unstable (index -0.9 with
+# SMOOTHING_DEFAULT, kappa w = -0.2 at the base) and a wider unstable grasp is chosen.
+# Measured on a 70 mm bell: this value leaves the base's middle slightly convex
+# (kappa w = +0.03), so the grasp reads stable (index > 0.9) and ranks first
+# (tests/test_grasps.py); 1e-2 sits on the edge (+-0.015, either way with noise) and 1.0
+# bends it concave again (-0.13). It rounds corners a little and shrinks a circle of 32
+# spans by 1.5e-4. Parallel flat sides (a box) do not depend on it: `planner.flat_stretch`
+# centres their grasp and gives it index 1 at any of these values.
+SMOOTHING_WORLD = 0.1
 
 # Gauss-Legendre rule on [0, 1] (exact for the degree-5 area integrand).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
@@ -211,7 +235,7 @@ class Contour:
         cls,
         points: np.ndarray,
         n_spans: int | None = None,
-        smoothing: float = DEFAULT_SMOOTHING,
+        smoothing: float = SMOOTHING_DEFAULT,
     ) -> Contour:
         """Least-squares periodic B-spline through an ordered closed polyline.
 
@@ -225,7 +249,8 @@ class Contour:
             points: ordered samples of a closed curve, array of shape (N, 2), either
                 orientation; a repeated closing point and repeated samples are dropped.
             n_spans: number of spans L >= 4; default `default_n_spans(N)`.
-            smoothing: weight of the second-difference penalty (>= 0, dimensionless).
+            smoothing: weight of the second-difference penalty (>= 0, dimensionless);
+                `SMOOTHING_IMAGE` and `SMOOTHING_WORLD` for noisy boundaries.
 
         Returns:
             The counter-clockwise contour.

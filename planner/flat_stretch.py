@@ -16,9 +16,10 @@ little friction of the sides' ripple, |tan a| <= about `FLAT_SIN`, recomputed fr
 contour like every grasp's. A convex or concave stretch passes as flat only if its radius
 of curvature exceeds about FLAT_STRETCH / (2 FLAT_SIN) = 2.5 widths.
 
-The ripple is set by the fit's smoothing (`planner.bspline`, `SMOOTHING_WORLD`): too little
-and a noisy side is not flat to `FLAT_SIN` over `FLAT_STRETCH` widths, nor free of the
-bumps that the gripper's accessibility check reads as blocking.
+The centring does not depend on the fit's smoothing (`planner.bspline`): the ripple of a
+noisy box outline fitted with `SMOOTHING_DEFAULT` or `SMOOTHING_WORLD` stays within
+`FLAT_SIN` (tests/test_grasps.py). A single flat face opposite a curved contact is another
+matter: that contact's curvature decides (`SMOOTHING_WORLD`).
 """
 
 from __future__ import annotations

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.bspline import Contour
+from planner.bspline import SMOOTHING_IMAGE, Contour
 from planner.camera import PinholeCamera
 from planner.errors import PlannerError
 from planner.grasps import Grasp, find_grasps
@@ -39,10 +39,6 @@ from planner.snake import implode
 BORDER_MARGIN_PX = 2.0  # a snake this close to the image edge is cut by it
 SNAKE_BOX_MARGIN = 0.15  # snake start box: silhouette box grown by this fraction ...
 SNAKE_BOX_PAD_PX = 8.0  # ... plus this many pixels
-# Second-difference weight for fitting silhouette boundaries: damps the boundary's
-# sub-pixel noise (which tilts normals and so slides grasps along flat sides) while
-# shrinking a circle by only ~1e-2 (2 pi / L)^4, i.e. < 1e-5 relative for L >= 24.
-FIT_SMOOTHING = 1e-2
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,7 +126,7 @@ def _outlines(image, use_snake: bool, all_objects: bool):
                 grow = SNAKE_BOX_MARGIN * (hi - lo) + SNAKE_BOX_PAD_PX
                 contour = _snake_contour(image, (*(lo - grow), *(hi + grow)))
             else:
-                contour = Contour.fit(sil.boundary, smoothing=FIT_SMOOTHING)
+                contour = Contour.fit(sil.boundary, smoothing=SMOOTHING_IMAGE)
             chosen.append((index, sil, contour, sil.touches_border))
     if all(partly for *_, partly in chosen):
         raise PlannerError(

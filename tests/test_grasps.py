@@ -602,3 +602,47 @@ def test_grasp_across_two_flat_sides_is_centred_on_their_overlap(seed):
     assert g.stability == 1.0 and g.accessible and not g.bridging
     assert g.mu_required <= np.tan(np.arcsin(FLAT_SIN))
     assert grasps[0] is g  # the natural grasp: flat, narrowest
+
+
+def _world_outline(points: np.ndarray, seed: int) -> np.ndarray:
+    """An outline [m] as the grasp sequence sees it: resampled every 0.8 mm along the
+    polygon (the wrist camera's boundary spacing) with 0.02 mm of seeded noise (twice the
+    sub-pixel noise measured on flat faces in the simulation)."""
+    ring = np.vstack([points, points[:1]])
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(ring, axis=0), axis=1))]
+    t = np.arange(0.0, s[-1], 8e-4)
+    samples = np.c_[np.interp(t, s, ring[:, 0]), np.interp(t, s, ring[:, 1])]
+    return samples + np.random.default_rng(seed).normal(0.0, 2e-5, samples.shape)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_world_smoothing_keeps_the_bells_flat_base_from_reading_concave(seed):
+    """What `SMOOTHING_WORLD` is for. A 70 mm Gaussian bell (35 mm per unit): its
+    squeeze-stable grasp joins the apex and the flat base (width 1.25 units = 43.75 mm,
+    less the fit's rounding of the apex). Fitted with `SMOOTHING_WORLD` it is the first
+    grasp, index > 0.9; with `SMOOTHING_DEFAULT` the corners' ripple makes the base concave
+    at the contact, the same grasp reads unstable (index < -0.5) and a wider one ranks
+    first. A box (60 x 45 mm) keeps its grasp across the 45 mm sides either way: parallel
+    flat sides are centred by `planner.flat_stretch`, whatever the ripple."""
+    from planner.bspline import SMOOTHING_DEFAULT, SMOOTHING_WORLD
+
+    jaws = ParallelJawGripper(jaw_thickness=0.015, jaw_depth=0.025, max_opening=0.1,
+                              clearance=0.01)  # the simulated gripper  # fmt: skip
+    bell = _world_outline(0.035 * shapes.gaussian_bell(512), seed)
+
+    def apex_to_base(grasps):
+        return [g for g in grasps if g.kind == "1" and abs(np.cos(g.angle)) < 0.05
+                and abs(g.width - 0.04375) < 2e-3]  # fmt: skip
+
+    world = find_grasps(Contour.fit(bell, smoothing=SMOOTHING_WORLD), jaws, mu=1.0)
+    (g,) = apex_to_base(world)
+    assert world[0] is g and g.accessible and g.stability > 0.9
+    light = find_grasps(Contour.fit(bell, smoothing=SMOOTHING_DEFAULT), jaws, mu=1.0)
+    (g,) = apex_to_base(light)
+    assert g.stability < -0.5 and light[0].width > g.width + 0.01
+    box = _world_outline(np.array([(-0.03, -0.0225), (0.03, -0.0225), (0.03, 0.0225),
+                                   (-0.03, 0.0225)]), seed)  # fmt: skip
+    for smoothing in (SMOOTHING_DEFAULT, SMOOTHING_WORLD):
+        first = find_grasps(Contour.fit(box, smoothing=smoothing), jaws, mu=1.0)[0]
+        assert first.width == pytest.approx(0.045, abs=2e-4) and first.stability == 1.0
+        assert first.accessible and abs(first.midpoint[0]) < 1e-3  # centred on the sides

@@ -18,12 +18,12 @@ import os
 
 import numpy as np
 
-from planner.bspline import Contour
+from planner.bspline import SMOOTHING_IMAGE, Contour
 from planner.camera import PinholeCamera, look_at
 from planner.grasps import find_grasps
 from planner.gripper import ParallelJawGripper
 from planner.parallax import height_from_parallax
-from planner.pipeline import FIT_SMOOTHING, plan_from_image
+from planner.pipeline import plan_from_image
 from planner.silhouette import find_silhouettes
 from planner.snake import implode
 from scripts.experiments.timing import median_cpu_seconds, median_seconds
@@ -51,10 +51,10 @@ def _scene(style_name: str, seed: int) -> tuple[np.ndarray, np.ndarray]:
 def _timing(repeats: int) -> None:
     image, _ = _scene("shadow+light+texture", 3)
     sil = find_silhouettes(image)[0]
-    contour = Contour.fit(sil.boundary, smoothing=FIT_SMOOTHING)
+    contour = Contour.fit(sil.boundary, smoothing=SMOOTHING_IMAGE)
     jobs = {
         "silhouette": lambda: find_silhouettes(image),
-        "fit": lambda: Contour.fit(sil.boundary, smoothing=FIT_SMOOTHING),
+        "fit": lambda: Contour.fit(sil.boundary, smoothing=SMOOTHING_IMAGE),
         "grasps": lambda: find_grasps(contour, GRIPPER_PX),
         "silhouette path": lambda: plan_from_image(image, gripper=GRIPPER_PX),
         "snake": lambda: implode(image),
@@ -119,7 +119,7 @@ def _parallax(repeats: int, heights: tuple[float, ...]) -> None:
                 syn.SceneStyle(noise_sigma=6.0, blur_sigma=1.0),
                 seed=10 * k + view,
             )
-            contour = Contour.fit(find_silhouettes(image)[0].boundary, smoothing=FIT_SMOOTHING)
+            contour = Contour.fit(find_silhouettes(image)[0].boundary, smoothing=SMOOTHING_IMAGE)
             curves.append(contour.sample(200 if view == 0 else 800)[1])
         errors.append(1e3 * (height_from_parallax(curves, cameras).height - height))
         timed = curves
