@@ -26,7 +26,7 @@ from controllers.failures import FailureKind
 from controllers.rig import CONTROL_DT, SETTLE_TOL, Rig
 from controllers.state import GraspPlanner, SequenceSetup, SequenceState, WorldGrasp
 from controllers.wrist import Wrist
-from planner.bspline import Contour
+from planner.bspline import SMOOTHING_WORLD, Contour
 from planner.periodic import wrap_angle
 
 APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
@@ -34,13 +34,6 @@ LIFT_HEIGHT = 0.10  # [m]
 HOLD_TIME = 1.0  # [s]
 TABLE_CLEARANCE = 0.003  # lowest pad bottom above the table [m]
 PAD_TOP_ABOVE_CONTOUR = 0.004  # the pad top this far above the extremal contour [m]
-# Smoothing of the B-spline fit to the world contour (planner.bspline): 1000 times the
-# default and still light for smooth outlines (a circle of 32 spans shrinks by ~1.5e-4 of
-# its radius); it rounds sharp corners a little. Without it, sub-pixel boundary noise on a
-# flat face leaves bumps of a few hundredths of a millimetre that the accessibility check
-# (tolerance 1e-3 of the width) reads as blocking the jaws, so the stable type 1 grasps
-# across flat faces (box, lying cylinder) get rejected for unstable diagonal ones.
-CONTOUR_SMOOTHING = 0.1
 CLOSE_MIN_TIME = 0.25  # shortest squeeze before the jaws count as stopped [s]
 CLOSE_MAX_TIME = 1.5  # longest squeeze: then the pad contacts decide, stopped or not [s]
 # The jaws count as stopped when the opening moved less than CLOSE_STOP_MOTION [m] over
@@ -90,7 +83,7 @@ class Grasping:
     def plan(self) -> None:
         st, setup = self.state, self.setup
         points = self.world_contour()
-        contour = Contour.fit(points[:, :2], smoothing=CONTOUR_SMOOTHING)
+        contour = Contour.fit(points[:, :2], smoothing=SMOOTHING_WORLD)
         grasp = self.planner(contour, setup.gripper, setup.mu)
         if grasp is None:
             raise ControlError("the planner returned none", FailureKind.NO_ACCESSIBLE_GRASP)
@@ -108,8 +101,8 @@ class Grasping:
             grasp.stability,
             float(grasp.angle),
         )
-        opening = st.grasp.width + 2.0 * setup.gripper.clearance
-        if opening > setup.gripper.max_opening:
+        opening = setup.gripper.opening(st.grasp.width)
+        if setup.gripper.too_wide(st.grasp.width):
             raise ControlError(
                 f"grasp width {st.grasp.width * 1e3:.1f} mm needs an opening of "
                 f"{opening * 1e3:.1f} mm, the jaws open {setup.gripper.max_opening * 1e3:.1f} mm",
@@ -139,7 +132,7 @@ class Grasping:
 
     def open_width(self) -> float:
         """The opening of the approach: the grasp width plus the clearance on each side [m]."""
-        return self.state.grasp.width + 2.0 * self.setup.gripper.clearance
+        return self.setup.gripper.opening(self.state.grasp.width)
 
     # ------------------------------------------------------------------ grasping
 

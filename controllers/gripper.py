@@ -95,8 +95,8 @@ class GripperControl:
         """Command an opening [m]; raises ControlError beyond the maximum opening."""
         if width > self.max_opening + 1e-9:
             raise ControlError(
-                f"object too wide: the jaws need {width * 1e3:.1f} mm, "
-                f"they open {self.max_opening * 1e3:.1f} mm"
+                f"cannot open the jaws to {width * 1e3:.1f} mm: they open at most "
+                f"{self.max_opening * 1e3:.1f} mm (a command guard; planning decides too wide)"
             )
         data.ctrl[self.actuator] = self.width_to_ctrl(width)
 

@@ -54,7 +54,6 @@ import numpy as np
 from planner.antisymmetry import AntiSymmetrySet, antisymmetry_set
 from planner.bspline import Contour
 from planner.errors import PlannerError
-from planner.flat_stretch import FLAT_SIN as FLAT_SIN  # re-exported for older imports
 from planner.flat_stretch import centre_on_flat_stretches
 from planner.grasp_map import GraspGeometry, frame_pair
 from planner.grasp_refine import refine_type1, refine_type2, seeds

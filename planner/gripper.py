@@ -107,6 +107,14 @@ class ParallelJawGripper:
                 f"gripper contact_tolerance must be a positive number, got {self.contact_tolerance}"
             )
 
+    def opening(self, width):
+        """The opening of the approach for a grasp `width` apart: width + 2 clearance."""
+        return width + 2 * self.clearance
+
+    def too_wide(self, width):
+        """Whether a grasp `width` apart needs more than the maximum opening."""
+        return self.opening(width) > self.max_opening
+
     def scaled(self, factor: float) -> ParallelJawGripper:
         """The same gripper with every length multiplied by ``factor`` (e.g. pixels/metre)."""
         if not (np.isfinite(factor) and factor > 0):
@@ -156,11 +164,11 @@ class ParallelJawGripper:
         in_strip = np.abs(eta) <= 0.5 * self.jaw_depth
         tol = self.contact_tolerance
         reach = self.clearance + self.jaw_thickness
-        needed = separation + 2 * self.clearance
+        needed = self.opening(separation)
         failures = [
             (separation <= 0, lambda g: "expansive: closing jaws cannot push the contacts apart"),
             (
-                needed > self.max_opening,
+                self.too_wide(separation),
                 lambda g: f"too wide: needs {needed[g]:.4g} > max opening {self.max_opening:.4g}",
             ),
             (

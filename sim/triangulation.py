@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.shapes import signed_area
+from planner.shapes import point_in_polygon, signed_area
 from sim.errors import SimError
 
 
@@ -228,12 +228,7 @@ def _prepare(outer: np.ndarray, holes: tuple[np.ndarray, ...]) -> tuple[np.ndarr
     loops = [outer, *(np.asarray(h, dtype=float) for h in holes)]
     _check_simple(loops)
     for h in loops[1:]:  # with no crossings a hole is wholly inside or wholly outside
-        x, y = h[0]
-        xa, ya = outer[:, 0], outer[:, 1]
-        xb, yb = np.roll(xa, -1), np.roll(ya, -1)
-        spans = (ya > y) != (yb > y)
-        hits = xa[spans] + (y - ya[spans]) * (xb[spans] - xa[spans]) / (yb[spans] - ya[spans])
-        if np.count_nonzero(hits > x) % 2 == 0:
+        if not point_in_polygon(outer, h[:1])[0]:
             raise SimError("a hole is not inside the outer boundary")
     poly = _bridge_holes([tuple(q) for q in outer.tolist()], hole_lists)
     return np.asarray(poly, dtype=float), eps

@@ -7,7 +7,7 @@ import pytest
 
 from controllers.failures import FailureKind
 from planner.errors import SymgraspError
-from planner.grasps import FLAT_SIN
+from planner.flat_stretch import FLAT_SIN
 from scripts.experiments.episode import LIFT_SUCCESS, SLIP_SUCCESS, EpisodeConfig, run_episode
 from sim.objects import load_object
 

@@ -584,7 +584,7 @@ def test_grasp_across_two_flat_sides_is_centred_on_their_overlap(seed):
     planner returns one grasp there, on the vertical line through the overlap's middle
     x = 0 (half way between the sides' centres -0.2 and 0.2), flat (index 1), needing only
     the ripple's friction."""
-    from planner.grasps import FLAT_SIN
+    from planner.flat_stretch import FLAT_SIN
 
     corners = np.array([(-0.6, -0.5), (1.0, -0.5), (0.6, 0.5), (-1.0, 0.5)])
     side = np.linspace(0, 1, 80, endpoint=False)[:, None]

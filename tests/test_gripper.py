@@ -170,3 +170,9 @@ def test_flat_contact_touches_along_a_segment_and_other_contacts_are_reported():
     deeper = ParallelJawGripper(0.1, jaw_depth=1.0, max_opening=1.0, clearance=0.05)
     ok, reason = _check(deeper, ell, (0.6, 0.0), (0.6, 0.3))
     assert not ok and reason.startswith("blocked: the open jaw 2 overlaps")
+
+
+def test_too_wide_is_the_opening_beyond_the_maximum():
+    g = ParallelJawGripper(0.015, 0.025, 0.1, 0.01)
+    assert g.opening(0.05) == pytest.approx(0.07)
+    assert not g.too_wide(0.08) and g.too_wide(0.0801)

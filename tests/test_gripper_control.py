@@ -69,7 +69,7 @@ def test_open_to_reaches_the_commanded_width(width):
 
 def test_open_beyond_the_maximum_is_a_clear_error():
     model, data = _scene(box_at_tcp=False)
-    with pytest.raises(ControlError, match="object too wide"):
+    with pytest.raises(ControlError, match="cannot open the jaws"):
         GripperControl(model).open_to(data, 0.12)
 
 

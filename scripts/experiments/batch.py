@@ -30,8 +30,8 @@ from scripts.experiments.episode import EpisodeConfig, run_episode
 from scripts.experiments.errors import EvaluationError
 from scripts.experiments.planners import PLANNERS
 from scripts.experiments.progress import ProgressBar
-from sim.errors import SimError
 from sim import novel
+from sim.errors import SimError
 from sim.objects import list_objects, load_object
 
 MU_STREAM = 7  # third seed word of the per-trial mu draw (independent of the pose seed)
