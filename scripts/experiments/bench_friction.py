@@ -376,20 +376,25 @@ def _moved(scene: Scene, start, case: str) -> float:
 
 
 def hold_under_load(scene: Scene, ratio: float, case: str, hold: float = 5.0) -> float:
-    """Creep of the held object under the load [m/s] (``combined``) or [rad/s]
-    (``torsion``), relative to the tcp, over `hold` after `SETTLE`; the load is applied
-    from the scene's current state (the load is re-applied every step)."""
+    """Creep of the held object under the load, relative to the tcp, over `hold` after
+    `SETTLE`, from the scene's current state: the distance its centre of mass moved
+    [m/s] (``combined``), or the angle it turned, summed step by step so that it does
+    not wrap at pi [rad/s] (``torsion``)."""
     load = grip_load(scene, ratio, case)
     dt = scene.model.opt.timestep
     for _ in range(round(SETTLE / dt)):
         _apply(scene, load)
         scene.step()
-    start = _pose_in_tcp(scene)
+    start = previous = _pose_in_tcp(scene)
+    turned = 0.0
     for _ in range(round(hold / dt)):
         _apply(scene, load)
         scene.step()
+        if case == "torsion":
+            turned += _moved(scene, previous, case)
+            previous = _pose_in_tcp(scene)
     _apply(scene, None)
-    return _moved(scene, start, case) / hold
+    return (turned if case == "torsion" else _moved(scene, start, case)) / hold
 
 
 def slip_onset(scene: Scene, ratio: float, case: str, reach: float, t_max: float = 0.5):
@@ -454,7 +459,7 @@ def run(quick: bool) -> None:
     }
     for label, measure in rows.items():
         cells = [measure(src, r) for src in (before, after) for r in RATIOS]
-        print(f"  {label:<28}" + "".join(f"{c:12.4f}" for c in cells))
+        print(f"  {label:<28}" + "".join(f"{c:12.5f}" for c in cells))
     held = {}
     for label, name, mass, case, scale in (
         ("squeezed box 0.047 kg [mm/s]", "box", None, "combined", 1e3),
@@ -470,7 +475,7 @@ def run(quick: bool) -> None:
                 cells.append(scale * hold_under_load(scene, r, case, hold))
             restore(scene, state)
             held[(name, mass, options is None)] = scene
-        print(f"  {label:<28}" + "".join(f"{c:12.4f}" for c in cells))
+        print(f"  {label:<28}" + "".join(f"{c:12.5f}" for c in cells))
 
     print("tilted plane: threshold tan t / mu (angle error); sliding acceleration error")
     for label, src in (("before", before), ("after", after)):
