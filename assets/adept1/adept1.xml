@@ -8,8 +8,8 @@
   <!-- Contact settings (measured in README.md, "Contact settings"; tests/test_friction.py):
        elliptic friction cones with impratio 10, and the no-slip post-solver, which re-solves
        the friction forces without the soft solver's regularisation: below the friction
-       limit a held object creeps 0.0001-0.01 mm/s instead of 1-3 mm/s (at 90 % of the
-       limit). 5 iterations converge that far; tolerance 1e-8 lets them all run. -->
+       limit (at 90 % of it) a held object creeps 0.01 mm/s at most instead of 0.2 to
+       3 mm/s. 5 iterations reach that (3 leave 0.03 mm/s); tolerance 1e-8 lets all 5 run. -->
   <option integrator="implicitfast" timestep="0.002" cone="elliptic" impratio="10"
       noslip_iterations="5" noslip_tolerance="1e-8"/>
 
