@@ -59,6 +59,7 @@ from planner.grasp_map import GraspGeometry, frame_pair
 from planner.grasp_refine import refine_type1, refine_type2, seeds
 from planner.gripper import Access, ParallelJawGripper
 from planner.periodic import periodic_gap
+from planner.quality import GraspQuality
 from planner.symmetry import symmetry_set
 
 A_SAMPLES_PER_SPAN = 4  # samples per span for the A set (seeds only: refined after)
@@ -92,6 +93,8 @@ class Grasp:
         pad_contacts: None when the pads rest on p1 and p2 (or unchecked); for a grasp
             whose pad bridges a concavity (`bridging`), per jaw the points it rests on:
             its planned contact (1, 2), or the two ends of the bridge (2, 2) [units].
+        quality: the grip it needs under the object's weight (`planner.quality`), once
+            rated by `planner.quality.rank_by_weight`; None before.
     """
 
     kind: str
@@ -109,6 +112,7 @@ class Grasp:
     accessible: bool
     reason: str
     pad_contacts: tuple[np.ndarray, np.ndarray] | None = None
+    quality: GraspQuality | None = None
 
     @property
     def bridging(self) -> bool:

@@ -45,6 +45,7 @@ from planner.errors import PlannerError
 from planner.shapes import point_in_polygon
 
 CONTACT_TOLERANCE_OF_DEPTH = 0.02  # default contact_tolerance, as a fraction of jaw_depth
+TORSION_OF_DEPTH = 0.2  # default torsion_length, as a fraction of jaw_depth
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,11 @@ class ParallelJawGripper:
             spline. Default (None): `CONTACT_TOLERANCE_OF_DEPTH` x jaw_depth (0.5 mm for
             the simulated 25 mm pads, about one wrist-camera pixel; 0.5 px for 24 px pads),
             resolved at construction, so the attribute is always a number.
+        torsion_length: torsional friction of a pad contact per unit sliding friction
+            [units], > 0: the pad resists a torque mu x torsion_length x N about its normal
+            (`planner.quality`). Default (None): `TORSION_OF_DEPTH` x jaw_depth (5 mm for the
+            25 mm pads: (2/3) of the 7.5 mm radius of the pressed patch, the simulated
+            pads' torsional coefficient per mu).
     """
 
     jaw_thickness: float
@@ -85,6 +91,7 @@ class ParallelJawGripper:
     max_opening: float
     clearance: float
     contact_tolerance: float | None = None
+    torsion_length: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("jaw_thickness", "jaw_depth", "max_opening"):
@@ -101,6 +108,12 @@ class ParallelJawGripper:
         if self.contact_tolerance is None:
             object.__setattr__(
                 self, "contact_tolerance", CONTACT_TOLERANCE_OF_DEPTH * self.jaw_depth
+            )
+        if self.torsion_length is None:
+            object.__setattr__(self, "torsion_length", TORSION_OF_DEPTH * self.jaw_depth)
+        if not (np.isfinite(self.torsion_length) and self.torsion_length > 0):
+            raise PlannerError(
+                f"gripper torsion_length must be a positive number, got {self.torsion_length}"
             )
         if not (np.isfinite(self.contact_tolerance) and self.contact_tolerance > 0):
             raise PlannerError(
@@ -125,6 +138,7 @@ class ParallelJawGripper:
             max_opening=self.max_opening * factor,
             clearance=self.clearance * factor,
             contact_tolerance=self.contact_tolerance * factor,
+            torsion_length=self.torsion_length * factor,
         )
 
     def access(

@@ -36,10 +36,13 @@ TABLE_GEOM = "table_top"  # in scene.xml
 # that with mu = 0 the pads hold nothing at all.
 PAD_TORSION_PER_MU = 0.005
 PAD_ROLLING = 1e-4
-# An object is at rest when every object's speed stays below these for SETTLE_WINDOW.
-REST_LINEAR_SPEED = 2e-3  # [m/s]
-REST_ANGULAR_SPEED = 2e-2  # [rad/s]
-SETTLE_WINDOW = 0.1  # [s]
+# An object is at rest when, over SETTLE_WINDOW, it moved less than REST_DRIFT and turned
+# less than REST_TURN (0.4 mm/s, 0.02 rad/s on average). Its pose, not its speed: a resting
+# mesh with a finely faceted bottom (a superquadric, the banana's pieces) chatters in place
+# at 0.03 to 0.06 rad/s with its contact set changing every step, and goes nowhere.
+REST_DRIFT = 1e-4  # [m]
+REST_TURN = 5e-3  # [rad]
+SETTLE_WINDOW = 0.25  # [s]
 # Attempts at drawing non-overlapping poses for several objects before giving up.
 PLACEMENT_ATTEMPTS = 200
 
@@ -155,7 +158,8 @@ class SettleReport:
     """Outcome of `Scene.settle`.
 
     Attributes:
-        at_rest: every object stayed below the rest speeds for SETTLE_WINDOW.
+        at_rest: over the last SETTLE_WINDOW every object moved less than REST_DRIFT and
+            turned less than REST_TURN.
         time: simulated time spent settling [s].
         off_table: names of objects whose centre is no longer above the table top.
     """
@@ -234,12 +238,6 @@ class Scene:
         """World position of object k's body frame, shape (3,) [m]."""
         return self.data.xpos[self.ids.object_bodies[k]].copy()
 
-    def object_speeds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Linear [m/s] and angular [rad/s] speed of every object, two arrays of shape (K,)."""
-        lin = np.array([np.linalg.norm(self.data.qvel[a : a + 3]) for a in self.ids.object_dof])
-        ang = np.array([np.linalg.norm(self.data.qvel[a + 3 : a + 6]) for a in self.ids.object_dof])
-        return lin, ang
-
     def off_table(self) -> tuple[str, ...]:
         """Names of the objects whose centre is not above the table top."""
         return tuple(
@@ -259,18 +257,23 @@ class Scene:
             Whether everything came to rest, how long it took, and what fell off.
         """
         self.data.ctrl[:] = self.home_ctrl
-        dt = self.model.opt.timestep
-        window = round(SETTLE_WINDOW / dt)
-        calm = 0
+        window = max(1, round(SETTLE_WINDOW / self.model.opt.timestep))
         t0 = self.data.time
-        while self.data.time - t0 < max_time and calm < window:
-            self.step()
-            lin, ang = self.object_speeds()
-            still = bool(np.all(lin < REST_LINEAR_SPEED) and np.all(ang < REST_ANGULAR_SPEED))
-            calm = calm + 1 if still else 0
+        at_rest = False
+        before = self._object_poses()
+        while not at_rest and self.data.time - t0 < max_time - 1e-9:
+            for _ in range(window):
+                self.step()
+            now = self._object_poses()
+            at_rest = _at_rest(before, now)
+            before = now
         return SettleReport(
-            at_rest=calm >= window, time=float(self.data.time - t0), off_table=self.off_table()
+            at_rest=at_rest, time=float(self.data.time - t0), off_table=self.off_table()
         )
+
+    def _object_poses(self) -> np.ndarray:
+        """Free-joint qpos (position, quaternion) of every object, shape (K, 7)."""
+        return np.array([self.data.qpos[a : a + 7] for a in self.ids.object_qpos]).reshape(-1, 7)
 
     def warnings(self) -> dict[str, int]:
         """MuJoCo warnings raised so far, by name (empty when there were none)."""
@@ -296,6 +299,16 @@ def _unique_names(objects: Sequence[SimObject]) -> tuple[str, ...]:
         seen[obj.name] = count + 1
         names.append(obj.name if count == 0 else f"{obj.name}_{count}")
     return tuple(names)
+
+
+def _at_rest(before: np.ndarray, now: np.ndarray) -> bool:
+    """Whether poses (K, 7) moved less than REST_DRIFT and turned less than REST_TURN."""
+    moved = np.linalg.norm(now[:, :3] - before[:, :3], axis=1)
+    dot = np.abs(np.sum(now[:, 3:] * before[:, 3:], axis=1)) / (
+        np.linalg.norm(now[:, 3:], axis=1) * np.linalg.norm(before[:, 3:], axis=1)
+    )
+    turned = 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
+    return bool(np.all(moved < REST_DRIFT) and np.all(turned < REST_TURN))
 
 
 def build_scene(

@@ -195,3 +195,13 @@ def test_physics_options_are_those_the_scene_compiles_with():
     scratch = mujoco.MjModel.from_xml_string(f"<mujoco><option {attrs}/></mujoco>")
     for field in ("timestep", "integrator", "cone", "impratio"):
         assert getattr(scratch.opt, field) == getattr(scene.opt, field), field
+
+
+def test_the_planner_gripper_has_the_simulated_pads_torsional_friction():
+    # planner.quality's torsion length is what sim/scene.py gives the pads per unit mu
+    import mujoco
+
+    from sim.scene import PAD_TORSION_PER_MU
+
+    gripper = robot.gripper_from_model(mujoco.MjModel.from_xml_path(str(robot.SCENE_PATH)))
+    assert gripper.torsion_length == pytest.approx(PAD_TORSION_PER_MU)

@@ -14,6 +14,7 @@ SECTIONS: dict[str, str] = {
     "grasps": "scripts.experiments.bench_grasps",
     "vision": "scripts.experiments.bench_vision",
     "sim": "scripts.experiments.bench_sim",
+    "friction": "scripts.experiments.bench_friction",
     "episode": "scripts.experiments.bench_episode",
 }
 

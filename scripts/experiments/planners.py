@@ -1,10 +1,12 @@
 """The planners an episode can run, by name: the one list of them.
 
-"symmetry" (`find_grasps` on the fast anti-symmetry set, the paper's selection), "brute"
-(the same selection on the brute-force anti-symmetry set), "pca" and "random"
-(`planner.baselines`). The symmetry planners execute only an accessible grasp (or, when
-none is left, one bridging a concavity); the baselines execute what they return, as a
-naive planner would.
+"symmetry" (the optimal grasps of `find_grasps` on the fast anti-symmetry set, ranked for
+lifting by `planner.quality.rank_by_weight`: the grip each needs under the object's
+weight), "paper" (the same grasps in the paper's ranking: type 1 by stability, then type 2
+by mu_required), "brute" (the symmetry planner on the brute-force anti-symmetry set),
+"pca" and "random" (`planner.baselines`). The symmetry planners execute only an
+accessible grasp (or, when none is left, one bridging a concavity); the baselines execute
+what they return, as a naive planner would.
 """
 
 from __future__ import annotations
@@ -17,9 +19,10 @@ from controllers.state import GraspPlanner
 from planner.antisymmetry_brute import antisymmetry_set_brute
 from planner.baselines import pca_grasp, random_antipodal_grasp
 from planner.grasps import Grasp, find_grasps
+from planner.quality import rank_by_weight
 from sim.errors import SimError
 
-PLANNERS = ("symmetry", "brute", "pca", "random")
+PLANNERS = ("symmetry", "paper", "brute", "pca", "random")
 
 
 def check_planner(name: str) -> str:
@@ -46,10 +49,19 @@ def make_planner(name: str, seed: int) -> GraspPlanner:
     """The grasp planner called `name` (one of `PLANNERS`); `seed` seeds "random"."""
     check_planner(name)
     if name == "symmetry":
+        return lambda contour, gripper, mu: first_executable(
+            rank_by_weight(contour, find_grasps(contour, gripper, mu), gripper, mu)
+        )
+    if name == "paper":
         return lambda contour, gripper, mu: first_executable(find_grasps(contour, gripper, mu))
     if name == "brute":
         return lambda contour, gripper, mu: first_executable(
-            find_grasps(contour, gripper, mu, antisymmetry=antisymmetry_set_brute)
+            rank_by_weight(
+                contour,
+                find_grasps(contour, gripper, mu, antisymmetry=antisymmetry_set_brute),
+                gripper,
+                mu,
+            )
         )
     if name == "pca":
         return lambda contour, gripper, mu: pca_grasp(contour, gripper)
