@@ -1,1 +1,7 @@
-"""symgrasp.controllers: turns a planned grasp into motion (mink IK, gripper, phases)."""
+"""symgrasp.controllers: a grasp turned into motion (IK, gripper, the grasp sequence).
+
+Importing this package imports `sim` first, which sets ``MUJOCO_GL=egl`` (its one home)
+before the controllers import mujoco.
+"""
+
+import sim  # noqa: F401

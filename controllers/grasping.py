@@ -9,9 +9,10 @@
    pad bottoms clear of the table.
 7. close: squeeze at the actuator's force limit until the jaws stop (or `CLOSE_MAX_TIME`);
    both pads must then touch the object.
-8. lift: straight up by `LIFT_HEIGHT`.
+8. lift: straight up by `LIFT_HEIGHT`; fails as "not lifted" when the object did not rise
+   with the jaws (`LIFT_CHECK`).
 9. hold: `HOLD_TIME` still, measuring the object's slip relative to the pads (the largest
-   displacement and its rate).
+   displacement and its rate); fails as "dropped" when a pad lost the object.
 10. release: put the object down, open, retract.
 """
 
@@ -32,8 +33,15 @@ from planner.periodic import wrap_angle
 APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
 LIFT_HEIGHT = 0.10  # [m]
 HOLD_TIME = 1.0  # [s]
-TABLE_CLEARANCE = 0.003  # lowest pad bottom above the table [m]
+# Lowest pad bottom above the table [m]: low enough that the pads cover most of the side of
+# a flat piece 6 mm thick (at 3 mm the pads squeezed only its top half, and it tipped out
+# of the jaws: novel objects 2 and 49 of the tuning range), above the arm's 1 mm settling
+# tolerance.
+TABLE_CLEARANCE = 0.0015
 PAD_TOP_ABOVE_CONTOUR = 0.004  # the pad top this far above the extremal contour [m]
+# The lift fails (NOT_LIFTED, in the lift phase) when the object's lowest point rose less
+# than this fraction of LIFT_HEIGHT: it stayed on the table, or slid out of the jaws.
+LIFT_CHECK = 0.5
 CLOSE_MIN_TIME = 0.25  # shortest squeeze before the jaws count as stopped [s]
 CLOSE_MAX_TIME = 1.5  # longest squeeze: then the pad contacts decide, stopped or not [s]
 # The jaws count as stopped when the opening moved less than CLOSE_STOP_MOTION [m] over
@@ -189,6 +197,16 @@ class Grasping:
         rig = self.rig
         p, _ = rig.tcp
         rig.move_to(p + np.array([0.0, 0.0, LIFT_HEIGHT]), self.state.yaw, APPROACH_SPEED)
+        rise = self.lowest_point() - self.settled_low
+        if rise < LIFT_CHECK * LIFT_HEIGHT:
+            contacts = rig.gripper.contacts(rig.data, self.object_body)
+            raise ControlError(
+                f"the object rose {rise * 1e3:.1f} mm of the jaws' {LIFT_HEIGHT * 1e3:.0f} mm "
+                f"(pads touch it {contacts.left_count} and {contacts.right_count} times)",
+                FailureKind.NOT_LIFTED,
+                rise=rise,
+                contacts=[contacts.left_count, contacts.right_count],
+            )
 
     def object_in_tcp(self) -> np.ndarray:
         """The object's position in the tcp frame [m], shape (3,)."""
@@ -208,8 +226,15 @@ class Grasping:
         st.slip = max(offsets)
         # least-squares slope of the displacement over the hold [m/s]
         st.slip_rate = float(np.polyfit(times, offsets, 1)[0]) if len(times) > 2 else 0.0
-        st.hold_contacts = rig.gripper.contacts(rig.data, self.object_body)
+        st.hold_contacts = c = rig.gripper.contacts(rig.data, self.object_body)
         st.lift_height = self.lowest_point() - self.settled_low
+        if not c.both:
+            raise ControlError(
+                f"pads touch the object {c.left_count} and {c.right_count} times at the end "
+                "of the hold",
+                FailureKind.DROPPED,
+                contacts=[c.left_count, c.right_count],
+            )
 
     def release(self) -> None:
         rig = self.rig

@@ -181,10 +181,10 @@ def test_command_line_prints_the_record_and_exits_0(capsys):
 def test_coulomb_limit_of_the_lift_decides_drop_or_hold():
     """Two pads squeezing with F = 30 N hold a box of weight m g while 2 mu F > m g: the
     default box (60 x 45 x 35 mm at 500 kg/m^3, 47 g) needs mu > m g / (2 F) = 0.0077. At
-    0.95 of that limit it is dropped, and the record says so (not the release that
-    follows); at 1.05 it is lifted and held: the pad friction is the episode's mu, and the
-    no-slip solver leaves no creep to drop it below the limit (measured: dropped at 0.97,
-    held at 1.03)."""
+    0.95 of that limit it stays on the table, and the record says so: the lift phase fails,
+    which saw the jaws rise without it; at 1.05 it is lifted and held: the pad friction is
+    the episode's mu, and the no-slip solver leaves no creep to drop it below the limit
+    (measured: left behind at 0.97, held at 1.03)."""
     import mujoco
 
     from sim.robot import SCENE_PATH, grip_force_limit
@@ -196,7 +196,9 @@ def test_coulomb_limit_of_the_lift_decides_drop_or_hold():
     assert 0.005 < mu_limit < 0.01
     dropped = run_episode(EpisodeConfig(object="box", size=None, seed=0, mu=0.95 * mu_limit))
     assert not dropped.success
-    assert dropped.failure.kind is FailureKind.DROPPED
+    # the jaws rise without it: the lift phase reports itself
+    assert dropped.failure.kind is FailureKind.NOT_LIFTED and dropped.failure.phase == "lift"
+    assert dropped.failure.values["rise"] < 0.01
     held = run_episode(EpisodeConfig(object="box", size=None, seed=0, mu=1.05 * mu_limit))
     assert held.success, held.failure_reason
 
