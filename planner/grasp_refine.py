@@ -8,15 +8,29 @@ under reparameterisation):
     type 1   zeros of G = (sin a1, sin a2) (A and S meet): seeded where sin a1 changes sign
              along a branch, refined by damped Newton on G = 0 with the analytic Jacobian
              (`GraspGeometry.jacobian`); converged to |step| < `_STEP_TOLERANCE` in s.
-    type 2a  local minima of F = |sin a1| along A (valid part, a1 = a2), F > 0: seeded at
-             the local minima of F over the branch vertices, refined by Newton on
-             {a1 - a2 = 0, grad a1 x grad(a1 - a2) = 0} (F stationary along A).
-    type 2s  the same along S (a1 = -a2, sigma = a1 + a2 = 0).
+    type 2a  critical points of G on A (appendix A): seeded at the local minima of F over
+             the branch vertices, refined by Newton on the 2-D system
+             {a1 - a2 = 0, det J = 0}, J = dG/ds the Jacobian of the grasp map.
+    type 2s  the same on S: {a1 + a2 = 0, det J = 0}.
 
-Type 2 minima must have a prominence of `MIN_PROMINENCE` in F along their branch: ripples
-of a fitted spline (its curvature is only piecewise linear) make shallow local minima.
-Rows that do not converge are dropped; the survivors are parameter pairs, not yet grasps
-(validity, merging and ranking: `planner.grasps`).
+det J = c1 c2 (k1 k2 - (c1 k2 + c2 k1) / R) (c_i = cos a_i, k_i = kappa_i); Newton solves
+R^2 det J / (c1 c2) = 0, dimensionless. det J = 0 is the first-order condition; the sign
+condition of appendix A decides whether the critical point is an extremum of F. With
+det J = 0 the rows of J are parallel, J2 = lambda J1, and J is symmetric (the Hessian of R),
+so J1 . J2 = J12 (J11 + J22) with J12 = c1 c2 / R > 0 on a valid grasp:
+
+    2a  (G1 = G2)   no step lowers |G1| and |G2| together iff dG1 dG2 <= 0, i.e. condition
+                    (13) J11 J12 + J21 J22 <= 0, i.e. trace J <= 0;
+    2s  (G1 = -G2)  iff dG1 dG2 >= 0 (the rows parallel with the same sense), trace J >= 0.
+
+A converged point failing its sign condition has a first-order descent of F off the set
+and is dropped (`sign_condition`); every survivor is then verified by a local search in
+(s1, s2): F on rings of radii `LOCAL_RADII` x length round it is nowhere lower by more than
+`LOCAL_TOLERANCE` (`is_local_minimum`). Type 2 seeds must have a prominence of
+`MIN_PROMINENCE` in F along their branch: ripples of a fitted spline (its curvature is
+only piecewise linear) make shallow local minima. Rows that do not converge are dropped;
+the survivors are parameter pairs, not yet grasps (validity, merging and ranking:
+`planner.grasps`).
 """
 
 from __future__ import annotations
@@ -30,6 +44,10 @@ from planner.periodic import periodic_difference, wrap_angle
 from planner.symmetry import sigma
 
 MIN_PROMINENCE = 0.01  # least rise of F around a type 2 minimum [sin of an angle]
+SIGN_TOLERANCE = 1e-6  # R trace J may have the wrong sign by this much (dimensionless)
+LOCAL_RADII = (1e-5, 1e-4, 1e-3)  # rings of the local search [x contour length]
+LOCAL_DIRECTIONS = 32  # directions per ring of the local search
+LOCAL_TOLERANCE = 1e-9  # a neighbour lower than F by more than this refutes a minimum
 _NEWTON_ITERATIONS = 12
 _STEP_TOLERANCE = 1e-9  # Newton converged when its last step is below this [s units]
 _FD_STEP = 1e-6  # finite-difference step for the type 2 Jacobians [span parameter]
@@ -117,18 +135,48 @@ def refine_type1(contour: Contour, u: np.ndarray) -> np.ndarray:
 
 
 def _type2_residual(contour: Contour, u: np.ndarray, kind: str) -> np.ndarray:
-    """(set equation, stationarity of F along the set) at (u1, u2), shape (M, 2)."""
+    """(set equation, R^2 det J / (c1 c2)) at (u1, u2), shape (M, 2) (module doc)."""
     g, _, _ = _geometry(contour, u)
     c1, c2, r = g.cos_a1, g.cos_a2, g.distance
-    da1 = np.stack([c1 / r - g.kappa1, c2 / r], axis=-1)  # grad of a1 in s
     if kind == "2a":
         on_set = wrap_angle(np.arctan2(g.sin_a1, c1) - np.arctan2(g.sin_a2, c2))
-        d_set = np.stack([-g.kappa1, g.kappa2], axis=-1)
     else:
         on_set = sigma(g)
-        d_set = np.stack([2 * c1 / r - g.kappa1, 2 * c2 / r - g.kappa2], axis=-1)
-    stationary = (da1[:, 0] * d_set[:, 1] - da1[:, 1] * d_set[:, 0]) * r
-    return np.stack([on_set, stationary], axis=-1)
+    k1r, k2r = g.kappa1 * r, g.kappa2 * r
+    return np.stack([on_set, k1r * k2r - c1 * k2r - c2 * k1r], axis=-1)
+
+
+def sign_condition(contour: Contour, u: np.ndarray, kind: str) -> np.ndarray:
+    """Appendix A's sign condition at critical points u (M, 2) of G: bool (M,).
+
+    2a: condition (13), J11 J12 + J21 J22 <= 0; 2s: the rows of J with the same sense,
+    J1 . J2 >= 0. Both reduce to the sign of trace J (module doc), tested as R trace J
+    against `SIGN_TOLERANCE`.
+    """
+    g, _, _ = _geometry(contour, u)
+    jac = g.jacobian
+    trace = (jac[:, 0, 0] + jac[:, 1, 1]) * g.distance
+    return trace <= SIGN_TOLERANCE if kind == "2a" else trace >= -SIGN_TOLERANCE
+
+
+def is_local_minimum(contour: Contour, u: np.ndarray) -> np.ndarray:
+    """Local search in (s1, s2): no valid neighbour has a lower F, bool (M,).
+
+    The neighbours are `LOCAL_DIRECTIONS` points on each ring of radius r x length,
+    r in `LOCAL_RADII`, round (s1, s2) (mapped to u by the local speeds ds/du); a neighbour
+    refutes the minimum when it is a valid grasp with F lower by more than `LOCAL_TOLERANCE`.
+    """
+    if len(u) == 0:
+        return np.zeros(0, dtype=bool)
+    g, v1, v2 = _geometry(contour, u)
+    theta = 2 * np.pi * np.arange(LOCAL_DIRECTIONS) / LOCAL_DIRECTIONS
+    rings = np.asarray(LOCAL_RADII)[:, None, None] * np.stack([np.cos(theta), np.sin(theta)], -1)
+    step_s = contour.length * rings.reshape(-1, 2)  # (P, 2)
+    step_u = step_s[None] / np.stack([v1, v2], axis=-1)[:, None, :]  # (M, P, 2)
+    near = (u[:, None, :] + step_u).reshape(-1, 2)
+    h, _, _ = _geometry(contour, near)
+    lower = h.valid & (h.friction < np.repeat(g.friction, len(step_s)) - LOCAL_TOLERANCE)
+    return ~lower.reshape(len(u), -1).any(axis=1)
 
 
 def refine_type2(contour: Contour, u: np.ndarray, kind: str) -> np.ndarray:
@@ -141,7 +189,9 @@ def refine_type2(contour: Contour, u: np.ndarray, kind: str) -> np.ndarray:
 
     Returns:
         The minima (K', 2), K' <= K: rows that converged within one span of their seed
-        to a point needing no more friction than the seed.
+        to a point needing no more friction than the seed, meeting the sign condition of
+        their kind (`sign_condition`) and confirmed by the local search
+        (`is_local_minimum`).
     """
     if len(u) == 0:
         return u
@@ -170,7 +220,9 @@ def refine_type2(contour: Contour, u: np.ndarray, kind: str) -> np.ndarray:
     # Newton finds any stationary point: keep it only if it is no worse than its seed
     both = _geometry(contour, np.concatenate([u, start]))[0].friction
     rises = both[: len(u)] > both[len(u) :] + 1e-9
-    return u[converged & near & ~rises & np.isfinite(u).all(axis=1)]
+    u = u[converged & near & ~rises & np.isfinite(u).all(axis=1)]
+    u = u[sign_condition(contour, u, kind)]
+    return u[is_local_minimum(contour, u)]
 
 
 def _damped_solve(jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:

@@ -7,8 +7,10 @@ and, on request, S (symmetry set, `planner.symmetry`) give seeds, refined by New
 method (`planner.grasp_refine`) to
 
     type 1   zeros of G = (sin a1, sin a2) (A and S meet);
-    type 2a  local minima of F = |sin a1| along A (valid part, a1 = a2), F > 0;
-    type 2s  the same along S (a1 = -a2); only with ``include_symmetric``: parallel jaws
+    type 2a  critical points of G on A (det J = 0, a1 = a2), F > 0, meeting appendix A's
+             sign condition (13) and verified minima of F by a local search;
+    type 2s  the same on S (a1 = -a2, rows of J with the same sense); only with
+             ``include_symmetric``: parallel jaws
              always close with parallel pad faces, so they can only realise grasps on A;
              S grasps are for thin fingers.
 
@@ -76,7 +78,8 @@ class Grasp:
     """One locally optimal grasp.
 
     Attributes:
-        kind: "1" (F = 0, on A and S), "2a" (minimum of F on A), "2s" (minimum on S).
+        kind: "1" (F = 0, on A and S), "2a" (critical point of G on A, a minimum of F),
+            "2s" (the same on S).
         s1, s2: contact arc lengths [units]; s1 < s2.
         u1, u2: the same as spline parameters.
         p1, p2: contact points, arrays of shape (2,) [units].

@@ -335,14 +335,15 @@ def test_banana_like_band_is_grasped_across_its_middle_by_bridging_its_concave_s
     assert groups == sorted(groups)
 
 
-def test_gaussian_bell_type2s_grasps_across_its_flanks_and_from_its_top(capsys):
+def test_gaussian_bell_type2s_grasps_across_its_flanks_and_none_from_its_top(capsys):
     """Across the flanks of the bell y = exp(-x^2 / (2 sigma^2)), a horizontal chord
     (mirror pairs are on S) needs mu = tan a = 1 / |y'(x)|, least at the inflection
     x = sigma: mu = sigma exp(1/2) (sigma = 0.35). From its top to a vertical side, S
     on the exact outline joins contacts within a few hundredths of the apex to the side,
-    and F falls along it until the side ends at the tail's corner (next test): the fitted
-    outline's rounded corner decides where that minimum is and what it needs (mu 0.8 to
-    1.1 for fits of 48 to 400 spans), so only its existence is checked here."""
+    and F falls along it until the side ends at the tail's corner (next test). A fit rounds
+    that corner and F has a minimum along S there (mu 0.81 / 0.85 at 500 samples), but the
+    rows of J have opposite senses (appendix A): F falls off S, so it is no optimal grasp
+    and is not returned (tests/test_grasp_refine.py measures the fall)."""
     sigma = 0.35
     contour = Contour.fit(shapes.gaussian_bell(500))
     grasps = [g for g in find_grasps(contour, include_symmetric=True) if g.kind == "2s"]
@@ -353,11 +354,10 @@ def test_gaussian_bell_type2s_grasps_across_its_flanks_and_from_its_top(capsys):
     flanks = [g for g in grasps if _contacts_gap(g, inflection, inflection * [-1, 1]) < 0.05]
     assert len(flanks) == 1
     assert flanks[0].mu_required == pytest.approx(sigma * np.exp(0.5), rel=5e-3)
-    top = [g for g in grasps if max(g.p1[1], g.p2[1]) > 0.95]
-    assert top
+    assert not [g for g in grasps if max(g.p1[1], g.p2[1]) > 0.95]
     with capsys.disabled():
-        for g in [*flanks, *top]:
-            print(f"\nbell type 2s: mu_required {g.mu_required:.3f} at {g.p1.round(3)}, "
+        for g in flanks:
+            print(f"\nbell type 2s: mu_required {g.mu_required:.4f} at {g.p1.round(3)}, "
                   f"{g.p2.round(3)}")  # fmt: skip
 
 
@@ -365,7 +365,8 @@ def test_type2s_from_the_bells_top_is_corner_limited_on_the_exact_outline():
     """By an independent grid search on the exact outline: the least F on S between the
     top near the apex (x in [-0.05, 0.05]) and the left side x = -1 (y from the tail's
     corner down to the base) is at the corner, mu = 0.981: the end of the side, not a
-    smooth minimum. Fits round the corner and find their own minimum near it."""
+    smooth minimum. Fits round the corner; the minimum of F along S they make there fails
+    the sign condition at every resolution (no 2s grasp from the top is returned)."""
     sigma, base = 0.35, -0.25
     corner = float(np.exp(-1 / (2 * sigma**2)))
 
@@ -383,8 +384,7 @@ def test_type2s_from_the_bells_top_is_corner_limited_on_the_exact_outline():
     assert corner - p2[1] < 1e-3  # at the corner: the side's end, not a smooth minimum
     for n, n_spans in ((500, None), (1000, 120), (2000, 200)):
         grasps = find_grasps(Contour.fit(shapes.gaussian_bell(n), n_spans), include_symmetric=True)
-        top_mu = [g.mu_required for g in grasps if g.kind == "2s" and max(g.p1[1], g.p2[1]) > 0.95]
-        assert 0.8 < min(top_mu) < 1.2
+        assert not [g for g in grasps if g.kind == "2s" and max(g.p1[1], g.p2[1]) > 0.95]
 
 
 def test_friction_filter_and_ranking():
