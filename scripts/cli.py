@@ -3,7 +3,9 @@
 Each subcommand module is imported lazily, so `symgrasp plan` never imports mujoco and
 `symgrasp --help` is instant. A subcommand module exposes ``add_arguments(parser)`` and
 ``run(args) -> int``. Errors that a user can cause (``SymgraspError``) are printed as one
-line on stderr with exit status 2, never as a traceback.
+line on stderr with exit status 2, never as a traceback. A run stopped by SIGINT exits
+130, by SIGTERM 143 (128 + the signal number, as shells report it); either way the code
+below unwinds (`Terminated` is a KeyboardInterrupt), so files are closed and workers stop.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
 
 # subcommand -> (module, one-line help)
@@ -23,6 +26,14 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "video": ("scripts.commands.video", "record an episode (or a batch) to H.264 MP4"),
     "contact-sheet": ("scripts.commands.contact_sheet", "render every built-in object (PNG)"),
 }
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that the command unwinds as for Ctrl-C."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated(f"signal {signum}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -53,13 +64,20 @@ def main(argv: list[str] | None = None) -> int:
     from planner.errors import SymgraspError
 
     try:
+        previous = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread: signals stay as they are
+        previous = False
+    try:
         return int(module.run(args) or 0)
     except SymgraspError as err:
         print(f"symgrasp {name}: {err}", file=sys.stderr)
         return 2
+    except Terminated:
+        print(f"symgrasp {name}: terminated (SIGTERM)", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         print(f"symgrasp {name}: interrupted", file=sys.stderr)
-        return 130
+        return 128 + signal.SIGINT
     except BrokenPipeError:
         # the reader (e.g. `| head`) went away: stop quietly, as Unix tools do
         devnull = os.open(os.devnull, os.O_WRONLY)
@@ -69,6 +87,9 @@ def main(argv: list[str] | None = None) -> int:
         where = f": {err.filename}" if err.filename else ""
         print(f"symgrasp {name}: {err.strerror or err}{where}", file=sys.stderr)
         return 2
+    finally:
+        if previous is not False:
+            signal.signal(signal.SIGTERM, previous or signal.SIG_DFL)
 
 
 if __name__ == "__main__":

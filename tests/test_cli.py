@@ -44,3 +44,26 @@ def test_unwritable_output_path_is_a_one_line_error(tmp_path, capsys):
     assert main(["evaluate", "--objects", "box", "--trials", "1", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("symgrasp evaluate: ") and str(tmp_path) in err[-1]
+
+
+def test_sigterm_exits_143_and_ctrl_c_130(monkeypatch, capsys):
+    import os
+    import signal
+
+    from scripts.commands import evaluate
+
+    def killed(args):
+        os.kill(os.getpid(), signal.SIGTERM)  # delivered to the handler main installed
+        raise AssertionError("SIGTERM did not stop the command")
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    before = signal.getsignal(signal.SIGTERM)
+    monkeypatch.setattr(evaluate, "run", killed)
+    assert main(["evaluate"]) == 143
+    assert capsys.readouterr().err == "symgrasp evaluate: terminated (SIGTERM)\n"
+    assert signal.getsignal(signal.SIGTERM) == before  # restored after the command
+    monkeypatch.setattr(evaluate, "run", interrupted)
+    assert main(["evaluate"]) == 130
+    assert capsys.readouterr().err == "symgrasp evaluate: interrupted\n"

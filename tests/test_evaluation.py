@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import math
@@ -185,7 +186,14 @@ def test_batch_lines_parse_and_summary_matches_them(tmp_path):
                 assert re.search(pattern, per_object)
 
     paths = write_summary(parsed, out)
-    assert paths["summary"].read_text() == text
+    digest = hashlib.sha256(out.read_bytes()).hexdigest()[:16]
+    head, rest = text.split("\n", 1)
+    provenance = f"Results: `results.jsonl`, 60 lines, sha256 {digest}."
+    assert paths["summary"].read_text() == f"{head}\n\n{provenance}\n{rest}"
+    with pytest.raises(EvaluationError, match="has 60 results but the summary has 59"):
+        write_summary(parsed[:-1], out)  # a summary never describes other lines than the file's
+    assert paths["summary"].read_text().count("60 lines") == 1
+    assert not list(tmp_path.glob(".*tmp*"))  # no temporary file left
     for key in ("mu_plot", "object_plot"):
         assert paths[key].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

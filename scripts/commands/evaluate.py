@@ -88,6 +88,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--jobs", type=int, default=1, help="worker processes (output order is unchanged)"
     )
     parser.add_argument(
+        "--restart",
+        action="store_true",
+        help="start --out over (default: resume it, skipping the episodes already there)",
+    )
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        default=600.0,
+        help="wall-time limit of one episode [s] (default 600); a longer one is a crash",
+    )
+    parser.add_argument(
         "--friction-sweep",
         action="store_true",
         help="run the friction experiment on type 2 grasps instead (uses --ratios)",
@@ -106,6 +117,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _run_options(args: argparse.Namespace) -> dict:
+    """The `run_batch` options of the command line: resume, isolation, time limit."""
+    from scripts.experiments import report
+
+    report.discard_summary(args.out)  # the old summary no longer describes --out
+    return {"restart": args.restart, "isolate": True, "timeout": args.timeout}
+
+
 def run(args: argparse.Namespace) -> int:
     from scripts.experiments import batch, friction, friction_report, report
 
@@ -115,6 +134,7 @@ def run(args: argparse.Namespace) -> int:
         write = friction_report.write_report if sweep else report.write_summary
         paths = write(records, args.summary_of)
     elif args.friction_sweep:
+        report.discard_summary(args.out)  # the old summary no longer describes --out
         names = None if args.objects.strip() == "all" else args.objects.split(",")
         records = friction.run_sweep(
             objects=None if names is None else [n.strip() for n in names if n.strip()],
@@ -139,7 +159,7 @@ def run(args: argparse.Namespace) -> int:
             grip_forces=args.grip_force or (None,),
             mu_range=tuple(args.mu) if isinstance(args.mu, MuRange) else None,
         )
-        records = batch.run_batch(plan.episodes(), args.out, jobs=args.jobs)
+        records = batch.run_batch(plan.episodes(), args.out, jobs=args.jobs, **_run_options(args))
         paths = report.write_summary(records, args.out)
     print(paths["summary"].read_text(encoding="utf-8"), end="")
     print(f"results: {args.summary_of or args.out}")

@@ -5,16 +5,18 @@ batch is fully determined by its `EpisodeSpec`; the pose seed depends only on th
 seed and the trial index, so every planner and every mu sees the same poses (a paired
 comparison). Each finished episode becomes one JSON line (the episode record plus the
 evaluation keys ``index``, ``trial`` and ``concave``), written and flushed as it ends, in
-episode order whatever the number of worker processes. An episode that raises is recorded
-as a failure of kind ``crash`` and the batch goes on.
+episode order whatever the number of worker processes. An episode that raises, kills its
+worker process or exceeds the wall-time limit is recorded as a failure of kind ``crash``
+and the batch goes on. Rerun on the same results file, a batch resumes: the episodes
+already there are skipped (`run_batch`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import math
-import multiprocessing
 import signal
 import sys
 import time
@@ -30,6 +32,8 @@ from scripts.experiments.episode import EpisodeConfig, run_episode
 from scripts.experiments.errors import EvaluationError
 from scripts.experiments.planners import PLANNERS
 from scripts.experiments.progress import ProgressBar
+from scripts.experiments.results_file import ResultsFile
+from scripts.experiments.workers import WorkerPool
 from sim import novel
 from sim.errors import SimError
 from sim.objects import list_objects, load_object
@@ -237,7 +241,44 @@ def evaluation_keys(spec: EpisodeSpec, wall_s: float) -> dict[str, Any]:
         "trial": spec.trial,
         "concave": spec.concave,
         "episode_wall_s": round(wall_s, 4),
+        "spec_key": spec_key(spec),
     }
+
+
+def spec_key(spec: EpisodeSpec) -> str:
+    """What identifies an episode in a results file (the ``spec_key`` of its line)."""
+    return (
+        f"{spec.index}|{spec.object}|{spec.trial}|{spec.seed}|{spec.mu!r}|{spec.planner}"
+        f"|{spec.mass!r}|{spec.grip_force!r}"
+    )
+
+
+def _matches(record: dict[str, Any], spec: EpisodeSpec) -> bool:
+    """Whether a line already in the results file is the result of ``spec``."""
+    if "spec_key" in record:
+        return record["spec_key"] == spec_key(spec)
+    fields = ("object", "trial", "seed", "planner")  # a line from before spec_key
+    return all(record.get(f) == getattr(spec, f) for f in fields) and record.get("mu") == spec.mu
+
+
+def _recorded(records: Sequence[dict[str, Any]], specs: Sequence[EpisodeSpec], path: Path):
+    """The lines of ``records`` by episode index, checked against the plan.
+
+    Raises:
+        EvaluationError: for a line of another evaluation (another plan or seed).
+    """
+    by_index = {spec.index: spec for spec in specs}
+    done: dict[int, dict[str, Any]] = {}
+    for number, record in enumerate(records, start=1):
+        spec = by_index.get(record.get("index"))  # type: ignore[arg-type]
+        if spec is None or not _matches(record, spec):
+            raise EvaluationError(
+                f"{path}: line {number} (index {record.get('index')}, {record.get('object')}, "
+                f"{record.get('planner')}) is not an episode of this evaluation; "
+                "use --restart to start over or another --out"
+            )
+        done.setdefault(spec.index, record)
+    return done
 
 
 def run_batch(
@@ -246,53 +287,106 @@ def run_batch(
     jobs: int = 1,
     progress: IO[str] | None = None,
     runner: Callable[[EpisodeSpec], dict[str, Any]] = run_spec,
+    restart: bool = False,
+    isolate: bool | None = None,
+    timeout: float | None = None,
+    backend: str = "pool",
+    address: str | None = None,
 ) -> list[dict[str, Any]]:
-    """Runs every episode, writing one JSON line per episode as it ends (in batch order).
+    """Runs the episodes not yet in ``out_path``, one JSON line each as it ends, in order.
+
+    The results file is locked for the run (`scripts.experiments.results_file`): a second
+    batch on it raises at once. Its lines are kept (a resume): an episode whose index and
+    `spec_key` already have a line is skipped, the others are appended in batch order; a
+    truncated last line from a killed run is dropped and that episode runs again. An
+    episode whose worker dies or exceeds ``timeout`` is a ``crash`` record (`crash_record`
+    of a `scripts.experiments.workers.WorkerDied` or ``EpisodeTimeout``) and the batch goes
+    on.
 
     Args:
         specs: the episodes, e.g. `EvaluationPlan.episodes()`.
-        out_path: JSON lines file; created (or truncated) first, then appended and flushed
-            line by line, so an interrupted batch keeps every finished episode.
-        jobs: worker processes (1 runs in this process); output order is batch order.
-        progress: stream for the progress bar (stderr by default); None for sys.stderr.
-        runner: spec -> record dict (`run_spec`; tests pass a fake one).
+        out_path: JSON lines file; created when missing, appended and flushed line by line.
+        jobs: worker processes; output order is batch order whatever the number.
+        progress: stream for the progress bar and notices; None for sys.stderr.
+        runner: spec -> record dict (`run_spec`; tests pass a fake one). Picklable (a
+            module-level function) when the episodes run in worker processes.
+        restart: truncate ``out_path`` first instead of resuming.
+        isolate: run the episodes in worker processes even for jobs = 1 (a segfault is
+            then one crash record); default: only when jobs > 1.
+        timeout: wall-time limit of one episode in a worker [s]; None for none.
+        backend: ``"pool"`` (local worker processes) or ``"ray"`` (Ray tasks,
+            `scripts.experiments.ray_backend`; needs ``pip install 'symgrasp[ray]'``).
+        address: the Ray cluster to join (``ray.init(address=...)``); None starts a local
+            Ray runtime.
 
     Returns:
-        The records, in batch order.
+        Every record of the plan, the earlier ones included, in batch order.
     """
     if jobs < 1:
         raise EvaluationError(f"--jobs must be at least 1, got {jobs}")
+    if timeout is not None and not timeout > 0:
+        raise EvaluationError(f"--timeout must be positive, got {timeout}")
+    if backend not in ("pool", "ray"):
+        raise EvaluationError(f"unknown backend {backend!r}; choose pool or ray")
+    stream = sys.stderr if progress is None else progress
     out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    bar = ProgressBar(len(specs), sys.stderr if progress is None else progress)
-    records: list[dict[str, Any]] = []
-    with out_path.open("w", encoding="utf-8") as out:
-        for record in _map_in_order(runner, specs, jobs):
-            out.write(json.dumps(record, sort_keys=True) + "\n")
-            out.flush()
-            records.append(record)
-            bar.update(record)
-    bar.close()
-    return records
+    with ResultsFile(out_path, restart=restart, log=stream) as results:
+        done = _recorded(results.records, specs, out_path)
+        todo = [spec for spec in specs if spec.index not in done]
+        if done:
+            stream.write(
+                f"resuming {out_path}: {len(done)} of {len(specs)} episodes already there, "
+                f"{len(todo)} to run\n"
+            )
+        bar = ProgressBar(len(todo), stream)
+        lines = _run(runner, todo, jobs, isolate, timeout, backend, address)
+        with contextlib.closing(lines):  # an interrupt stops the workers here and now
+            for spec, record in zip(todo, lines, strict=True):
+                if isinstance(record, BaseException):
+                    wall_s = getattr(record, "seconds", 0.0)  # a lost worker's
+                    record = {**crash_record(spec, record), **evaluation_keys(spec, wall_s)}
+                record.setdefault("spec_key", spec_key(spec))
+                results.append(record)
+                done[spec.index] = record
+                bar.update(record)
+        bar.close()
+    return [done[spec.index] for spec in specs]
 
 
-def _map_in_order(
-    fn: Callable[[EpisodeSpec], dict[str, Any]], specs: Sequence[EpisodeSpec], jobs: int
-) -> Iterator[dict[str, Any]]:
-    """``map(fn, specs)`` in order, in ``jobs`` spawned workers when jobs > 1.
+def _run(
+    fn: Callable[[EpisodeSpec], dict[str, Any]],
+    specs: Sequence[EpisodeSpec],
+    jobs: int,
+    isolate: bool | None,
+    timeout: float | None,
+    backend: str,
+    address: str | None,
+) -> Iterator[dict[str, Any] | BaseException]:
+    """``map(fn, specs)`` in order: here, in `WorkerPool` processes, or as Ray tasks.
 
-    A SIGTERM to this process becomes a KeyboardInterrupt while the pool runs, so that the
-    pool's exit terminates its workers instead of leaving them orphaned.
+    A lost episode (dead worker, time limit) yields its exception. While the workers run,
+    a SIGTERM that nothing else handles becomes a KeyboardInterrupt, so that the pool's
+    exit stops its workers instead of leaving them orphaned.
     """
-    if jobs == 1 or len(specs) <= 1:
+    if not specs:
+        return
+    if backend == "ray":
+        from scripts.experiments.ray_backend import ray_map
+
+        yield from ray_map(fn, specs, jobs, timeout, address)
+        return
+    if not (isolate or jobs > 1):
         yield from map(fn, specs)
         return
-    previous = signal.signal(signal.SIGTERM, _interrupt)
+    previous = signal.getsignal(signal.SIGTERM)
+    if previous in (signal.SIG_DFL, None):
+        signal.signal(signal.SIGTERM, _interrupt)
     try:
-        with multiprocessing.get_context("spawn").Pool(jobs) as pool:
-            yield from pool.imap(fn, specs, chunksize=1)
+        with WorkerPool(fn, min(jobs, len(specs)), timeout) as pool:
+            yield from pool.imap(specs)
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        if previous in (signal.SIG_DFL, None):
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _interrupt(signum: int, frame: object) -> None:
@@ -303,9 +397,10 @@ def load_records(path: str | Path) -> list[dict[str, Any]]:
     """Reads a JSON lines results file (blank lines ignored)."""
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise EvaluationError(f"cannot read results file {path}: {err.strerror}") from err
+    lines = text.splitlines()
     records = []
     for number, line in enumerate(lines, start=1):
         if not line.strip():
@@ -313,5 +408,7 @@ def load_records(path: str | Path) -> list[dict[str, Any]]:
         try:
             records.append(json.loads(line))
         except json.JSONDecodeError as err:
-            raise EvaluationError(f"{path}:{number}: not a JSON line ({err.msg})") from err
+            cut = number == len(lines) and not text.endswith("\n")
+            why = "a truncated last line (an interrupted run; rerun it to resume)" if cut else ""
+            raise EvaluationError(f"{path}:{number}: not a JSON line ({why or err.msg})") from err
     return records

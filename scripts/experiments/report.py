@@ -1,12 +1,15 @@
 """The evaluation summary: Markdown tables of success rates and failure kinds, and files.
 
 `summary_text` reads the records alone; `write_summary` writes it and the plots
-(`scripts.experiments.plots`) beside the results file.
+(`scripts.experiments.plots`) beside the results file, saying which results they describe.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+import hashlib
+import os
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -93,13 +96,70 @@ def summary_paths(out_path: str | Path) -> dict[str, Path]:
     }
 
 
+# every file a summary of ``<out>`` may have beside it (this module's and the friction
+# report's), removed when ``<out>`` changes
+_SUMMARY_SUFFIXES = (
+    ".summary.md",
+    ".success_vs_mu.png",
+    ".per_object.png",
+    ".success_vs_ratio.png",
+)
+
+
+def discard_summary(out_path: str | Path) -> None:
+    """Removes the summary and plots of ``out_path`` (before a run changes the results)."""
+    stem = Path(out_path).with_suffix("")
+    for suffix in _SUMMARY_SUFFIXES:
+        stem.with_name(stem.name + suffix).unlink(missing_ok=True)
+
+
+def results_provenance(out_path: str | Path, n_records: int) -> str:
+    """The line saying which results a summary describes: file, line count, SHA-256.
+
+    Raises:
+        EvaluationError: when the file's lines are not the ``n_records`` summarised.
+    """
+    path = Path(out_path)
+    data = path.read_bytes() if path.is_file() else b""
+    lines = sum(1 for line in data.splitlines() if line.strip())
+    if lines != n_records:
+        raise EvaluationError(
+            f"{path} has {lines} results but the summary has {n_records}: "
+            "rerun the evaluation (it resumes) or summarise with --summary-of"
+        )
+    digest = hashlib.sha256(data).hexdigest()[:16]
+    return f"Results: `{path.name}`, {lines} lines, sha256 {digest}."
+
+
 def write_summary(records: Sequence[dict[str, Any]], out_path: str | Path) -> dict[str, Path]:
-    """Writes the summary Markdown and both plots beside ``out_path``; returns their paths."""
+    """Writes the summary Markdown and both plots beside ``out_path``; returns their paths.
+
+    The summary names the results file with its line count and SHA-256
+    (`results_provenance`), so a summary left beside a changed file is visibly stale; each
+    file is written under a temporary name and renamed, never left half-written.
+    """
     paths = summary_paths(out_path)
-    paths["summary"].write_text(summary_text(records), encoding="utf-8")
-    plot_success_vs_mu(records, paths["mu_plot"])
-    plot_per_object(records, paths["object_plot"])
+    text = summary_text(records)
+    head, _, rest = text.partition("\n")
+    text = f"{head}\n\n{results_provenance(out_path, len(records))}\n{rest}"
+    with _replacing(paths["summary"]) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    with _replacing(paths["mu_plot"]) as tmp:
+        plot_success_vs_mu(records, tmp)
+    with _replacing(paths["object_plot"]) as tmp:
+        plot_per_object(records, tmp)
     return paths
+
+
+@contextlib.contextmanager
+def _replacing(path: Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` (same suffix) moved onto it when the block ends."""
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def _cell(rates: dict[tuple[str, ...], SuccessRate], group: tuple[str, ...]) -> str:

@@ -1,0 +1,51 @@
+"""Stand-in episode runners for the batch tests: picklable, so worker processes run them.
+
+Each returns what `run_spec` returns for a spec (the evaluation keys plus ``success``),
+after misbehaving as its object name says: ``segfault`` dereferences a null pointer,
+``sigkill`` kills its own process, ``hang`` sleeps for an hour, ``raise`` raises, and
+``slow`` sleeps `SLOW_S` first (for the signal tests).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import time
+
+from scripts.experiments.batch import EpisodeSpec, evaluation_keys
+
+SLOW_S = 0.25
+
+
+def misbehaving_runner(spec: EpisodeSpec) -> dict:
+    if spec.object == "segfault":
+        ctypes.string_at(0)
+    elif spec.object == "sigkill":
+        os.kill(os.getpid(), signal.SIGKILL)
+    elif spec.object == "hang":
+        time.sleep(3600)
+    elif spec.object == "raise":
+        raise ValueError("bad episode\nsecond line")
+    elif spec.object == "slow":
+        time.sleep(SLOW_S)
+    return {**evaluation_keys(spec, 0.0), "success": spec.index % 3 != 0, "pid": os.getpid()}
+
+
+def cli_main(argv: list[str]) -> int:
+    """`symgrasp` with `misbehaving_runner` for the episodes and object names taken as
+    given (``evaluate --objects slow,ok``), for the tests that signal a real process."""
+    import functools
+
+    from scripts.cli import main
+    from scripts.experiments import batch
+
+    batch.run_batch = functools.partial(batch.run_batch, runner=misbehaving_runner)
+    batch.resolve_objects = lambda text: [(name, False) for name in text.split(",")]
+    return main(argv)
+
+
+if __name__ == "__main__":
+    import sys
+
+    raise SystemExit(cli_main(sys.argv[1:]))

@@ -1,0 +1,216 @@
+"""Evaluations lose nothing: resume, the lock, truncated lines, dead workers, signals."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from scripts.experiments.batch import EvaluationPlan, evaluation_keys, load_records, run_batch
+from scripts.experiments.errors import EvaluationError
+from scripts.experiments.results_file import ResultsFile
+from tests.batch_fakes import misbehaving_runner
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _plan(n: int, name: str = "ok", seed: int = 0) -> EvaluationPlan:
+    return EvaluationPlan((name,), (False,), n, (1.0,), ("symmetry",), seed=seed)
+
+
+class _Runner:
+    """Counts the episodes it runs; raises KeyboardInterrupt at episode ``stop_at``."""
+
+    def __init__(self, stop_at: int | None = None):
+        self.ran: list[int] = []
+        self.stop_at = stop_at
+
+    def __call__(self, spec):
+        if spec.index == self.stop_at:
+            raise KeyboardInterrupt
+        self.ran.append(spec.index)
+        return {**evaluation_keys(spec, 0.0), "success": spec.index % 2 == 0}
+
+
+def _indices(path: Path) -> list[int]:
+    return [json.loads(line)["index"] for line in path.read_text().splitlines()]
+
+
+def test_a_rerun_resumes_drops_a_truncated_last_line_and_restart_starts_over(tmp_path):
+    specs = _plan(10).episodes()
+    out = tmp_path / "r.jsonl"
+    first = _Runner(stop_at=4)
+    with pytest.raises(KeyboardInterrupt):
+        run_batch(specs, out, progress=io.StringIO(), runner=first)
+    assert first.ran == [0, 1, 2, 3] and _indices(out) == [0, 1, 2, 3]
+    with out.open("a") as f:  # a writer killed in the middle of line 5
+        f.write('{"index": 4, "object": "ok", "succ')
+
+    log = io.StringIO()
+    second = _Runner()
+    records = run_batch(specs, out, progress=log, runner=second)
+    assert second.ran == [4, 5, 6, 7, 8, 9]  # only the missing episodes ran
+    assert "dropped a truncated last line (34 bytes" in log.getvalue()
+    assert "4 of 10 episodes already there, 6 to run" in log.getvalue()
+    assert _indices(out) == list(range(10))  # each episode exactly once
+    assert records == load_records(out)
+    assert [r["success"] for r in records] == [i % 2 == 0 for i in range(10)]
+
+    third = _Runner()
+    assert run_batch(specs, out, progress=io.StringIO(), runner=third) == records
+    assert third.ran == []  # complete: nothing to run, nothing appended
+    assert _indices(out) == list(range(10))
+
+    fourth = _Runner()
+    run_batch(specs[:3], out, progress=io.StringIO(), runner=fourth, restart=True)
+    assert fourth.ran == [0, 1, 2] and _indices(out) == [0, 1, 2]
+
+
+def test_lines_of_another_evaluation_are_refused_and_kept(tmp_path):
+    out = tmp_path / "r.jsonl"
+    run_batch(_plan(3, seed=1).episodes(), out, progress=io.StringIO(), runner=_Runner())
+    before = out.read_bytes()
+    with pytest.raises(EvaluationError, match=r"line 1 \(index 0, ok, symmetry\).*--restart"):
+        run_batch(_plan(3, seed=2).episodes(), out, progress=io.StringIO(), runner=_Runner())
+    assert out.read_bytes() == before
+    out.write_text(before.decode() + "not json\n" + before.decode())
+    with pytest.raises(EvaluationError, match=r"r\.jsonl:4: not a JSON line"):
+        run_batch(_plan(3, seed=1).episodes(), out, progress=io.StringIO(), runner=_Runner())
+
+
+def test_a_second_evaluation_on_the_same_file_is_refused_at_once(tmp_path, capsys):
+    from scripts.cli import main
+
+    out = tmp_path / "r.jsonl"
+    runner = _Runner()
+    with ResultsFile(out):  # another evaluation holds the file
+        t0 = time.perf_counter()
+        with pytest.raises(EvaluationError, match=r"in use by another evaluation"):
+            run_batch(_plan(2).episodes(), out, progress=io.StringIO(), runner=runner)
+        args = ["evaluate", "--objects", "box", "--trials", "1", "--out", str(out)]
+        assert main(args) == 2
+        assert time.perf_counter() - t0 < 5.0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("symgrasp evaluate: ") and "r.jsonl.lock" in err[0]
+    assert runner.ran == [] and out.read_text() == ""
+    run_batch(_plan(2).episodes(), out, progress=io.StringIO(), runner=runner)  # released
+    assert runner.ran == [0, 1]
+
+
+def test_dead_hanging_and_raising_episodes_are_crash_records_and_the_batch_goes_on(tmp_path):
+    names = ("ok", "segfault", "ok", "sigkill", "hang", "raise", "ok")
+    plan = EvaluationPlan(names, (False,) * len(names), 1, (1.0,), ("symmetry",))
+    out = tmp_path / "r.jsonl"
+    records = run_batch(
+        plan.episodes(), out, jobs=2, progress=io.StringIO(), runner=misbehaving_runner, timeout=1
+    )
+    assert load_records(out) == records and [r["object"] for r in records] == list(names)
+    reasons = [r.get("failure_reason") for r in records]
+    assert reasons[1] == "crash: WorkerDied: the worker process died (signal SIGSEGV)"
+    assert reasons[3] == "crash: WorkerDied: the worker process died (signal SIGKILL)"
+    assert reasons[4] == "crash: EpisodeTimeout: over the 1 s wall-time limit"
+    assert 1.0 <= records[4]["episode_wall_s"] < 3.0
+    assert reasons[5] == "crash: ValueError: bad episode"
+    assert [r["failure"]["values"]["type"] for r in records if r.get("failure")] == [
+        "WorkerDied",
+        "WorkerDied",
+        "EpisodeTimeout",
+        "ValueError",
+    ]
+    assert [r["success"] for i, r in enumerate(records) if names[i] == "ok"] == [
+        i % 3 != 0 for i in (0, 2, 6)
+    ]
+    assert all(r["pid"] != os.getpid() for r in records if "pid" in r)  # ran in workers
+
+
+def _start(out: Path, trials: int) -> subprocess.Popen:
+    args = ["evaluate", "--objects", "slow", "--trials", str(trials), "--jobs", "2"]
+    return subprocess.Popen(
+        [sys.executable, "-m", "tests.batch_fakes", *args, "--out", str(out)],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group, as a shell job
+    )
+
+
+def _wait_for_lines(out: Path, n: int, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if out.exists() and out.read_text().count("\n") >= n:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"{out} never reached {n} lines")
+
+
+def _check_stopped(proc: subprocess.Popen, out: Path, code: int | None) -> list[dict]:
+    _, err = proc.communicate(timeout=30)
+    if code is not None:
+        assert proc.returncode == code, err
+        assert err.strip().splitlines()[-1].startswith("symgrasp evaluate: ")
+    assert "Traceback" not in err and "leaked" not in err and "BrokenPipe" not in err
+    data = out.read_text()
+    records = [json.loads(line) for line in data.splitlines()]  # every line intact
+    assert data.endswith("\n")
+    assert [r["index"] for r in records] == list(range(len(records)))
+    time.sleep(0.3)
+    alive = [pid for pid in {r["pid"] for r in records} if _alive(pid)]
+    assert alive == []  # no worker outlives its evaluation
+    return records
+
+
+def _alive(pid: int) -> bool:
+    """Whether a process runs (a zombie waiting for a parent that never reaps is dead)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+
+
+@pytest.mark.slow
+def test_sigterm_exits_143_with_the_lines_intact_and_a_rerun_completes(tmp_path):
+    out = tmp_path / "r.jsonl"
+    stale = tmp_path / "r.summary.md"
+    stale.write_text("# Grasp-success evaluation: 99 episodes\n")
+    proc = _start(out, trials=40)
+    _wait_for_lines(out, 4)
+    assert not stale.exists()  # a summary no longer describing the file is removed
+    proc.send_signal(signal.SIGTERM)
+    done = _check_stopped(proc, out, 128 + signal.SIGTERM)
+    assert 4 <= len(done) < 40 and not stale.exists()
+
+    proc = _start(out, trials=40)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    assert f"{len(done)} of 40 episodes already there, {40 - len(done)} to run" in err
+    records = load_records(out)
+    assert [r["index"] for r in records] == list(range(40))
+    assert records[: len(done)] == done
+    summary = stale.read_text()
+    assert summary.startswith("# Grasp-success evaluation: 40 episodes\n\nResults: `r.jsonl`, 40")
+
+
+@pytest.mark.slow
+def test_ctrl_c_exits_130_and_sigkill_loses_only_the_running_episodes(tmp_path):
+    out = tmp_path / "r.jsonl"
+    proc = _start(out, trials=40)
+    _wait_for_lines(out, 3)
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group
+    n_int = len(_check_stopped(proc, out, 128 + signal.SIGINT))
+    proc = _start(out, trials=40)
+    _wait_for_lines(out, n_int + 3)
+    proc.kill()  # the parent alone: its workers die with it
+    n_kill = len(_check_stopped(proc, out, None))
+    assert n_int + 3 <= n_kill < 40
+    proc = _start(out, trials=40)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 0 and _indices(out) == list(range(40))
