@@ -4,7 +4,9 @@ MuJoCo collides every mesh geom as its convex hull, so a non-convex solid must b
 from convex pieces for its concavities to be real in collision (extrusions are partitioned
 exactly instead, `sim.polygon_partition`). CoACD's results are cached on disk by a content
 hash of the mesh and the CoACD parameters, in ``$SYMGRASP_CACHE`` or, when that is not
-set, ``~/.cache/symgrasp`` (files ``coacd-<hash>.npz``), so a second load is fast.
+set, ``~/.cache/symgrasp`` (files ``coacd-<hash>.npz``), so a second load is fast. A cache
+file is written atomically (temporary file, then rename); one that does not load (cut
+short, corrupted, not a decomposition) is deleted with one warning line and recomputed.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import importlib.metadata
 import os
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -111,9 +114,9 @@ def decompose_mesh(
     d = Path(directory) if directory is not None else cache_dir()
     path = d / f"coacd-{_mesh_key(vertices, faces, params)}.npz"
     if path.is_file():
-        with np.load(path) as z:
-            pieces = tuple(z[f"p{i}"] for i in range(len(z.files)))
-        return MeshDecomposition(pieces, True, time.perf_counter() - t0, path)
+        pieces = _read_cache(path)
+        if pieces is not None:
+            return MeshDecomposition(pieces, True, time.perf_counter() - t0, path)
     import coacd
 
     coacd.set_log_level("error")
@@ -132,8 +135,46 @@ def decompose_mesh(
     pieces = tuple(np.asarray(v, dtype=float) for v, _ in parts if len(v) >= 4)
     if not pieces:
         raise SimError("CoACD returned no convex piece")
-    d.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-    np.savez(tmp, **{f"p{i}": p for i, p in enumerate(pieces)})
-    os.replace(tmp, path)
+    _write_cache(path, pieces)
     return MeshDecomposition(pieces, False, time.perf_counter() - t0, path)
+
+
+def _read_cache(path: Path) -> tuple[np.ndarray, ...] | None:
+    """The pieces in a cache file, or None (file deleted, one warning line) when it does not
+    load as a decomposition: truncated or corrupted, or not arrays (K >= 4, 3) of finite
+    floats named p0, p1, ..."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            names = sorted(z.files, key=lambda name: int(name[1:]) if name[1:].isdigit() else -1)
+            if not names or names != [f"p{i}" for i in range(len(names))]:
+                raise ValueError(f"arrays {z.files[:4]} are not p0, p1, ...")
+            pieces = tuple(np.asarray(z[name], dtype=float) for name in names)
+        for piece in pieces:
+            if piece.ndim != 2 or piece.shape[1] != 3 or len(piece) < 4:
+                raise ValueError(f"a piece of shape {piece.shape} is not (K >= 4, 3)")
+            if not np.isfinite(piece).all():
+                raise ValueError("a piece has non-finite vertices")
+        return pieces
+    except Exception as err:  # BadZipFile, EOFError, ValueError, KeyError, zlib.error, ...
+        detail = str(err).strip().splitlines()[0] if str(err).strip() else ""
+        print(
+            f"symgrasp: warning: unreadable CoACD cache file {path} "
+            f"({type(err).__name__}{': ' + detail if detail else ''}); recomputing it",
+            file=sys.stderr,
+        )
+        path.unlink(missing_ok=True)
+        return None
+
+
+def _write_cache(path: Path, pieces: tuple[np.ndarray, ...]) -> None:
+    """Writes the pieces atomically: a temporary file in the same folder, synced, renamed."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp")
+    try:
+        with tmp.open("wb") as f:
+            np.savez(f, **{f"p{i}": p for i, p in enumerate(pieces)})
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)

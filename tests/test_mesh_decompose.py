@@ -64,3 +64,51 @@ def test_cache_dir_from_environment(tmp_path, monkeypatch):
     assert mesh_decompose.cache_dir() == tmp_path / "c"
     monkeypatch.delenv("SYMGRASP_CACHE")
     assert mesh_decompose.cache_dir().parts[-2:] == (".cache", "symgrasp")
+
+
+def _corruptions(good: bytes) -> dict[str, bytes]:
+    """Ways a cache file goes bad: cut short by a kill, overwritten, a flipped byte."""
+    import io
+    import zipfile
+
+    flipped = bytearray(good)
+    flipped[len(good) // 3] ^= 0xFF  # inside the first array's data: a bad CRC
+    renamed = io.BytesIO()
+    with zipfile.ZipFile(io.BytesIO(good)) as src, zipfile.ZipFile(renamed, "w") as dst:
+        for info in src.infolist():
+            dst.writestr(info.filename.replace("p0", "q0"), src.read(info))
+    wrong_shape = io.BytesIO()
+    np.savez(wrong_shape, p0=np.zeros((4, 2)))
+    return {
+        "empty": b"",
+        "truncated": good[: len(good) // 2],
+        "garbage": b"not a zip file at all" * 10,
+        "flipped byte": bytes(flipped),
+        "wrong names": renamed.getvalue(),
+        "wrong shape": wrong_shape.getvalue(),
+    }
+
+
+def test_a_corrupted_cache_file_is_deleted_recomputed_and_rewritten(tmp_path, monkeypatch, capsys):
+    import coacd
+
+    cube = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float) * 0.02
+    calls = []
+    monkeypatch.setattr(coacd, "run_coacd", lambda *a, **k: calls.append(1) or [(cube, None)])
+    vertices, faces = _l_prism()
+    first = mesh_decompose.decompose_mesh(vertices, faces, directory=tmp_path)
+    good = first.cache_file.read_bytes()
+    assert not first.cache_hit and len(calls) == 1
+    assert capsys.readouterr().err == ""
+    for n, (what, data) in enumerate(_corruptions(good).items(), start=2):
+        first.cache_file.write_bytes(data)
+        again = mesh_decompose.decompose_mesh(vertices, faces, directory=tmp_path)
+        err = capsys.readouterr().err
+        assert not again.cache_hit and len(calls) == n, what  # recomputed
+        assert err.count("\n") == 1 and err.startswith("symgrasp: warning: unreadable CoACD")
+        assert err.rstrip().endswith("recomputing it"), what
+        assert np.array_equal(again.pieces[0], cube)
+        assert first.cache_file.read_bytes() == good  # rewritten whole
+        hit = mesh_decompose.decompose_mesh(vertices, faces, directory=tmp_path)
+        assert hit.cache_hit and len(calls) == n and capsys.readouterr().err == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == [first.cache_file.name]  # no tmp
