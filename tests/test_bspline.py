@@ -4,9 +4,17 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial import cKDTree
 from scipy.special import ellipe
 
-from planner.bspline import Contour, default_n_spans, design_matrix
+from planner import shapes
+from planner.bspline import (
+    CORNER_ANGLE,
+    CORNER_ROUNDING,
+    Contour,
+    default_n_spans,
+    design_matrix,
+)
 from planner.errors import PlannerError
 
 
@@ -201,3 +209,59 @@ def test_smoothing_shrinks_a_circle_as_documented(n_spans: int) -> None:
         radius[smoothing] = np.linalg.norm(samples, axis=1).mean()
     predicted = 1e-2 * (2 * np.pi / n_spans) ** 4
     assert radius[0.0] - radius[1e-2] == pytest.approx(predicted, rel=0.15)
+
+
+def _densely_sampled(vertices: np.ndarray, per_side: int = 60) -> np.ndarray:
+    step = np.linspace(0.0, 1.0, per_side, endpoint=False)[:, None, None]
+    sides = vertices + step * (np.roll(vertices, -1, axis=0) - vertices)
+    return sides.transpose(1, 0, 2).reshape(-1, 2)
+
+
+@pytest.mark.parametrize("name", ["l_shape", "t_shape", "u_shape", "cross"])
+def test_corner_fit_keeps_polygon_sides_straight_and_corners_sharp(name):
+    """Fitted with corners, a polygon has no inflection; every span is exactly straight
+    (curvature 0 to round-off) except the two per corner, which lie within 2 e of their
+    vertex (e = CORNER_ROUNDING x extent); the curve passes within e / 2 of every vertex
+    and every sample away from the corners lies on it (within the spacing of 200 000
+    points of the fit)."""
+    vertices = getattr(shapes, name)()
+    points = _densely_sampled(vertices)
+    contour = Contour.fit(points, corner_angle=CORNER_ANGLE)
+    assert len(contour.inflections()) == 0
+    assert contour.n_spans == 5 * len(vertices)
+    eps = CORNER_ROUNDING * float(np.ptp(points, axis=0).max())
+    t = np.linspace(0.0, 1.0, 41)
+    curve = contour.position(np.arange(contour.n_spans)[:, None] + t)  # (L, 41, 2)
+    kappa = contour.curvature(np.arange(contour.n_spans)[:, None] + t)
+    straight = np.abs(kappa).max(axis=1) < 1e-9
+    assert straight.sum() == 3 * len(vertices)
+    gap = np.linalg.norm(curve[~straight][:, :, None] - vertices[None, None], axis=-1)
+    assert gap.min(axis=2).max() < 2 * eps  # corner spans stay by their vertex
+    dense = contour.position(np.linspace(0, contour.n_spans, 200_000, endpoint=False))
+    to_vertex = np.linalg.norm(dense[:, None] - vertices[None], axis=-1).min(axis=0)
+    assert to_vertex.max() < 0.5 * eps
+    # every sample away from the corners lies on a straight side of the fit
+    far = np.linalg.norm(points[:, None] - vertices[None], axis=-1).min(axis=1) > 3 * eps
+    spacing = np.linalg.norm(np.diff(dense, axis=0), axis=1).max()
+    assert cKDTree(dense).query(points[far])[0].max() < spacing
+
+
+def test_corner_fit_of_a_smooth_curve_is_the_smooth_fit():
+    """Without a sample turning by more than the corner angle the fit is unchanged."""
+    points = shapes.egg(500)
+    plain = Contour.fit(points)
+    np.testing.assert_array_equal(
+        Contour.fit(points, corner_angle=CORNER_ANGLE).control_points, plain.control_points
+    )
+
+
+def test_a_corner_between_samples_is_put_where_its_sides_meet():
+    """The cookie cutter's dome meets its knob between two samples; the fit's corner is
+    where the lines of the segments either side meet, and its base stays exactly straight
+    (curvature 0 along y = 0 between the rim's corners)."""
+    points = shapes.cookie_cutter_bell(500)
+    contour = Contour.fit(points, corner_angle=CORNER_ANGLE)
+    u = np.linspace(0, contour.n_spans, 20_000, endpoint=False)
+    p, kappa = contour.position(u), contour.curvature(u)
+    base = (np.abs(p[:, 1]) < 1e-12) & (np.abs(p[:, 0]) < 0.85)
+    assert base.sum() > 100 and np.abs(kappa[base]).max() < 1e-9
