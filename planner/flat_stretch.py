@@ -99,3 +99,55 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
         if np.all(np.isfinite(centred)):
             moved[k], flat_pair[k] = centred, True
     return moved, flat_pair
+
+
+def straight_side_pairs(contour: Contour) -> np.ndarray:
+    """The centred grasp of every two exactly straight, antiparallel, facing sides.
+
+    On a contour fitted with corners (`planner.bspline`) a straight side is a run of spans
+    of curvature exactly 0. Two antiparallel sides facing each other make a 2-D patch of A
+    (every pair of their points has parallel tangents) holding an interval of double
+    normals, the lines across the overlap of the sides; its representative is the middle
+    line (no A branch represents the patch, `planner.antisymmetry`).
+
+    Returns:
+        Parameter pairs (K, 2) of the middle double normals (G = 0 to round-off).
+    """
+    intervals, signs = contour.subspans()
+    whole = (signs == 0) & (intervals[:, 1] - intervals[:, 0] > 1 - 1e-12)
+    spans = np.unique(np.floor(intervals[whole, 0]).astype(int))
+    if spans.size < 2:
+        return np.zeros((0, 2))
+    breaks = np.flatnonzero(np.diff(spans) > 1) + 1
+    runs = np.split(spans, breaks)
+    if len(runs) > 1 and runs[0][0] == 0 and runs[-1][-1] == contour.n_spans - 1:
+        runs = [np.r_[runs[-1], runs[0]], *runs[1:-1]]  # a side across u = 0
+    sides = [(float(r[0]), float(r[-1] + 1)) for r in runs]
+    ends = [contour.position(np.array(side)) for side in sides]
+    found = []
+    for i in range(len(sides)):
+        for j in range(i + 1, len(sides)):
+            t_i = (ends[i][1] - ends[i][0]) / np.linalg.norm(ends[i][1] - ends[i][0])
+            t_j = (ends[j][1] - ends[j][0]) / np.linalg.norm(ends[j][1] - ends[j][0])
+            n_i = np.array([-t_i[1], t_i[0]])
+            if t_i @ t_j > -1 + 1e-12 or (ends[j][0] - ends[i][0]) @ n_i <= 0:
+                continue
+            a, b = np.sort(ends[i] @ t_i), np.sort(ends[j] @ t_i)
+            low, high = max(a[0], b[0]), min(a[1], b[1])
+            if high <= low:
+                continue
+            middle = 0.5 * (low + high)
+            found.append([_at(contour, sides[k], t_i, middle) for k in (i, j)])
+    return np.array(found).reshape(-1, 2) % contour.n_spans
+
+
+def _at(contour: Contour, side: tuple[float, float], direction: np.ndarray, x: float) -> float:
+    """Parameter on a straight side where position . direction = x (monotonic there)."""
+    u = np.linspace(side[0], side[1], 257)
+    along = contour.position(u) @ direction
+    order = np.argsort(along)
+    v = float(np.interp(x, along[order], u[order]))
+    for _ in range(4):
+        slope = float(contour.derivative(np.array(v)) @ direction)
+        v -= (float(contour.position(np.array(v)) @ direction) - x) / slope
+    return v

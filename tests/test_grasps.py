@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from planner import shapes
 from planner.antisymmetry import antisymmetry_set
-from planner.bspline import Contour
+from planner.bspline import CORNER_ANGLE, Contour
 from planner.errors import PlannerError, SymgraspError
 from planner.grasps import find_grasps, squeeze_stability
 from planner.gripper import ParallelJawGripper
@@ -646,3 +646,25 @@ def test_world_smoothing_keeps_the_bells_flat_base_from_reading_concave(seed):
         first = find_grasps(Contour.fit(box, smoothing=smoothing), jaws, mu=1.0)[0]
         assert first.width == pytest.approx(0.045, abs=2e-4) and first.stability == 1.0
         assert first.accessible and abs(first.midpoint[0]) < 1e-3  # centred on the sides
+
+
+def test_square_fitted_with_corners_has_its_two_side_intervals_centred():
+    """A unit square fitted with sharp corners: its sides are exactly straight, so each
+    pair of opposite sides is a 2-D patch of A holding an interval of double normals; the
+    planner returns the middle of each, exactly (contacts at the sides' midpoints, width 1,
+    mu 0, index 1), ranked first. The only other type 1 grasps are the two diagonals
+    between corners (the corners' normal cones hold the diagonal), squeeze-unstable."""
+    square = np.array([(0, 0), (1, 0), (1, 1), (0, 1)], dtype=float)
+    step = np.linspace(0.0, 1.0, 60, endpoint=False)[:, None, None]
+    points = (square + step * (np.roll(square, -1, 0) - square)).transpose(1, 0, 2)
+    contour = Contour.fit(points.reshape(-1, 2), corner_angle=CORNER_ANGLE)
+    grasps = find_grasps(contour)
+    assert [g.kind for g in grasps] == ["1"] * 4
+    sides, diagonals = grasps[:2], grasps[2:]
+    for g in sides:
+        mids = sorted([tuple(np.round(g.p1, 12)), tuple(np.round(g.p2, 12))])
+        assert mids in ([(0.0, 0.5), (1.0, 0.5)], [(0.5, 0.0), (0.5, 1.0)])
+        assert g.width == pytest.approx(1.0, abs=1e-12) and g.mu_required < 1e-12
+        assert g.stability == 1.0
+    for g in diagonals:
+        assert g.width == pytest.approx(np.sqrt(2), abs=1e-3) and g.stability < 0
