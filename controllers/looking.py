@@ -55,12 +55,14 @@ class Looking:
         self.state = state
         self.wrist = wrist
         self.capture = capture
+        self.image: np.ndarray | None = None
 
     def look_from(self, cam_xy: np.ndarray) -> tuple[list[Silhouette], PinholeCamera]:
         """Move the camera over `cam_xy` [m] (quill raised, `VISION_YAW`), take an image."""
         p_tcp = self.wrist.camera_over(self.rig.ik.kinematics, cam_xy, VISION_YAW)
         self.rig.move_to(p_tcp, VISION_YAW)
         image, camera = self.capture()
+        self.image = image  # the last image taken
         try:
             return find_silhouettes(image), camera
         except PlannerError:
@@ -98,6 +100,7 @@ class Looking:
             st.object_xy = self.table_xy(camera, sil.centroid)
             if not sil.touches_border:
                 st.view = (sil, camera)
+                st.view_image = self.image
                 return
         raise ControlError("from the inspection pose", FailureKind.OUT_OF_VIEW)
 

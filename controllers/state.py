@@ -101,6 +101,7 @@ class SequenceState:
     Attributes:
         object_xy: the object's position estimate on the table [m], shape (2,).
         view: the inspection view's silhouette and camera.
+        view_image: the inspection view's RGB image, (H, W, 3) uint8 (image-level planners).
         parallax: the extremal contour found by parallax.
         grasp: the grasp being executed.
         yaw: tcp yaw of the grasp [rad].
@@ -117,6 +118,7 @@ class SequenceState:
 
     object_xy: np.ndarray | None = None
     view: tuple[Silhouette, PinholeCamera] | None = None
+    view_image: np.ndarray | None = None
     parallax: ParallaxResult | None = None
     grasp: WorldGrasp | None = None
     yaw: float | None = None

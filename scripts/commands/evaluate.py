@@ -78,7 +78,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--planner",
         type=_names,
         default=("symmetry",),
-        help="comma-separated planners: symmetry, paper, brute, pca, random, or 'all'",
+        help="comma-separated planners: symmetry, paper, brute, pca, random, or 'all'; "
+        "module:Class or module:function runs one of your own",
     )
     parser.add_argument("--seed", type=int, default=0, help="base seed of the poses")
     parser.add_argument(

@@ -13,7 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
-from scripts.experiments.planners import PLANNERS
+from scripts.experiments.planners import PLANNERS, PLUGIN_SYNTAX
 from sim.errors import SimError
 
 
@@ -24,7 +24,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=float, default=None, help="object size [m]")
     parser.add_argument("--seed", type=int, default=0, help="pose seed (default 0)")
     parser.add_argument("--mu", type=float, default=1.0, help="pad friction (default 1.0)")
-    parser.add_argument("--planner", choices=PLANNERS, default="symmetry")
+    parser.add_argument(
+        "--planner",
+        default="symmetry",
+        metavar="NAME",
+        help=f"{', '.join(PLANNERS)} (default symmetry), or {PLUGIN_SYNTAX} of your own",
+    )
     parser.add_argument(
         "--out",
         type=Path,

@@ -30,7 +30,7 @@ import numpy as np
 from controllers.failures import Failure, FailureKind
 from scripts.experiments.episode import EpisodeConfig, run_episode
 from scripts.experiments.errors import EvaluationError
-from scripts.experiments.planners import PLANNERS
+from scripts.experiments.planners import PLANNERS, check_planner
 from scripts.experiments.progress import ProgressBar
 from scripts.experiments.results_file import ResultsFile
 from scripts.experiments.workers import WorkerPool
@@ -162,11 +162,13 @@ class EvaluationPlan:
             low, high = self.mu_range
             if not (0 < low <= high and math.isfinite(high)):
                 raise EvaluationError(f"mu range needs 0 < low <= high, got {low}:{high}")
-        unknown = [p for p in self.planners if p not in PLANNERS]
+        unknown = [p for p in self.planners if p not in PLANNERS and ":" not in p]
         if not self.planners or unknown:
             raise EvaluationError(
                 f"unknown planner(s) {unknown}; choose from {', '.join(PLANNERS)}"
             )
+        for planner in self.planners:
+            check_planner(planner)  # a plug-in (module:attr) resolves here, before any episode
 
     def trial_mus(self, trial: int) -> tuple[float, ...]:
         """The mu values of one trial: `mus`, or one draw from `mu_range`."""

@@ -35,7 +35,7 @@ from controllers.sequence import GraspPlanner, GraspSequence, SequenceSetup, Wor
 from planner.bspline import Contour
 from planner.grasps import Grasp
 from planner.gripper import ParallelJawGripper
-from scripts.experiments.planners import make_planner
+from scripts.experiments.planners import ViewPlanner, make_planner
 from scripts.experiments.record import (
     Criterion,
     EpisodeConfig,
@@ -134,7 +134,13 @@ class GraspEpisode:
         return lowest_point(self.scene.data, self.body, self._vertices)
 
     def plan(self, contour: Contour, gripper: ParallelJawGripper, mu: float) -> Grasp | None:
-        """The planner, remembering the accessibility verdict of the grasp it returned."""
+        """The planner, remembering the accessibility verdict of the grasp it returned.
+
+        An image-level planner (`ViewPlanner`) is shown the inspection view first.
+        """
+        if isinstance(self.planner, ViewPlanner):
+            st = self.sequence.state
+            self.planner.show(st.view_image, st.view[1], self.sequence.setup.table_height)
         grasp = self.planner(contour, gripper, mu)
         self.accessible = None if grasp is None else bool(grasp.accessible)
         self.bridging = None if grasp is None else bool(grasp.bridging)
@@ -142,7 +148,19 @@ class GraspEpisode:
 
     def run(self) -> EpisodeRecord:
         """Initialize, run the sequence (unless the world failed first), score, record."""
-        t_wall = time.perf_counter()
+        if self.start():
+            self.sequence.run()
+        return self.finish()
+
+    def start(self) -> bool:
+        """Initialize and build the sequence on the scene, running no phase (`run` is
+        start, ``sequence.run()``, `finish`; the Gymnasium environment runs the phases).
+
+        Returns:
+            Whether the robot may move: False when the world failed first (the failure is
+            in ``sequence.state``).
+        """
+        self._t_wall = time.perf_counter()
         self.initialize_episode()
         scene = self.scene
         setup = SequenceSetup(
@@ -153,7 +171,7 @@ class GraspEpisode:
             pad_height=gripper_geometry(scene.model).pad_height,
         )
         rig = Rig(scene.model, scene.data, self.monitor)
-        renderer = SceneRenderer(scene)
+        self.renderer = renderer = SceneRenderer(scene)
         self.sequence = GraspSequence(
             rig,
             setup,
@@ -165,7 +183,7 @@ class GraspEpisode:
         if self.on_frame is not None:
             on_frame = self.on_frame
             rig.on_frame = lambda: on_frame(scene, rig.phase, self.sequence.state.grasp)
-        sim_start = scene.data.time
+        self._sim_start = scene.data.time
         state = self.sequence.state
         if self.settle.off_table:
             state.failure = Failure(FailureKind.OFF_TABLE, "while settling")
@@ -180,10 +198,13 @@ class GraspEpisode:
                 self.monitor()
             except ControlError as err:
                 state.failure = err.failure
-            else:
-                self.sequence.run()
-        renderer.close()
-        return self.record(scene.data.time - sim_start, time.perf_counter() - t_wall)
+        return state.failure is None
+
+    def finish(self) -> EpisodeRecord:
+        """Close the renderer, score the outcome, record it (after `start`)."""
+        self.renderer.close()
+        sim_time = self.scene.data.time - self._sim_start
+        return self.record(sim_time, time.perf_counter() - self._t_wall)
 
     # ------------------------------------------------------------------ success
 
