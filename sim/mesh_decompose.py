@@ -23,6 +23,11 @@ import numpy as np
 
 from sim.errors import SimError
 
+# Above this many faces CoACD always remeshes first (its voxel pre-processing at
+# ``preprocess_resolution``; by default it does only for non-manifold input): a manifold
+# 327k-face sphere then takes 1.9 s instead of about 70 s, for the same single piece.
+LARGE_MESH_FACES = 20_000
+
 
 @dataclass(frozen=True)
 class CoacdParams:
@@ -90,6 +95,8 @@ def _mesh_key(vertices: np.ndarray, faces: np.ndarray, params: CoacdParams) -> s
     h.update(np.ascontiguousarray(faces, dtype=np.int64).tobytes())
     h.update(repr(params).encode())
     h.update(importlib.metadata.version("coacd").encode())
+    if len(faces) > LARGE_MESH_FACES:  # remeshed first (keys of smaller meshes unchanged)
+        h.update(b"preprocess_mode=on")
     return h.hexdigest()[:32]
 
 
@@ -125,6 +132,7 @@ def decompose_mesh(
         mesh,
         threshold=params.threshold,
         max_convex_hull=params.max_convex_hull,
+        preprocess_mode="on" if len(faces) > LARGE_MESH_FACES else "auto",
         preprocess_resolution=params.preprocess_resolution,
         resolution=params.resolution,
         mcts_nodes=params.mcts_nodes,

@@ -38,6 +38,33 @@ def _facet_margin(points: np.ndarray, normal: np.ndarray) -> float:
         return -1.0
 
 
+def _triangle_margins(triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """`_facet_margin` of many single-triangle facets at once.
+
+    Args:
+        triangles: vertices of each triangle, shape (T, 3, 3) [m]; normals: their unit
+            plane normals, shape (T, 3).
+
+    Returns:
+        Per triangle the least signed distance [m] from the origin's projection onto its
+        plane to its three edge lines (positive inside), -1 for a sliver, shape (T,).
+    """
+    a = triangles
+    b = np.roll(triangles, -1, axis=1)
+    edge = b - a  # (T, 3 edges, 3)
+    inward = np.cross(normals[:, None, :], edge)  # left of each edge, in the plane
+    length = np.linalg.norm(edge, axis=2)
+    foot = np.einsum("tj,tj->t", normals, a[:, 0])[:, None] * normals  # origin projected
+    centroid = a.mean(axis=1)
+    to_foot = np.einsum("tej,tej->te", inward, foot[:, None, :] - a)
+    to_centroid = np.einsum("tej,tej->te", inward, centroid[:, None, :] - a)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        signed = to_foot * np.sign(to_centroid) / length
+    sliver = (length <= 1e-12 * max(1.0, float(np.abs(a).max(initial=0.0)))).any(axis=1)
+    sliver |= (np.abs(to_centroid) <= 1e-15).any(axis=1)
+    return np.where(sliver, -1.0, signed.min(axis=1))
+
+
 def stable_quats(vertices: np.ndarray, samples: int = 3000) -> np.ndarray:
     """Stable rest orientations of a rigid body with its centre of mass at the origin.
 
@@ -68,23 +95,35 @@ def stable_quats(vertices: np.ndarray, samples: int = 3000) -> np.ndarray:
     group = group.ravel()
     normals = planes[:, :3] / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
     heights = -planes[:, 3]
-    margins: dict[int, float] = {}
+    # the hull triangles of each facet: one sort instead of a mask over all faces per facet
+    order = np.argsort(group, kind="stable")
+    starts = np.searchsorted(group[order], np.arange(len(planes) + 1))
+    margins = _triangle_margins(vertices[hull.simplices], normals[group])
+    single = np.diff(starts) == 1
+    facet_margin = np.full(len(planes), np.nan)
+    facet_margin[single] = margins[order[starts[:-1][single]]]
 
     def margin(f: int) -> float:
-        if f not in margins:
-            points = vertices[np.unique(hull.simplices[group == f])]
-            margins[f] = _facet_margin(points, normals[f])
-        return margins[f]
+        if np.isnan(facet_margin[f]):  # a facet of several coplanar triangles
+            triangles = hull.simplices[order[starts[f] : starts[f + 1]]]
+            facet_margin[f] = _facet_margin(vertices[np.unique(triangles)], normals[f])
+        return float(facet_margin[f])
 
     dirs = _fibonacci_sphere(samples)
-    h = np.max(dirs @ vertices[hull.vertices].T, axis=1)
+    support = vertices[hull.vertices]
+    h = np.concatenate(  # blocks of directions: (samples, V) at once is gigabytes
+        [np.max(block @ support.T, axis=1) for block in np.array_split(dirs, -(-samples // 64))]
+    )
     _, nbr = cKDTree(dirs).query(dirs, k=7)
     parent = nbr[np.arange(samples), np.argmin(h[nbr], axis=1)]
     while not np.array_equal(parent[parent], parent):
         parent = parent[parent]
+    normal_tree = cKDTree(normals)
+    chord = 2.0 * np.sin(np.radians(15.0) / 2.0)  # 15 degrees between unit vectors
     weight: dict[int, float] = {}
     for root in np.unique(parent):
-        near = np.flatnonzero(normals @ dirs[root] > np.cos(np.radians(15.0)))
+        near = np.sort(np.array(normal_tree.query_ball_point(dirs[root], chord), dtype=int))
+        near = near[normals[near] @ dirs[root] > np.cos(np.radians(15.0))]
         for f in near[np.argsort(heights[near])]:
             if margin(f) >= _REST_MARGIN * size:
                 weight[f] = weight.get(f, 0.0) + float(np.mean(parent == root))
