@@ -41,6 +41,9 @@ DEFAULT_OBJECT = "egg"  # the paper's generic egg: what `make run` grasps
 EXTRUSION_SIZE = 0.07  # default largest extent of an extrusion's outline [m]
 EXTRUSION_HEIGHT = 0.04  # default extrusion height [m]
 MESH_FILE_SUFFIXES = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
+MIN_SIZE = 0.005  # smallest largest extent of an object [m]: below it nothing is seen or held
+MIN_THICKNESS = 0.0005  # thinnest extent of a mesh object [m] (a thinner plate is degenerate)
+MAX_SIZE = 1.0  # largest extent of an object [m]: a mesh over it was likely in millimetres
 
 
 @dataclass(frozen=True)
@@ -181,11 +184,38 @@ def _file_geometry(path: Path, size: float | None, scale: float | None) -> Objec
         raise SimError(f"mesh file {path} holds no triangles")
     if not np.all(np.isfinite(loaded.vertices)) or np.ptp(loaded.vertices, axis=0).max() <= 0:
         raise SimError(f"mesh {path} has no extent (its vertices coincide or are not finite)")
+    extent = np.ptp(loaded.vertices, axis=0)
+    if scale is None and size is None and extent.max() > MAX_SIZE:
+        raise SimError(
+            f"mesh {path} is {extent.max():g} units across, taken as metres; if its units "
+            f"are millimetres give --scale 0.001 (or --size in metres)"
+        )
     if scale is not None:
         loaded.apply_scale(scale)
     elif size is not None:
         _scaled(loaded, size)
+    extent = np.ptp(loaded.vertices, axis=0)
+    _check_size(float(extent.max()), f"mesh {path}")
+    if 0 < extent.min() < MIN_THICKNESS:  # exactly flat: mesh_geometry says "no volume"
+        raise SimError(
+            f"mesh {path} is {extent.min():.3g} m thin: below the thinnest object, "
+            f"{MIN_THICKNESS * 1e3:g} mm (a flat or degenerate mesh)"
+        )
     return _mesh_solid(loaded, "mesh", f"file {path}")
+
+
+def _check_size(size: float, what: str) -> None:
+    """Refuses an object whose largest extent [m] is outside [MIN_SIZE, MAX_SIZE]."""
+    if size < MIN_SIZE:
+        raise SimError(
+            f"{what} would be {size:.3g} m across: below the smallest object, "
+            f"{MIN_SIZE * 1e3:g} mm (--size is the largest extent in metres)"
+        )
+    if size > MAX_SIZE:
+        raise SimError(
+            f"{what} would be {size:.3g} m across: above the largest object, {MAX_SIZE:g} m "
+            "(--size is the largest extent in metres)"
+        )
 
 
 def load_object(
@@ -207,7 +237,10 @@ def load_object(
         rgba: colour of the visual geoms; default by kind.
 
     Raises:
-        SimError: unknown name, unreadable, empty or flat mesh file, bad size or density.
+        SimError: unknown name, unreadable, empty or flat mesh file, bad size or density;
+            a largest extent outside [`MIN_SIZE`, `MAX_SIZE`] (a mesh over `MAX_SIZE` in
+            its own units, likely millimetres, names ``--scale 0.001``) or a mesh thinner
+            than `MIN_THICKNESS`.
     """
     if size is not None and scale is not None:
         raise SimError("give either size or scale, not both")
@@ -218,10 +251,12 @@ def load_object(
     if key in list_objects():
         default = _SOLIDS[key][0] if key in _SOLIDS else EXTRUSION_SIZE
         s = size if size is not None else default * (scale or 1.0)
+        _check_size(float(s), key)
         geom, name = _builtin_geometry(key, float(s)), key
     elif novel.is_novel(key):
         k = novel.novel_seed(key)
         s = size if size is not None else novel.novel_spec(k)["size"] * (scale or 1.0)
+        _check_size(float(s), key)
         geom, name = _novel_geometry(k, float(s)), f"novel_{k}"
     elif Path(key).suffix.lower() in MESH_FILE_SUFFIXES or Path(key).exists():
         geom, name = _file_geometry(Path(key), size, scale), Path(key).stem

@@ -432,3 +432,39 @@ def test_fruit_decomposition_cold_then_cached(tmp_path, monkeypatch):
             seconds.append(time.perf_counter() - t0)
         print(f"\n{name}: cold {seconds[0]:.2f} s, from the disk cache {seconds[1]:.2f} s")
     assert len(calls) == 2  # one CoACD run per fruit
+
+
+def _box_file(tmp_path, extents, name="box.stl"):
+    import trimesh
+
+    path = tmp_path / name
+    trimesh.creation.box(extents).export(path)
+    return path
+
+
+@pytest.mark.parametrize("name", ["box", "smile", "egg_solid", "novel:1000"])
+def test_a_size_below_5_mm_is_refused_naming_the_smallest(name):
+    from sim.objects import MIN_SIZE
+
+    assert MIN_SIZE == 0.005
+    with pytest.raises(SimError, match=r"would be 0\.001 m across: below the smallest object, 5"):
+        load_object(name, size=0.001)
+    with pytest.raises(SimError, match=r"below the smallest object, 5 mm"):
+        load_object(name, scale=0.01)  # a few millimetres by scale
+    extent = load_object(name, size=0.006).extent  # an extrusion's size is its outline's
+    assert 0.006 in (pytest.approx(extent.max(), rel=0.05), pytest.approx(extent[:2].max()))
+
+
+def test_mesh_sizes_units_and_thin_plates(tmp_path):
+    mm = _box_file(tmp_path, (50.0, 30.0, 20.0), "mm.stl")  # a 5 cm box drawn in millimetres
+    with pytest.raises(SimError, match=r"is 50 units across.*--scale 0\.001"):
+        load_object(mm)
+    assert load_object(mm, scale=0.001).extent == pytest.approx([0.05, 0.03, 0.02])
+    assert load_object(mm, size=0.05).extent.max() == pytest.approx(0.05)
+    with pytest.raises(SimError, match=r"mesh .*mm\.stl would be 0\.001 m across: below .* 5 mm"):
+        load_object(mm, size=0.001)
+    plate = _box_file(tmp_path, (0.05, 0.05, 1e-7), "plate.stl")
+    with pytest.raises(SimError, match=r"is 1e-07 m thin: below the thinnest object, 0\.5 mm"):
+        load_object(plate)
+    with pytest.raises(SimError, match=r"above the largest object, 1 m"):
+        load_object(_box_file(tmp_path, (0.05, 0.03, 0.02)), size=3.0)
