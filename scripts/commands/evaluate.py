@@ -94,6 +94,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="start --out over (default: resume it, skipping the episodes already there)",
     )
     parser.add_argument(
+        "--backend",
+        choices=("pool", "ray"),
+        default="pool",
+        help="where episodes run: local worker processes (default) or Ray tasks "
+        "(pip install 'symgrasp[ray]')",
+    )
+    parser.add_argument(
+        "--address",
+        help="with --backend ray: the cluster to join (e.g. ray://head:10001, or auto); "
+        "default: a local Ray runtime with --jobs CPUs",
+    )
+    parser.add_argument(
         "--timeout",
         type=float,
         default=600.0,
@@ -119,11 +131,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _run_options(args: argparse.Namespace) -> dict:
-    """The `run_batch` options of the command line: resume, isolation, time limit."""
-    from scripts.experiments import report
+    """The `run_batch` options of the command line: resume, isolation, time limit, backend."""
+    from scripts.experiments import batch, report
 
     report.discard_summary(args.out)  # the old summary no longer describes --out
-    return {"restart": args.restart, "isolate": True, "timeout": args.timeout}
+    if args.address and args.backend != "ray":
+        raise batch.EvaluationError("--address needs --backend ray")
+    return {
+        "restart": args.restart,
+        "isolate": True,
+        "timeout": args.timeout,
+        "backend": args.backend,
+        "address": args.address,
+    }
 
 
 def run(args: argparse.Namespace) -> int:

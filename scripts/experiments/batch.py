@@ -330,6 +330,10 @@ def run_batch(
         raise EvaluationError(f"--timeout must be positive, got {timeout}")
     if backend not in ("pool", "ray"):
         raise EvaluationError(f"unknown backend {backend!r}; choose pool or ray")
+    if backend == "ray":
+        from scripts.experiments.ray_backend import import_ray
+
+        import_ray()  # without Ray: one line saying how to install it, before any file
     stream = sys.stderr if progress is None else progress
     out_path = Path(out_path)
     with ResultsFile(out_path, restart=restart, log=stream) as results:
