@@ -22,10 +22,12 @@ class Centroid:
 
     def plan(self, obs: Observation) -> list[PlanarGrasp]:
         sil = find_silhouettes(obs.image)[0]
-        xy = obs.camera.intersect_plane(sil.boundary, obs.table_height)[:, :2]
+        table = obs.camera.intersect_plane  # pixels -> points on the plane z = given
+        xy = table(sil.boundary, obs.table_height)[:, :2]
+        centre = table(sil.centroid[None], obs.table_height)[0, :2]
         extent = {yaw: np.ptp(xy @ [np.cos(yaw), np.sin(yaw)]) for yaw in (0.0, np.pi / 2)}
         yaw = min(extent, key=extent.get)
-        grasp = PlanarGrasp.from_pose(*xy.mean(axis=0), yaw, extent[yaw], kind="centroid")
+        grasp = PlanarGrasp.from_pose(*centre, yaw, extent[yaw], kind="centroid")
         PLANNED.append(grasp)
         return [grasp]
 

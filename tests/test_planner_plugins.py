@@ -65,11 +65,18 @@ def test_a_contour_level_plug_in_class_gets_the_episode_seed():
     np.testing.assert_allclose(record.grasp.p1_world[:2], grasp.p1)
 
 
-def test_a_plug_in_that_raises_is_the_episodes_planning_failure_not_a_traceback():
-    record = run_episode(EpisodeConfig("box", planner="tests.plugin_planner:broken"))
-    assert not record.success and record.failure.kind is FailureKind.PLANNING
-    assert record.failure.phase == "plan"
-    assert "raised ValueError: the plug-in's own bug" in record.failure_reason
+def test_a_plug_in_that_raises_is_a_planner_error_the_plan_phase_records():
+    # a PlannerError in the plan phase is the episode's "planning failed", never a
+    # traceback (controllers.sequence.classify)
+    from controllers.sequence import classify
+
+    planner = make_planner("tests.plugin_planner:broken", seed=0)
+    circle = Contour.fit(np.column_stack([np.cos(t := np.linspace(0, 6.28, 200)), np.sin(t)]))
+    with pytest.raises(PlannerError) as err:
+        planner(circle, GRIPPER, 1.0)
+    failure = classify(err.value, "plan")
+    assert failure.kind is FailureKind.PLANNING and failure.phase == "plan"
+    assert "broken raised ValueError: the plug-in's own bug" in failure.text
 
 
 def test_the_built_in_symmetry_planner_through_the_protocol_grasps_the_box():
@@ -193,3 +200,22 @@ def test_evaluate_runs_a_plug_in_beside_a_built_in_in_workers(tmp_path, capsys):
     assert [r["planner"] for r in records] == [CENTROID, "pca"]
     assert records[0]["grasp"]["kind"] == "centroid" and all(r["success"] for r in records)
     assert CENTROID in capsys.readouterr().out  # the summary's planner row
+
+
+def test_the_readme_example_plug_in_runs_as_written():
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    section = readme.split("## Your own planner", 1)[1].split("\n## ", 1)[0]
+    code = next(b for b in section.split("```python\n")[1:] if "class Centroid" in b)
+    namespace: dict = {}
+    exec(code.split("```", 1)[0], namespace)
+    observation = _scene(depth=False)
+    (mine,) = namespace["Centroid"]().plan(observation)
+    (tested,) = plugin_planner.Centroid().plan(observation)
+    np.testing.assert_allclose([mine.p1_world, mine.p2_world], [tested.p1_world, tested.p2_world])
+    assert (mine.width, mine.closing_angle, mine.kind) == (
+        tested.width,
+        tested.closing_angle,
+        "centroid",
+    )
