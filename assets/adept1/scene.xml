@@ -32,10 +32,15 @@
         castshadow="false"/>
     <geom name="floor" size="0 0 0.05" type="plane" material="groundplane"/>
 
-    <!-- Work table: top face at z = 0.5 m, spanning x 0.175..0.975 m, y -0.6..0.6 m. -->
+    <!-- Work table: top face at z = 0.5 m, spanning x 0.175..0.975 m, y -0.6..0.6 m.
+         condim 6 with rolling friction 1 mm (a soft table mat): without rolling
+         resistance a resting object with a curved or finely faceted bottom (superquadrics,
+         the banana) rocks on the table for seconds and never comes to rest (novel tuning
+         objects 100, 102, 158: rocking 0.1 to 2 rad per half second); torsion 5 mm. The
+         pads' contacts are the pads' (priority 1). -->
     <body name="table">
       <geom name="table_top" type="box" size="0.4 0.6 0.025" pos="0.575 0 0.475"
-          material="tabletop" friction="0.5 0.005 0.0001"/>
+          material="tabletop" friction="0.5 0.005 0.001" condim="6"/>
       <geom type="box" size="0.025 0.025 0.225" pos="0.22 -0.55 0.225" material="tableleg"
           contype="0" conaffinity="0" group="2"/>
       <geom type="box" size="0.025 0.025 0.225" pos="0.22 0.55 0.225" material="tableleg"
