@@ -155,7 +155,6 @@ def run(args: argparse.Namespace) -> int:
         write = friction_report.write_report if sweep else report.write_summary
         paths = write(records, args.summary_of)
     elif args.friction_sweep:
-        report.discard_summary(args.out)  # the old summary no longer describes --out
         names = None if args.objects.strip() == "all" else args.objects.split(",")
         records = friction.run_sweep(
             objects=None if names is None else [n.strip() for n in names if n.strip()],
@@ -164,6 +163,7 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             out_path=args.out,
             jobs=args.jobs,
+            **_run_options(args),
         )
         paths = friction_report.write_report(records, args.out)
     else:

@@ -194,7 +194,9 @@ def run_sweep(
     seed: int,
     out_path: str | Path,
     jobs: int = 1,
+    **options: Any,
 ) -> list[dict[str, Any]]:
-    """Runs the sweep, one JSON line per episode (`scripts.experiments.evaluation.run_batch`)."""
+    """Runs the sweep, one JSON line per episode (`scripts.experiments.batch.run_batch`,
+    which takes ``options``: restart, isolate, timeout, backend, address)."""
     specs = sweep_specs(objects or FRICTION_OBJECTS, ratios, trials, seed)
-    return run_batch(specs, out_path, jobs=jobs, runner=run_friction_spec)
+    return run_batch(specs, out_path, jobs=jobs, runner=run_friction_spec, **options)
