@@ -99,7 +99,7 @@ class EpisodeSpec:
         trial: trial index (pose number) for this object.
         seed: pose seed, from `trial_seed`.
         mu: pad-object sliding friction coefficient.
-        planner: one of `PLANNERS`.
+        planner: one of `PLANNERS`, or a plug-in ``module:attr``.
         concave: whether the object's outline has concavities.
         mass: the object's mass [kg], or None for the catalogue's density.
         grip_force: the pads' squeeze force limit [N], or None for the model's.

@@ -28,7 +28,8 @@ class EpisodeConfig:
         size: the object's largest extent [m], or None for its default size.
         seed: seed of the object's pose (and of the random baseline).
         mu: pad-object sliding friction (the planner assumes the same value).
-        planner: one of `scripts.experiments.planners.PLANNERS`.
+        planner: one of `scripts.experiments.planners.PLANNERS`, or a plug-in
+            ``module:attr`` (`scripts.experiments.planners.resolve`).
         mass: the object's mass [kg] (its density scaled to it), or None for the density
             of the catalogue.
         grip_force: the squeeze force limit of each pad [N], or None for the model's (30).
