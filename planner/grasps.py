@@ -24,12 +24,13 @@ and its ``mu_required`` is max |tan a_i| at its contacts.
 Stability (type 1, parallel jaws): the squeeze stability of the width function w(theta).
 At a double normal of width w with contact curvatures kappa_i (radius rho_i = 1/kappa_i,
 infinite at a flat contact), w'' = e (rho1 + rho2) - w, with e = +1 for a compressive and
--1 for an expansive grasp; w'' > 0 is a local minimum of width (stable under rotation).
-The ranking index is dimensionless and bounded:
+-1 for an expansive grasp; w'' > 0 is a local minimum of width. Squeezing jaws settle at a
+minimum of width, opening jaws (an expansive grasp, pushing outwards, `planner.holes`) at a
+maximum. The ranking index is dimensionless and bounded:
 
-    stability = (2 / pi) * arctan(w'' / w),   w'' / w = e (1 / (kappa1 w) + 1 / (kappa2 w)) - 1,
+    stability = (2 / pi) * arctan(e w'' / w),   w'' / w = e (1 / (kappa1 w) + 1 / (kappa2 w)) - 1,
 
-in (-1, 1), > 0 iff squeeze-stable. A contact with |kappa_i w| < `FLAT_CURVATURE` (radius of
+in (-1, 1), > 0 iff stable under rotation. A contact with |kappa_i w| < `FLAT_CURVATURE` (radius of
 curvature over 100 widths) counts as flat, rho = infinity, and the index is 1: the fitted
 curvature of a flat face is ripple of either sign, and 1 / kappa would decide at random.
 For the same reason a grasp centred across two flat stretches has index 1.
@@ -291,7 +292,7 @@ def _build(
 
 
 def squeeze_stability(kappa1: float, kappa2: float, width: float, compressive: bool) -> float:
-    """Squeeze-stability index (2/pi) arctan(w''/w) of a double normal (module doc).
+    """Squeeze-stability index (2/pi) arctan(e w''/w) of a double normal (module doc).
 
     Args:
         kappa1, kappa2: signed curvatures at the contacts [1/units].
@@ -302,5 +303,5 @@ def squeeze_stability(kappa1: float, kappa2: float, width: float, compressive: b
     if min(abs(k1), abs(k2)) < FLAT_CURVATURE:
         return 1.0
     e = 1.0 if compressive else -1.0
-    ratio = e * (1.0 / k1 + 1.0 / k2) - 1.0
-    return float(2.0 / np.pi * np.arctan(ratio))
+    ratio = e * (1.0 / k1 + 1.0 / k2) - 1.0  # w'' / w
+    return float(2.0 / np.pi * np.arctan(e * ratio))

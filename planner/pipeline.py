@@ -20,6 +20,12 @@ gripper in metres. This is exact under perspective (a tilted camera distorts ang
 planning in pixels and mapping the contacts would not be). Either way every grasp's
 contacts are also given in pixels (projected back through the camera when metric), so
 `ObjectPlan.contacts_px` always lines up with the image.
+
+Holes: each hole of a planned object's silhouette (`Silhouette.holes`) is fitted as its
+own contour and planned on by `planner.holes.find_hole_grasps`: expansive grasps, the jaws
+opening inside it (``ObjectPlan.holes``, one `HolePlan` per hole, largest first). They are
+a separate list: ``ObjectPlan.grasps`` stays the compressive parallel-jaw plan of the
+outer outline. The snake path has no holes.
 """
 
 from __future__ import annotations
@@ -33,12 +39,34 @@ from planner.camera import PinholeCamera
 from planner.errors import PlannerError
 from planner.grasps import Grasp, find_grasps
 from planner.gripper import ParallelJawGripper
+from planner.holes import find_hole_grasps
 from planner.silhouette import Silhouette, as_rgb, find_silhouettes
 from planner.snake import implode
 
 BORDER_MARGIN_PX = 2.0  # a snake this close to the image edge is cut by it
 SNAKE_BOX_MARGIN = 0.15  # snake start box: silhouette box grown by this fraction ...
 SNAKE_BOX_PAD_PX = 8.0  # ... plus this many pixels
+
+
+@dataclass(frozen=True, eq=False)
+class HolePlan:
+    """The expansive plan inside one hole of an object.
+
+    Attributes:
+        contour: the hole's boundary as its own counter-clockwise B-spline in pixels (u, v)
+            (the hole as a region, `planner.holes`).
+        grasps: ranked expansive grasps (``compressive`` False), in pixels, or in world
+            metres when the plan is metric.
+        contacts_px: each grasp's contacts (p1, p2) in pixels, shape (K, 2, 2).
+        contour_world: the hole in world (x, y) [m] on the plane (metric plans only).
+        contacts_world: each grasp's contacts in the world [m], shape (K, 2, 3), or None.
+    """
+
+    contour: Contour
+    grasps: tuple[Grasp, ...]
+    contacts_px: np.ndarray
+    contour_world: Contour | None
+    contacts_world: np.ndarray | None
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,6 +82,8 @@ class ObjectPlan:
         contacts_px: each grasp's contacts (p1, p2) in pixels, shape (K, 2, 2).
         contour_world: the outline in world (x, y) [m] on the plane (metric plans only).
         contacts_world: each grasp's contacts in the world [m], shape (K, 2, 3), or None.
+        holes: the expansive plans inside the object's holes, largest hole first (empty
+            when it has none, is partly visible, or was outlined by the snake).
     """
 
     index: int
@@ -64,6 +94,7 @@ class ObjectPlan:
     contacts_px: np.ndarray
     contour_world: Contour | None
     contacts_world: np.ndarray | None
+    holes: tuple[HolePlan, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,16 +167,25 @@ def _outlines(image, use_snake: bool, all_objects: bool):
     return chosen
 
 
-def _plan_one(contour_px, camera, plane_height, gripper, mu):
-    """(grasps, contacts_px, contour_world, contacts_world) for one pixel contour."""
+def _plan_one(contour_px, camera, plane_height, gripper, mu, find=find_grasps):
+    """(grasps, contacts_px, contour_world, contacts_world) for one pixel contour, the
+    grasps from ``find(contour, gripper=, mu=)``; the arrays read-only."""
+    plan = _plan_arrays(contour_px, camera, plane_height, gripper, mu, find)
+    for arr in plan[1::2]:
+        if arr is not None:
+            arr.setflags(write=False)
+    return plan
+
+
+def _plan_arrays(contour_px, camera, plane_height, gripper, mu, find):
     if camera is None:
-        grasps = tuple(find_grasps(contour_px, gripper=gripper, mu=mu))
+        grasps = tuple(find(contour_px, gripper=gripper, mu=mu))
         contacts = np.array([[g.p1, g.p2] for g in grasps]).reshape(-1, 2, 2)
         return grasps, contacts, None, None
     _, points_px = contour_px.sample(max(256, 16 * contour_px.n_spans))
     points_world = camera.intersect_plane(points_px, plane_height)
     contour_world = Contour.fit(points_world[:, :2], n_spans=contour_px.n_spans)
-    grasps = tuple(find_grasps(contour_world, gripper=gripper, mu=mu))
+    grasps = tuple(find(contour_world, gripper=gripper, mu=mu))
     xy = np.array([[g.p1, g.p2] for g in grasps]).reshape(-1, 2)
     contacts_world = np.column_stack([xy, np.full(len(xy), plane_height)])
     contacts_px = (
@@ -163,7 +203,8 @@ def plan_from_image(
     all_objects: bool = False,
     plane_height: float | None = None,
 ) -> PlanResult:
-    """Plan parallel-jaw grasps from a camera image of objects on a table.
+    """Plan parallel-jaw grasps from a camera image of objects on a table, and expansive
+    grasps inside their holes.
 
     Args:
         image: RGB (H, W, 3) or grey (H, W) uint8 image, row 0 at the top.
@@ -191,14 +232,22 @@ def plan_from_image(
         )
     plans = []
     for index, sil, contour, partly in _outlines(image, use_snake, all_objects):
+        holes = ()
         if partly:
             plan = ((), np.zeros((0, 2, 2)), None, None)
         else:
             plan = _plan_one(contour, camera, plane_height, gripper, mu)
-        for arr in plan[1::2]:
-            if arr is not None:
-                arr.setflags(write=False)
-        plans.append(ObjectPlan(index, sil, contour, partly, *plan))
+            if sil is not None and not use_snake:
+                holes = tuple(
+                    HolePlan(
+                        hole_px,
+                        *_plan_one(hole_px, camera, plane_height, gripper, mu, find_hole_grasps),
+                    )
+                    for hole_px in (
+                        Contour.fit(points, smoothing=SMOOTHING_IMAGE) for points in sil.holes
+                    )
+                )
+        plans.append(ObjectPlan(index, sil, contour, partly, *plan, holes=holes))
     return PlanResult(
         width=width,
         height=height,

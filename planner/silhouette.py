@@ -13,8 +13,15 @@ is at least 200 px on its short side):
    Consequently an object whose colour is the table colour scaled by a ratio inside that
    range (a grey object on a grey table of similar brightness) cannot be separated.
 3. Threshold: a robust noise level of that distance on the border strip (median +
-   ``noise_factor`` x MAD), never below ``min_contrast``; opening and closing; external
-   connected components (``cv2.findContours``) above ``min_area_px``; holes filled.
+   ``noise_factor`` x MAD), never below ``min_contrast``; opening and closing; connected
+   components and their holes (``cv2.findContours`` with ``RETR_CCOMP``: outer boundaries
+   and, one level down, the boundaries of their holes), outer ones above ``min_area_px``,
+   holes above ``min_hole_area_px``. The opening (a 3 x 3 cross) removes anything under 3
+   pixels wide at the working resolution: when it removes (most of) a region over
+   ``min_area_px`` at half resolution (an object under 6 px wide, e.g. a 400 x 4 px bar),
+   or nothing is found there, the whole image is redone at full resolution; a region the
+   opening removes even there (under 3 px wide) is named in the error when no object is
+   left.
 4. Sub-pixel boundary: each traced boundary point is moved along its normal to the peak of
    the colour-gradient magnitude of the full-resolution image (smoothed by
    ``refine_sigma_px`` around the object, which averages noise along the edge too; a
@@ -25,6 +32,14 @@ Orientation: boundary points are (u, v) pixels (row 0 at the top) ordered
 counter-clockwise in the (u, v) coordinates taken as a right-handed frame (shoelace area
 > 0), which looks clockwise on screen; this is the orientation `Contour.fit` keeps, so the
 inward normal n = (-t2, t1) of the fitted contour points into the object in (u, v).
+Holes run the other way, clockwise in (u, v) (shoelace area < 0), as the holes of
+`planner.shapes.Outline` do: the material is on the left of both. `Contour.fit` turns a
+hole into its own counter-clockwise contour (the hole as a region, its inward normal
+pointing into the hole, away from the material), which is what `planner.holes` plans on.
+
+Masks are kept cropped to the silhouette's bounding box (``box_mask``, ``box``): 500
+objects in a 10000 x 10000 image would otherwise hold 500 full-size masks. The
+``mask`` property builds the full-size mask on request.
 
 Several objects are returned ordered by area, largest first. An object whose mask touches
 the image border is returned with ``touches_border = True`` (partly visible: its boundary
@@ -48,6 +63,7 @@ class SilhouetteConfig:
 
     Attributes:
         min_area_px: smallest object area kept [px^2].
+        min_hole_area_px: smallest hole area kept [px^2].
         border_px: width of the image-border strip that seeds the table model [px].
         shadow_ratio: (low, high) brightness ratios of the table colour still counted as
             table (soft shadows, highlights).
@@ -59,6 +75,7 @@ class SilhouetteConfig:
     """
 
     min_area_px: float = 150.0
+    min_hole_area_px: float = 150.0
     border_px: int = 6
     shadow_ratio: tuple[float, float] = (0.45, 1.12)
     noise_factor: float = 6.0
@@ -75,17 +92,36 @@ class Silhouette:
         boundary: sub-pixel boundary points (u, v) [px], about one per 2-3 px of outline
             (one per traced pixel below 200 px image size), shape (N, 2), counter-clockwise
             in (u, v) (see the module docstring).
-        area: enclosed area [px^2].
-        centroid: area centroid (u, v) [px], shape (2,).
-        mask: filled object mask (pixels inside or on the boundary), bool (H, W).
+        area: area enclosed by the outer boundary [px^2] (holes not subtracted).
+        centroid: area centroid (u, v) of that region [px], shape (2,).
+        box_mask: filled object mask (pixels inside or on the outer boundary, holes
+            filled) cropped to ``box``, bool (v1 - v0, u1 - u0).
+        box: (u0, v0, u1, v1) the mask's pixel box in the image, end exclusive [px].
+        image_size: (width, height) of the image [px].
         touches_border: True if the object is cut by the image border (partly visible).
+        holes: sub-pixel boundaries of the holes, each (M, 2) [px], clockwise in (u, v)
+            (module docstring), largest first; empty when the object has none.
+        hole_areas: their enclosed areas [px^2], positive, in the same order.
     """
 
     boundary: np.ndarray
     area: float
     centroid: np.ndarray
-    mask: np.ndarray
+    box_mask: np.ndarray
+    box: tuple[int, int, int, int]
+    image_size: tuple[int, int]
     touches_border: bool
+    holes: tuple[np.ndarray, ...] = ()
+    hole_areas: tuple[float, ...] = ()
+
+    @property
+    def mask(self) -> np.ndarray:
+        """The filled object mask at full image size, bool (H, W) (a new array each call)."""
+        width, height = self.image_size
+        full = np.zeros((height, width), bool)
+        u0, v0, u1, v1 = self.box
+        full[v0:v1, u0:u1] = self.box_mask
+        return full
 
 
 def as_rgb(image: np.ndarray) -> np.ndarray:
@@ -208,10 +244,115 @@ def _refine(
     return points + offset[:, None] * normal, ok
 
 
+MIN_WIDTH_PX = 3  # the 3 x 3 opening removes anything narrower at the working resolution
+
+
+@dataclass(frozen=True)
+class _Detection:
+    """The object mask at one working resolution and the thin regions its opening lost."""
+
+    mask: np.ndarray  # uint8 (H / scale, W / scale), after opening and closing
+    thresh: float
+    scale: int
+    lost: tuple[tuple[float, float], ...]  # (area [px^2], width [px]) of removed regions
+
+
+def _detect(img: np.ndarray, config: SilhouetteConfig, scale: int) -> _Detection:
+    work = (cv2.pyrDown(img) if scale == 2 else img).astype(np.float32)
+    work = cv2.GaussianBlur(work, (0, 0), 1.0)
+    dist, thresh = _table_distance(work, config)
+    raw = (dist > thresh).astype(np.uint8)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
+    mask = cv2.morphologyEx(raw, cv2.MORPH_OPEN, kernel)
+    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, kernel, iterations=2)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(raw, connectivity=8)
+    big = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] * scale * scale >= config.min_area_px)
+    big = big[big > 0]
+    lost = []
+    if big.size:
+        kept = np.bincount(labels.ravel(), weights=mask.ravel(), minlength=count)
+        # a region the opening (mostly) removed: less than half of it is left
+        for label in big[kept[big] < 0.5 * stats[big, cv2.CC_STAT_AREA]]:
+            x, y, w, h, area = stats[label]
+            region = (labels[y : y + h, x : x + w] == label).astype(np.uint8)
+            region = cv2.copyMakeBorder(region, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+            width = 2.0 * float(cv2.distanceTransform(region, cv2.DIST_L2, 3).max()) * scale
+            lost.append((float(area * scale * scale), width))
+    return _Detection(mask, thresh, scale, tuple(lost))
+
+
+def _boundary(img, chain, scale, config) -> tuple[np.ndarray, float]:
+    """Sub-pixel boundary of a traced chain (K, 1, 2) and its signed area [px^2].
+
+    Where the refinement folds the boundary (an object so thin that the search profile
+    of one edge reaches the other: the refined area under half the traced one), the
+    traced pixel chain itself is the boundary.
+    """
+    traced = chain[:, 0, :].astype(float) * scale
+    refined, ok = _refine(img, traced, config)
+    if ok.mean() >= 0.5:
+        refined = refined[ok]
+    area = signed_area(refined)
+    if abs(area) < 0.5 * abs(signed_area(traced)):
+        return traced, signed_area(traced)
+    return refined, area
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
+def _silhouettes(img, detection: _Detection, config: SilhouetteConfig) -> list[Silhouette]:
+    """The silhouettes of a detection's mask, unsorted."""
+    height, width = img.shape[:2]
+    scale, mask = detection.scale, detection.mask
+    chains, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+    hierarchy = hierarchy[0] if hierarchy is not None else np.zeros((0, 4), int)
+    hc, wc = mask.shape
+    found = []
+    for index, chain in enumerate(chains):
+        if hierarchy[index, 3] >= 0:  # a hole: taken with its parent
+            continue
+        if cv2.contourArea(chain) * scale * scale < config.min_area_px or len(chain) < 8:
+            continue
+        pts_c = chain[:, 0, :]
+        touches = bool(
+            pts_c[:, 0].min() <= 0
+            or pts_c[:, 1].min() <= 0
+            or pts_c[:, 0].max() >= wc - 1
+            or pts_c[:, 1].max() >= hc - 1
+        )
+        refined, area = _boundary(img, chain, scale, config)
+        if area < 0:
+            refined, area = refined[::-1].copy(), -area
+        if area < config.min_area_px:
+            continue
+        holes = _holes(img, chains, hierarchy, index, scale, config)
+        lo = np.maximum(np.floor(refined.min(axis=0)).astype(int) - 1, 0)
+        hi = np.minimum(np.ceil(refined.max(axis=0)).astype(int) + 2, [width, height])
+        filled = np.zeros((hi[1] - lo[1], hi[0] - lo[0]), np.uint8)
+        cv2.fillPoly(filled, [np.round((refined - lo) * 16).astype(np.int32)], 1, cv2.LINE_8, 4)
+        found.append(
+            Silhouette(
+                boundary=_frozen(refined),
+                area=area,
+                centroid=_frozen(polygon_centroid(refined)),
+                box_mask=_frozen(filled.astype(bool)),
+                box=(int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])),
+                image_size=(width, height),
+                touches_border=touches,
+                holes=tuple(_frozen(h) for h, _ in holes),
+                hole_areas=tuple(a for _, a in holes),
+            )
+        )
+    return found
+
+
 def find_silhouettes(
     image: np.ndarray, config: SilhouetteConfig = SilhouetteConfig()
 ) -> list[Silhouette]:
-    """Every object in an image of a table, largest first.
+    """Every object in an image of a table, largest first, with its holes.
 
     Args:
         image: RGB (H, W, 3) or grey (H, W) uint8 image, row 0 at the top.
@@ -221,51 +362,46 @@ def find_silhouettes(
         Silhouettes ordered by area, descending (partly visible ones included, flagged).
 
     Raises:
-        PlannerError: if the image is not a uint8 image or no object is found.
+        PlannerError: if the image is not a uint8 image or no object is found (the
+            message names thin regions the opening removed, when there are any).
     """
     img = as_rgb(image)
     height, width = img.shape[:2]
-    scale = 2 if min(height, width) >= 200 else 1
-    coarse = (cv2.pyrDown(img) if scale == 2 else img).astype(np.float32)
-    coarse = cv2.GaussianBlur(coarse, (0, 0), 1.0)
-    dist, thresh = _table_distance(coarse, config)
-    mask = (dist > thresh).astype(np.uint8)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
-    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
-    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, kernel, iterations=2)
-    chains, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    hc, wc = mask.shape
-    found = []
-    for chain in chains:
-        if cv2.contourArea(chain) * scale * scale < config.min_area_px or len(chain) < 8:
-            continue
-        pts_c = chain[:, 0, :].astype(float)
-        touches = bool(
-            pts_c[:, 0].min() <= 0
-            or pts_c[:, 1].min() <= 0
-            or pts_c[:, 0].max() >= wc - 1
-            or pts_c[:, 1].max() >= hc - 1
-        )
-        refined, ok = _refine(img, pts_c * scale, config)
-        if ok.mean() >= 0.5:
-            refined = refined[ok]
-        area = signed_area(refined)
-        if area < 0:
-            refined, area = refined[::-1], -area
-        if area < config.min_area_px:
-            continue
-        filled = np.zeros((height, width), np.uint8)
-        cv2.fillPoly(filled, [np.round(refined * 16).astype(np.int32)], 1, cv2.LINE_8, 4)
-        refined.setflags(write=False)
-        filled = filled.astype(bool)
-        filled.setflags(write=False)
-        centroid = polygon_centroid(refined)
-        centroid.setflags(write=False)
-        found.append(Silhouette(refined, area, centroid, filled, touches))
+    detection = _detect(img, config, 2 if min(height, width) >= 200 else 1)
+    found = _silhouettes(img, detection, config)
+    if detection.scale == 2 and (detection.lost or not found):
+        # thin objects (under 6 px wide) vanish at half resolution: redo at full
+        detection = _detect(img, config, 1)
+        found = _silhouettes(img, detection, config)
     if not found:
+        if detection.lost:
+            area, thin = max(detection.lost)
+            raise PlannerError(
+                f"no object found in the image: {len(detection.lost)} region(s) differ from "
+                f"the table (the largest {area:.0f} px^2) but are only {thin:.1f} px wide, "
+                f"under the {MIN_WIDTH_PX} px the silhouette keeps"
+            )
         raise PlannerError(
             f"no object found in the image: nothing differs from the table by more than "
-            f"{thresh:.0f} grey levels over {config.min_area_px:.0f} px^2"
+            f"{detection.thresh:.0f} grey levels over {config.min_area_px:.0f} px^2"
         )
     found.sort(key=lambda s: -s.area)
     return found
+
+
+def _holes(img, chains, hierarchy, parent, scale, config) -> list[tuple[np.ndarray, float]]:
+    """(clockwise sub-pixel boundary, area [px^2]) of each hole of outer chain ``parent``
+    over ``min_hole_area_px``, largest first."""
+    holes = []
+    child = hierarchy[parent, 2]
+    while child >= 0:
+        chain = chains[child]
+        child = hierarchy[child, 0]
+        if cv2.contourArea(chain) * scale * scale < config.min_hole_area_px or len(chain) < 8:
+            continue
+        refined, area = _boundary(img, chain, scale, config)
+        if area > 0:
+            refined, area = refined[::-1].copy(), -area
+        if -area >= config.min_hole_area_px:
+            holes.append((refined, -area))
+    return sorted(holes, key=lambda h: -h[1])

@@ -177,3 +177,65 @@ def test_rendered_wrist_image_of_an_extruded_ellipse():
     type1 = [k for k, g in enumerate(plan.grasps) if g.kind == "1"]
     assert _contact_error(plan.contacts_world[type1[0], :, :2], minor) < 1e-3
     assert _contact_error(plan.contacts_world[type1[1], :, :2], major) < 1e-3
+
+
+def _ring_image(centre=(320.0, 240.0), outer=150.0, hole=90.0):
+    outlines = [syn.ellipse_outline(centre, (r, r), 0.0) for r in (outer, hole)]
+    # the hole in the table colour: exact for the default style (no gradient, no texture)
+    return syn.render(outlines, [(30, 30, 200), syn.SceneStyle().table_rgb])
+
+
+def test_ring_hole_is_planned_with_expansive_grasps():
+    gripper = ParallelJawGripper(jaw_thickness=8, jaw_depth=24, max_opening=640, clearance=3)
+    (obj,) = plan_from_image(_ring_image(), gripper=gripper).objects
+    # the outer plan is the compressive one, as without holes: diameters of the 300 px disc
+    assert obj.grasps and all(g.compressive for g in obj.grasps)
+    assert all(g.width == pytest.approx(300.0, abs=0.5) for g in obj.grasps if g.kind == "1")
+    (hole,) = obj.holes
+    assert hole.grasps and not any(g.compressive for g in hole.grasps)
+    for g, contacts in zip(hole.grasps, hole.contacts_px, strict=True):
+        assert g.kind == "1"
+        assert g.width == pytest.approx(180.0, abs=0.3)  # measured 180.06 to 180.08
+        np.testing.assert_allclose(g.midpoint, [320.0, 240.0], atol=0.3)
+        np.testing.assert_allclose(contacts, [g.p1, g.p2])
+        # 24 px flat pads in a 90 px hole: sagitta 0.8 px > 0.48 px tolerance, on the edges
+        assert g.bridging and g.executable
+    _, points = hole.contour.sample(400)
+    np.testing.assert_allclose(np.linalg.norm(points - [320.0, 240.0], axis=1), 90.0, atol=0.2)
+    assert hole.contour_world is None and hole.contacts_world is None
+
+
+def test_no_holes_no_hole_plans():
+    (obj,) = plan_from_image(_ellipse_image()).objects
+    assert obj.holes == ()
+    (obj,) = plan_from_image(_ring_image(), use_snake=True).objects
+    assert obj.holes == ()
+
+
+def test_metric_hole_plan():
+    """A ring at z = 0.01 m (hole radius 25 mm) seen from an oblique camera."""
+    height, centre = 0.01, np.array([0.01, 0.0])
+    camera = PinholeCamera.from_fovy(
+        640, 480, 60.0, look_at((0.05, -0.04, 0.25), (0.01, 0.0, 0.0), up=(0.0, 1.0, 0.0))
+    )
+    outlines = []
+    for radius in (0.045, 0.025):
+        xy = syn.ellipse_outline(centre, (radius, radius), 0.0, n=3000)
+        outlines.append(camera.project(np.column_stack([xy, np.full(len(xy), height)])))
+    image = syn.render(outlines, [(30, 30, 200), syn.SceneStyle().table_rgb])
+    (obj,) = plan_from_image(image, camera=camera, plane_height=height).objects
+    (hole,) = obj.holes
+    assert hole.grasps
+    for g, world in zip(hole.grasps, hole.contacts_world, strict=True):
+        assert g.width == pytest.approx(0.05, abs=5e-4)
+        np.testing.assert_allclose(np.linalg.norm(world[:, :2] - centre, axis=1), 0.025, atol=3e-4)
+    reprojected = camera.project(hole.contacts_world.reshape(-1, 3)).reshape(-1, 2, 2)
+    np.testing.assert_allclose(hole.contacts_px, reprojected, atol=1e-9)
+
+
+def test_thin_bar_plans():
+    """A 400 x 4 px bar (issue 12: it vanished with a message about 150 px^2)."""
+    c, s = np.cos(0.3), np.sin(0.3)
+    bar = np.array([[-200, -2], [200, -2], [200, 2], [-200, 2]]) @ [[c, s], [-s, c]] + [320, 240]
+    (obj,) = plan_from_image(syn.render([bar], [(30, 30, 200)])).objects
+    assert obj.grasps[0].width == pytest.approx(4.0, abs=0.5)  # 4.31 measured with noise 3

@@ -5,7 +5,7 @@ import pytest
 
 from planner.bspline import Contour
 from planner.errors import PlannerError
-from planner.silhouette import find_silhouettes
+from planner.silhouette import SilhouetteConfig, find_silhouettes
 from sim import synthetic as syn
 
 STYLES = {
@@ -105,4 +105,85 @@ def test_no_object_raises():
 )
 def test_bad_images_raise(image):
     with pytest.raises(PlannerError, match="image"):
+        find_silhouettes(image)
+
+
+def _ring_image(style, hole_radius=90.0, seed=0):
+    centre = (320.0, 240.0)
+    outer = syn.ellipse_outline(centre, (150.0, 150.0), 0.0)
+    hole = syn.ellipse_outline(centre, (hole_radius, hole_radius), 0.0)
+    # the hole drawn in the table colour (exact for a style without gradient or texture)
+    image = syn.render([outer, hole], [(30, 30, 200), style.table_rgb], style, seed=seed)
+    return image, outer, hole
+
+
+@pytest.mark.parametrize("style", [syn.SceneStyle(), syn.SceneStyle(noise_sigma=4, blur_sigma=0.8)])
+def test_ring_has_one_hole_on_the_exact_hole(style):
+    image, outer, hole = _ring_image(style)
+    (sil,) = find_silhouettes(image)
+    assert len(sil.holes) == 1 == len(sil.hole_areas)
+    (points,) = sil.holes
+    x, y = points[:, 0], points[:, 1]
+    assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) < 0  # clockwise in (u, v)
+    dist = syn.distance_to_outline(points, hole)  # measured: mean 0.037, max 0.11 px
+    assert dist.mean() < 0.1 and dist.max() < 0.3
+    assert syn.distance_to_outline(hole[::10], points).max() < 1.0  # all the way round
+    assert sil.hole_areas[0] == pytest.approx(np.pi * 90.0**2, rel=0.005)
+    assert syn.distance_to_outline(sil.boundary, outer).mean() < 0.1
+    # the fitted hole contour is counter-clockwise around the hole region
+    contour = Contour.fit(points)
+    assert contour.length == pytest.approx(2 * np.pi * 90.0, rel=0.002)
+
+
+def test_no_holes_and_the_minimum_hole_area():
+    outline = syn.ellipse_outline((300.0, 220.0), (120.0, 70.0), 0.4)
+    (sil,) = find_silhouettes(syn.render([outline], [(30, 30, 200)]))
+    assert sil.holes == () and sil.hole_areas == ()
+    image, _, _ = _ring_image(syn.SceneStyle(), hole_radius=12.0)  # 452 px^2
+    (sil,) = find_silhouettes(image)
+    assert len(sil.holes) == 1
+    assert sil.hole_areas[0] == pytest.approx(np.pi * 144.0, rel=0.03)
+    (sil,) = find_silhouettes(image, SilhouetteConfig(min_hole_area_px=500.0))
+    assert sil.holes == ()
+
+
+def test_masks_are_cropped_to_the_box():
+    outlines = [
+        syn.ellipse_outline((300.0 + 250 * k, 400.0), (40.0, 25.0), 0.3 * k) for k in range(5)
+    ]
+    image = syn.render(outlines, [(30, 30, 200)] * 5, width=1600, height=800)
+    silhouettes = find_silhouettes(image)
+    assert len(silhouettes) == 5
+    for sil in silhouettes:
+        u0, v0, u1, v1 = sil.box
+        assert sil.box_mask.shape == (v1 - v0, u1 - u0)
+        assert sil.box_mask.size < 0.01 * 1600 * 800  # about 83 x 53 px
+        lo, hi = sil.boundary.min(axis=0), sil.boundary.max(axis=0)
+        assert u0 <= lo[0] and v0 <= lo[1] and hi[0] < u1 and hi[1] < v1
+        full = sil.mask
+        assert full.shape == (800, 1600) and full.sum() == sil.box_mask.sum()
+        perimeter = np.sum(np.linalg.norm(np.diff(sil.boundary, axis=0), axis=1))
+        assert abs(sil.box_mask.sum() - sil.area) < 0.6 * perimeter  # boundary pixels in
+
+
+def _bar(width, angle=0.3, length=400.0, centre=(320.0, 240.0)):
+    c, s = np.cos(angle), np.sin(angle)
+    local = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * [length / 2, width / 2]
+    return local @ np.array([[c, s], [-s, c]]) + centre
+
+
+@pytest.mark.parametrize("width", [3.0, 4.0, 5.0])
+def test_thin_bar_is_found(width):
+    """A 400 x 4 px bar vanished in the half-resolution opening (issue 12)."""
+    bar = _bar(width)
+    (sil,) = find_silhouettes(syn.render([bar], [(30, 30, 200)], syn.SceneStyle(noise_sigma=3)))
+    # measured: area 1430 / 1719 / 2050 px^2, mean distance 0.29 / 0.15 / 0.07 px
+    assert sil.area == pytest.approx(400 * width, rel=0.2)
+    assert syn.distance_to_outline(sil.boundary, bar).mean() < 0.4
+
+
+def test_too_thin_a_bar_is_named():
+    # low contrast (60 grey levels): the 1 px bar stays under 3 px wide after the blur
+    image = syn.render([_bar(1.0)], [(150, 140, 50)])
+    with pytest.raises(PlannerError, match=r"px wide, under the 3 px the silhouette keeps"):
         find_silhouettes(image)
