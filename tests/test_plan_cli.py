@@ -20,6 +20,7 @@ GRASP_FIELDS = {
     "mu_required": float,
     "accessible": bool,
     "reason": str,
+    "compressive": bool,
 }
 OBJECT_FIELDS = {
     "index": int,
@@ -28,6 +29,7 @@ OBJECT_FIELDS = {
     "centroid_px": list,
     "contour": dict,
     "grasps": list,
+    "holes": list,
 }
 
 
@@ -54,7 +56,11 @@ def _validate(doc):
         cps = np.asarray(contour["control_points"])
         assert cps.shape == (contour["n_spans"], 2)
         assert np.asarray(contour["polyline"]).shape[1] == 2
-        for grasp in obj["grasps"]:
+        grasps = obj["grasps"] + [g for hole in obj["holes"] for g in hole["grasps"]]
+        for hole in obj["holes"]:
+            assert set(hole) == {"contour", "grasps"}
+            assert np.asarray(hole["contour"]["polyline"]).shape[1] == 2
+        for grasp in grasps:
             for field, kind in GRASP_FIELDS.items():
                 assert isinstance(grasp[field], kind), field
             assert grasp["kind"] in ("1", "2a", "2s")
@@ -146,3 +152,39 @@ def test_only_partly_visible_object(tmp_path, capsys):
 
 def test_bad_gripper_option(ellipse_png, capsys):
     assert "jaw_thickness" in _error(["plan", str(ellipse_png), "--jaw-thickness", "-1"], capsys)
+
+
+@pytest.fixture
+def ring_png(tmp_path):
+    outlines = [syn.ellipse_outline((320.0, 240.0), (r, r), 0.0) for r in (150.0, 90.0)]
+    image = syn.render(outlines, [(30, 30, 200), syn.SceneStyle().table_rgb])
+    path = tmp_path / "ring.png"
+    cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+    return path
+
+
+def test_ring_hole_in_json_text_and_overlay(ring_png, ellipse_png, tmp_path, capsys):
+    assert main(["plan", str(ring_png), "--json", "--jaw-depth", "8"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    _validate(doc)
+    (obj,) = doc["objects"]
+    assert obj["grasps"] and all(g["compressive"] for g in obj["grasps"])
+    (hole,) = obj["holes"]
+    polyline = np.asarray(hole["contour"]["polyline"])
+    np.testing.assert_allclose(np.linalg.norm(polyline - [320, 240], axis=1), 90.0, atol=0.2)
+    assert hole["grasps"]
+    for g in hole["grasps"]:
+        assert not g["compressive"] and g["kind"] == "1"
+        assert g["width"] == pytest.approx(180.0, abs=0.3)
+        # 8 px pads: sagitta 0.09 px, within the 0.16 px tolerance: on the contacts
+        assert g["accessible"], g["reason"]
+    overlay = tmp_path / "ring_overlay.png"
+    assert main(["plan", str(ring_png), "--overlay", str(overlay)]) == 0
+    assert "hole 0: 12 expansive grasp(s)" in capsys.readouterr().out
+    drawn = cv2.cvtColor(cv2.imread(str(overlay)), cv2.COLOR_BGR2RGB).astype(int)
+    magenta = np.all(np.abs(drawn - [230, 0, 230]) < 40, axis=2)
+    assert magenta[150:331, 230:411].sum() > 200  # the expansive grasps inside the hole
+    assert magenta.sum() == magenta[140:341, 220:421].sum()  # and nowhere else
+    assert main(["plan", str(ellipse_png), "--json"]) == 0
+    (obj,) = json.loads(capsys.readouterr().out)["objects"]
+    assert obj["holes"] == []

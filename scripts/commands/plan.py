@@ -1,4 +1,5 @@
-"""`symgrasp plan IMAGE`: parallel-jaw grasps from a photo of objects on a table.
+"""`symgrasp plan IMAGE`: parallel-jaw grasps from a photo of objects on a table (and
+expansive grasps inside their holes).
 
 Prints the ranked grasps of the largest fully visible object (every fully visible object
 with ``--all-objects``), or one JSON document with ``--json``::
@@ -8,9 +9,19 @@ with ``--all-objects``), or one JSON document with ``--json``::
      "objects": [{"index", "partly_visible", "area_px", "centroid_px": [u, v],
                   "contour": {"n_spans", "control_points": [[u, v], ...],
                               "polyline": [[u, v], ...]},
-                  "grasps": [{"rank", "kind", "p1": [u, v], "p2": [u, v], "s1", "s2",
-                              "width", "mu_required", "stability", "accessible",
-                              "reason"}, ...]}, ...]}
+                  "grasps": [GRASP, ...],
+                  "holes": [{"contour": {...as above...}, "grasps": [GRASP, ...]}, ...]},
+                 ...]}
+
+    GRASP = {"rank", "kind", "p1": [u, v], "p2": [u, v], "s1", "s2", "width",
+             "mu_required", "stability", "accessible", "reason", "compressive"}
+
+``grasps`` are the parallel-jaw grasps of the outer outline (the jaws squeeze,
+"compressive": true); each hole of an object (largest first) has its own expansive grasps
+("compressive": false: the closed jaws go into the hole and open onto its boundary; s1, s2
+along the hole's contour, width the opening of the pads' outer faces). The overlay draws
+the best accessible squeezing grasps in yellow and the best executable expansive ones
+(accessible or bridging) in magenta.
 
 Everything is in pixels (u, v) = (column, row), row 0 at the top; s1, s2 are arc lengths
 along the pixel contour. Gripper options are in pixels; giving any of them turns the
@@ -31,14 +42,16 @@ import numpy as np
 from planner.antisymmetry import antisymmetry_set
 from planner.errors import PlannerError
 from planner.gripper import ParallelJawGripper
-from planner.pipeline import ObjectPlan, PlanResult, plan_from_image
+from planner.pipeline import HolePlan, ObjectPlan, PlanResult, plan_from_image
 from planner.shapes import polygon_centroid, signed_area
 from planner.symmetry import symmetry_set
 
 DEFAULT_JAW_THICKNESS_PX = 8.0
 DEFAULT_JAW_DEPTH_PX = 24.0
 DEFAULT_CLEARANCE_PX = 3.0
-OVERLAY_GRASPS = 3  # best accessible grasps drawn per object
+OVERLAY_GRASPS = 3  # best accessible grasps drawn per object (and per hole)
+COMPRESSIVE_RGB = (255, 210, 0)  # overlay colour of the squeezing grasps (yellow)
+EXPANSIVE_RGB = (230, 0, 230)  # overlay colour of the expansive grasps in holes (magenta)
 POLYLINE_SPACING_PX = 2.0  # sampling of the contour polyline in the JSON document
 _DIGITS = 3
 
@@ -119,18 +132,23 @@ def _round(values) -> list:
     return np.round(np.asarray(values, dtype=float), _DIGITS).tolist()
 
 
-def _polyline(obj: ObjectPlan) -> np.ndarray:
-    n = max(64, int(np.ceil(obj.contour.length / POLYLINE_SPACING_PX)))
-    return obj.contour.sample(n)[1]
+def _polyline(plan: ObjectPlan | HolePlan) -> np.ndarray:
+    n = max(64, int(np.ceil(plan.contour.length / POLYLINE_SPACING_PX)))
+    return plan.contour.sample(n)[1]
 
 
-def object_document(obj: ObjectPlan) -> dict:
-    """The JSON-able description of one object's plan (pixels)."""
-    polyline = _polyline(obj)
-    area = signed_area(polyline)
-    grasps = []
-    for rank, (grasp, contacts) in enumerate(zip(obj.grasps, obj.contacts_px, strict=True)):
-        grasps.append(
+def _contour_document(contour, polyline: np.ndarray) -> dict:
+    return {
+        "n_spans": contour.n_spans,
+        "control_points": _round(contour.control_points),
+        "polyline": _round(polyline),
+    }
+
+
+def _grasp_documents(grasps, contacts_px) -> list[dict]:
+    documents = []
+    for rank, (grasp, contacts) in enumerate(zip(grasps, contacts_px, strict=True)):
+        documents.append(
             {
                 "rank": rank,
                 "kind": grasp.kind,
@@ -143,19 +161,30 @@ def object_document(obj: ObjectPlan) -> dict:
                 "stability": None if grasp.stability is None else round(grasp.stability, 6),
                 "accessible": bool(grasp.accessible),
                 "reason": grasp.reason,
+                "compressive": bool(grasp.compressive),
             }
         )
+    return documents
+
+
+def object_document(obj: ObjectPlan) -> dict:
+    """The JSON-able description of one object's plan (pixels)."""
+    polyline = _polyline(obj)
+    area = signed_area(polyline)
     return {
         "index": obj.index,
         "partly_visible": obj.partly_visible,
         "area_px": round(float(area), 1),
         "centroid_px": _round(polygon_centroid(polyline)),
-        "contour": {
-            "n_spans": obj.contour.n_spans,
-            "control_points": _round(obj.contour.control_points),
-            "polyline": _round(polyline),
-        },
-        "grasps": grasps,
+        "contour": _contour_document(obj.contour, polyline),
+        "grasps": _grasp_documents(obj.grasps, obj.contacts_px),
+        "holes": [
+            {
+                "contour": _contour_document(hole.contour, _polyline(hole)),
+                "grasps": _grasp_documents(hole.grasps, hole.contacts_px),
+            }
+            for hole in obj.holes
+        ],
     }
 
 
@@ -186,14 +215,25 @@ def _summary(result: PlanResult) -> str:
             lines.append(f"object {obj.index}: partly visible (touches the border), not planned")
             continue
         lines.append(f"object {obj.index}: {len(obj.grasps)} grasp(s), best first")
-        for rank, (g, (p1, p2)) in enumerate(zip(obj.grasps, obj.contacts_px, strict=True)):
-            stability = "" if g.stability is None else f" stability {g.stability:+.3f}"
-            access = "accessible" if g.accessible else f"inaccessible: {g.reason}"
+        lines += _grasp_lines(obj.grasps, obj.contacts_px)
+        for k, hole in enumerate(obj.holes):
             lines.append(
-                f"  {rank}: type {g.kind} p1 ({p1[0]:.1f}, {p1[1]:.1f}) p2 ({p2[0]:.1f}, "
-                f"{p2[1]:.1f}) width {g.width:.1f} mu >= {g.mu_required:.3f}{stability}, {access}"
+                f"  hole {k}: {len(hole.grasps)} expansive grasp(s) (jaws open inside), best first"
             )
+            lines += ["  " + line for line in _grasp_lines(hole.grasps, hole.contacts_px)]
     return "\n".join(lines)
+
+
+def _grasp_lines(grasps, contacts_px) -> list[str]:
+    lines = []
+    for rank, (g, (p1, p2)) in enumerate(zip(grasps, contacts_px, strict=True)):
+        stability = "" if g.stability is None else f" stability {g.stability:+.3f}"
+        access = "accessible" if g.accessible else f"inaccessible: {g.reason}"
+        lines.append(
+            f"  {rank}: type {g.kind} p1 ({p1[0]:.1f}, {p1[1]:.1f}) p2 ({p2[0]:.1f}, "
+            f"{p2[1]:.1f}) width {g.width:.1f} mu >= {g.mu_required:.3f}{stability}, {access}"
+        )
+    return lines
 
 
 def _cv_points(points: np.ndarray) -> np.ndarray:
@@ -201,8 +241,10 @@ def _cv_points(points: np.ndarray) -> np.ndarray:
 
 
 def draw_overlay(image_rgb: np.ndarray, result: PlanResult) -> np.ndarray:
-    """The image with each outline, its A (blue, thick) and S (red) chord midpoints and the
-    best accessible grasps (yellow, the best one thicker); RGB uint8 (H, W, 3)."""
+    """The image with each outline, its A (blue, thick) and S (red) chord midpoints, the
+    best accessible grasps (yellow, the best one thicker), and each hole's outline (green)
+    with its best executable expansive grasps (`EXPANSIVE_RGB`, magenta); RGB uint8
+    (H, W, 3)."""
     out = image_rgb.copy()
     aa, shift = cv2.LINE_AA, 4
     for obj in result.objects:
@@ -216,14 +258,21 @@ def draw_overlay(image_rgb: np.ndarray, result: PlanResult) -> np.ndarray:
             cv2.polylines(out, [_cv_points(mid)], False, (30, 60, 230), 2, aa, shift)
         cv2.polylines(out, [_cv_points(outline)], True, (40, 220, 40), 1, aa, shift)
         best = [c for g, c in zip(obj.grasps, obj.contacts_px, strict=True) if g.accessible]
-        for rank, contacts in enumerate(best[:OVERLAY_GRASPS]):
-            thickness = 3 if rank == 0 else 1
-            cv2.polylines(out, [_cv_points(contacts)], False, (255, 210, 0), thickness, aa, shift)
-            for p in contacts:
-                cv2.circle(
-                    out, tuple(_cv_points(p)[0, 0]), 4 * 16, (255, 210, 0), thickness, aa, shift
-                )
+        _draw_grasps(out, best[:OVERLAY_GRASPS], COMPRESSIVE_RGB)
+        for hole in obj.holes:
+            cv2.polylines(out, [_cv_points(_polyline(hole))], True, (40, 220, 40), 1, aa, shift)
+            best = [c for g, c in zip(hole.grasps, hole.contacts_px, strict=True) if g.executable]
+            _draw_grasps(out, best[:OVERLAY_GRASPS], EXPANSIVE_RGB)
     return out
+
+
+def _draw_grasps(out: np.ndarray, contacts_list, rgb) -> None:
+    aa, shift = cv2.LINE_AA, 4
+    for rank, contacts in enumerate(contacts_list):
+        thickness = 3 if rank == 0 else 1
+        cv2.polylines(out, [_cv_points(contacts)], False, rgb, thickness, aa, shift)
+        for p in contacts:
+            cv2.circle(out, tuple(_cv_points(p)[0, 0]), 4 * 16, rgb, thickness, aa, shift)
 
 
 def _png_path(path: Path) -> Path:
