@@ -67,3 +67,33 @@ def test_sigterm_exits_143_and_ctrl_c_130(monkeypatch, capsys):
     monkeypatch.setattr(evaluate, "run", interrupted)
     assert main(["evaluate"]) == 130
     assert capsys.readouterr().err == "symgrasp evaluate: interrupted\n"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["video", "--object", "box", "--out", "{tmp}/x.avi"],
+        ["episode", "--object", "box", "--video", "{tmp}/out.avi"],
+    ],
+)
+def test_videos_must_be_mp4(tmp_path, capfd, argv):
+    """Refused before any episode runs: one line, exit 2, nothing written (issue 12)."""
+    assert main([a.format(tmp=tmp_path) for a in argv]) == 2
+    err = capfd.readouterr().err
+    assert err.count("\n") == 1 and "does not end in .mp4" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["video", "--object", "nosuch", "--out", "{tmp}/v/x.mp4"],
+        ["episode", "--object", "nosuch", "--video", "{tmp}/v/e.mp4"],
+    ],
+)
+def test_video_of_a_bad_object_leaves_no_file(tmp_path, capfd, argv):
+    """It left a 261-byte MP4 and printed ffmpeg's log (issue 12)."""
+    assert main([a.format(tmp=tmp_path) for a in argv]) == 2
+    err = capfd.readouterr().err
+    assert err.count("\n") == 1 and "unknown object 'nosuch'" in err
+    assert [p for p in tmp_path.rglob("*") if p.is_file()] == []

@@ -102,3 +102,33 @@ def test_recorded_episode_is_h264_with_thumbnail(tmp_path):
     assert frames == pytest.approx(30 * (record.sim_time + 1.0), abs=15)
     thumb = cv2.imread(str(thumbnail_path(out)))
     assert thumb.shape == (240, 320, 3)
+
+
+@pytest.mark.parametrize("name", ["x.avi", "x.mkv", "x", "x.mp4.tmp"])
+def test_only_mp4_files(tmp_path, name):
+    with pytest.raises(VideoError, match=r"does not end in \.mp4"):
+        Mp4Writer(tmp_path / name, (64, 48))
+    assert list(tmp_path.iterdir()) == []
+    Mp4Writer(tmp_path / "upper.MP4", (64, 48)).close()  # any case
+
+
+def test_no_frame_no_file(tmp_path, capfd):
+    path = tmp_path / "sub" / "empty.mp4"
+    with Mp4Writer(path, (64, 48)):
+        pass
+    assert not path.exists()
+    with pytest.raises(RuntimeError, match="before any frame"), Mp4Writer(path, (64, 48)):
+        raise RuntimeError("before any frame")
+    assert not path.exists()
+    assert capfd.readouterr().err == ""  # no ffmpeg noise
+
+
+def test_error_after_frames_deletes_the_partial_file(tmp_path, capfd):
+    path = tmp_path / "partial.mp4"
+    with pytest.raises(RuntimeError, match="mid-episode"), Mp4Writer(path, (64, 48)) as writer:
+        for _ in range(5):
+            writer.write(np.zeros((48, 64, 3), np.uint8))
+        assert writer.frames_written == 5  # ffmpeg is running (it may not have a file yet)
+        raise RuntimeError("mid-episode")
+    assert not path.exists()
+    assert capfd.readouterr().err == ""

@@ -73,8 +73,9 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.video:
         from scripts.experiments.video import record_episode
+        from sim.mp4 import mp4_path
 
-        record = record_episode(config, args.video)
+        record = record_episode(config, mp4_path(args.video))
     else:
         record = run_episode(config)
     document = json.dumps(record.to_dict(), indent=2)

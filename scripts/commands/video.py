@@ -1,7 +1,8 @@
 """`symgrasp video`: record one episode, or a batch, as H.264 MP4 with a PNG thumbnail.
 
 One object: ``--object NAME [--out out/episode.mp4]`` writes that file and its thumbnail
-(``.png`` beside it). A batch: ``--objects a,b,c [--out out/videos]`` writes one MP4 and one
+(``.png`` beside it); ``--out`` must end in ``.mp4``, and an episode that fails to run
+leaves no file. A batch: ``--objects a,b,c [--out out/videos]`` writes one MP4 and one
 thumbnail per object into the ``--out`` folder (``<object>_seed<N>.mp4``), one episode at a
 time, each with the same seed, mu and planner. Each episode's record is printed as one
 JSON line (``--json``) or as a one-line outcome.
@@ -54,12 +55,12 @@ def _resolution(text: str) -> tuple[int, int]:
 def run(args: argparse.Namespace) -> int:
     from scripts.experiments.episode import EpisodeConfig
     from scripts.experiments.video import record_episode
-    from sim.mp4 import thumbnail_path
+    from sim.mp4 import mp4_path, thumbnail_path
     from sim.objects import list_objects
 
     size = _resolution(args.resolution)
     if args.object is not None:
-        jobs = [(args.object, args.out or Path("out/episode.mp4"))]
+        jobs = [(args.object, mp4_path(args.out or Path("out/episode.mp4")))]
     else:
         names = list_objects() if args.objects.strip() == "all" else args.objects.split(",")
         folder = args.out or Path("out/videos")

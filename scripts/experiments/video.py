@@ -72,6 +72,11 @@ def record_episode(
 
     Returns:
         The episode's record (the same as `run_episode` gives without video).
+
+    Raises:
+        VideoError: ``out_path`` does not end in .mp4, or the episode gave no frames.
+        SymgraspError: from the episode (a bad object, ...). On any error no video or
+            thumbnail is left behind (`Mp4Writer` deletes its partial file).
     """
     with Mp4Writer(out_path, size, fps) as writer:
         film = _EpisodeFilm(config, writer)
@@ -88,7 +93,11 @@ def record_episode(
             writer.write(final)
     scene_rgb, wrist_rgb, pixels, _ = film.pre_grasp or film.last
     thumb = compose_frame(scene_rgb, wrist_rgb, pixels, f"{film.caption()}  {outcome}")
-    write_thumbnail(thumbnail_path(out_path), thumb)
+    try:
+        write_thumbnail(thumbnail_path(out_path), thumb)
+    except BaseException:
+        Path(out_path).unlink(missing_ok=True)
+        raise
     return record
 
 
