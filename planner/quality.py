@@ -126,6 +126,22 @@ def contour_size(contour: Contour, samples: int = 256) -> float:
     return float(np.ptp(p, axis=0).max())
 
 
+def instability_factor(grasp: Grasp) -> float:
+    """1 - stability for a squeeze-unstable type 1 grasp (stability < 0), else 1.
+
+    At a local maximum of width the squeeze turns the object away from the grasp, and
+    friction must hold that turn as well as the weight; the factor (1 to 2) makes such a
+    grasp rank as if it needed that much more grip, so it is taken only when a stable one
+    needs clearly more (a star's unstable grasp through its centre of mass, 1.6 N per N of
+    weight, before a type 2a grasp 13 mm off it needing 5.8). A bridged pad rests on the
+    concavity's supporting line, so the planned contacts' stability does not apply.
+    """
+    s = grasp.stability
+    if grasp.kind != "1" or grasp.bridging or s is None or s >= 0:
+        return 1.0
+    return 1.0 - float(s)
+
+
 def rank_by_weight(
     contour: Contour,
     grasps: list[Grasp],
@@ -155,11 +171,9 @@ def rank_by_weight(
         )
         rated.append(replace(g, quality=q))
 
-    def key(g: Grasp) -> tuple[bool, bool, float, float]:
-        # a bridged pad rests on the concavity's supporting line: the planned contacts'
-        # curvature (and so their squeeze stability) is not what holds the object
-        unstable = g.kind == "1" and not g.bridging and g.stability is not None and g.stability < 0
+    def key(g: Grasp) -> tuple[bool, float, float]:
         q = g.quality
-        return (not g.executable, unstable, q.robust_grip_per_weight, q.grip_per_weight)
+        scale = instability_factor(g)
+        return (not g.executable, scale * q.robust_grip_per_weight, scale * q.grip_per_weight)
 
     return sorted(rated, key=key)

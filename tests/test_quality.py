@@ -10,7 +10,13 @@ from planner import shapes
 from planner.bspline import Contour
 from planner.grasps import find_grasps
 from planner.gripper import ParallelJawGripper
-from planner.quality import MU_UNKNOWN, centre_of_mass, grasp_quality, rank_by_weight
+from planner.quality import (
+    MU_UNKNOWN,
+    centre_of_mass,
+    grasp_quality,
+    instability_factor,
+    rank_by_weight,
+)
 
 A_T = 0.005  # torsion length [m]
 
@@ -91,17 +97,17 @@ def test_centre_of_mass_of_a_contour_is_its_area_centroid():
     assert np.linalg.norm(centre_of_mass(Contour.fit(shifted)) - exact) < 1e-5  # 0.03 m egg
 
 
-def test_rank_by_weight_puts_the_least_grip_first_among_executable_stable_grasps():
+def test_rank_by_weight_puts_the_least_grip_first_among_executable_grasps():
     points = shapes.get_outline("smile", 400).points
     contour = Contour.fit(0.07 / np.ptp(points, axis=0).max() * points)
     gripper = ParallelJawGripper(0.015, 0.025, 0.1, 0.01)
     ranked = rank_by_weight(contour, find_grasps(contour, gripper, 0.3), gripper, 0.3)
     assert ranked and all(g.quality is not None for g in ranked)
     executable = [g for g in ranked if g.executable]
-    stable = [g for g in executable if g.bridging or not (g.kind == "1" and g.stability < 0)]
-    grips = [g.quality.robust_grip_per_weight for g in stable]
-    assert len(stable) >= 2 and grips == sorted(grips)
-    assert ranked[0] is stable[0]
+    keys = [instability_factor(g) * g.quality.robust_grip_per_weight for g in executable]
+    assert len(executable) >= 2 and keys == sorted(keys)
+    assert ranked[: len(executable)] == executable  # the blocked ones last
+    stable = [g for g in executable if instability_factor(g) == 1.0]
     # the smile at 70 mm: its accessible 2a grasps lie 4 to 18 mm off the centre of mass and
     # use 0.22 of mu 0.3 in the squeeze; the axis grasp bridging the concavity passes through
     # the centre of mass and needs about half their grip
@@ -109,3 +115,15 @@ def test_rank_by_weight_puts_the_least_grip_first_among_executable_stable_grasps
     assert ranked[0].quality.moment_arm < 1e-3
     best_2a = min(g.quality.grip_per_weight for g in stable if g.kind == "2a")
     assert ranked[0].quality.grip_per_weight < 0.6 * best_2a
+
+
+def test_instability_factor_is_one_minus_the_stability_of_unstable_type_1_grasps():
+    from types import SimpleNamespace
+
+    def grasp(kind, stability, bridging=False):
+        return SimpleNamespace(kind=kind, stability=stability, bridging=bridging)
+
+    assert instability_factor(grasp("1", -0.4)) == pytest.approx(1.4)
+    assert instability_factor(grasp("1", 0.7)) == 1.0
+    assert instability_factor(grasp("1", -0.4, bridging=True)) == 1.0
+    assert instability_factor(grasp("2a", None)) == 1.0
