@@ -39,12 +39,13 @@ import numpy as np
 from controllers.errors import ControlError
 from controllers.failures import FailureKind
 from controllers.state import GraspPlanner
+from planner.a_samples import sampled_a_grasps
 from planner.antisymmetry_brute import antisymmetry_set_brute
 from planner.baselines import pca_grasp, random_antipodal_grasp
 from planner.bspline import Contour
 from planner.camera import PinholeCamera
 from planner.errors import PlannerError, SymgraspError
-from planner.grasps import Grasp, find_grasps
+from planner.grasps import Grasp, default_antisymmetry, find_grasps
 from planner.gripper import ParallelJawGripper
 from planner.protocol import (
     ContourPlanner,
@@ -88,13 +89,13 @@ def ranking(name: str, seed: int) -> GraspRanking:
     if name not in PLANNERS:
         raise SimError(f"unknown built-in planner {name!r}; choose from {', '.join(PLANNERS)}")
     if name == "symmetry":
-        return lambda contour, gripper, mu: rank_by_weight(
+        return lambda contour, gripper, mu: for_lifting(
             contour, find_grasps(contour, gripper, mu), gripper, mu
         )
     if name == "paper":
         return lambda contour, gripper, mu: find_grasps(contour, gripper, mu)
     if name == "brute":
-        return lambda contour, gripper, mu: rank_by_weight(
+        return lambda contour, gripper, mu: for_lifting(
             contour,
             find_grasps(contour, gripper, mu, antisymmetry=antisymmetry_set_brute),
             gripper,
@@ -106,6 +107,19 @@ def ranking(name: str, seed: int) -> GraspRanking:
     return lambda contour, gripper, mu: _listed(
         random_antipodal_grasp(contour, gripper, MU_UNKNOWN if mu is None else mu, rng)
     )
+
+
+def for_lifting(
+    contour: Contour, grasps: list[Grasp], gripper: ParallelJawGripper, mu: float | None
+) -> list[Grasp]:
+    """The symmetry planners' ranking: the optimal grasps by `rank_by_weight`; when the jaws
+    can take none of them, the executable grasps sampled along A
+    (`planner.a_samples.sampled_a_grasps`) ranked the same way, then the rest."""
+    ranked = rank_by_weight(contour, grasps, gripper, mu)
+    if any(g.executable for g in ranked):
+        return ranked
+    sampled = sampled_a_grasps(contour, default_antisymmetry(contour), gripper, mu)
+    return rank_by_weight(contour, sampled, gripper, mu) + ranked
 
 
 def _listed(grasp: Grasp | None) -> list[Grasp]:
