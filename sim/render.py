@@ -9,12 +9,21 @@ RGB. Depth and segmentation are for tests and ground truth only: the planner see
 The wrist camera's resolution is its ``resolution`` attribute in ``adept1.xml``
 (640 x 480), read from the compiled model; its intrinsics follow from ``fovy`` and that
 resolution (`wrist_camera`).
+
+A `Sensor` makes the wrist RGB images a real camera's: a defocus blur (Gaussian, sigma in
+pixels) then additive Gaussian noise (sigma in grey levels) on every channel, rounded and
+clipped to uint8 (`sensor_image`). It is a post-process of the rendered image, applied in
+`SceneRenderer.wrist_rgb` only (never to the scene camera, depth or segmentation); its
+noise comes from one generator per renderer, seeded by ``Sensor.seed``, so the k-th image
+of an episode has the same noise on every run.
 """
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
+import cv2
 import mujoco
 import numpy as np
 
@@ -27,6 +36,52 @@ from sim.robot import WRIST_CAMERA
 from sim.scene import Scene
 
 SCENE_RESOLUTION = (1280, 720)  # (width, height) of scene-camera frames for videos [px]
+NOISE_STREAM = 17  # second seed word of a sensor's noise generator
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """The wrist camera's sensor: defocus blur, then Gaussian noise.
+
+    Attributes:
+        noise_sigma: standard deviation of the additive noise [grey levels], >= 0.
+        blur_sigma: standard deviation of the Gaussian defocus blur [px], >= 0 (0: none).
+        seed: seed of the noise (the generator is ``default_rng([seed, NOISE_STREAM])``).
+    """
+
+    noise_sigma: float
+    blur_sigma: float
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.noise_sigma) and self.noise_sigma >= 0):
+            raise SimError(f"sensor noise must be >= 0 grey levels, got {self.noise_sigma}")
+        if not (np.isfinite(self.blur_sigma) and self.blur_sigma >= 0):
+            raise SimError(f"defocus blur must be >= 0 px, got {self.blur_sigma}")
+
+    def generator(self) -> np.random.Generator:
+        """A fresh noise generator (the same sequence of draws for the same seed)."""
+        return np.random.default_rng([int(self.seed), NOISE_STREAM])
+
+
+def sensor_image(rgb: np.ndarray, sensor: Sensor, rng: np.random.Generator) -> np.ndarray:
+    """The image a sensor records of a rendered (sharp, noiseless) one.
+
+    Args:
+        rgb: rendered image, shape (H, W, 3) uint8.
+        sensor: blur and noise.
+        rng: noise generator (draws H x W x 3 normal values when noise_sigma > 0).
+
+    Returns:
+        Blurred (Gaussian, ``sensor.blur_sigma`` px, borders reflected), noisy
+        (``sensor.noise_sigma`` grey levels), rounded and clipped image, (H, W, 3) uint8.
+    """
+    image = rgb.astype(np.float32)
+    if sensor.blur_sigma > 0:
+        image = cv2.GaussianBlur(image, (0, 0), sensor.blur_sigma)
+    if sensor.noise_sigma > 0:
+        image += rng.standard_normal(image.shape, dtype=np.float32) * sensor.noise_sigma
+    return np.clip(np.rint(image), 0, 255).astype(np.uint8)
 
 
 def _gl_help() -> str:
@@ -68,12 +123,20 @@ def wrist_camera(scene: Scene) -> PinholeCamera:
 class SceneRenderer:
     """Renders one scene's cameras off-screen; GL contexts are made on first use, reused.
 
-    Attributes:
+    Args:
         scene: the scene rendered (its current `data`).
+        sensor: blur and noise of the wrist RGB images (`sensor_image`), or None for the
+            rendered image itself.
+
+    Attributes:
+        scene: the scene rendered.
+        sensor: the wrist sensor, or None.
     """
 
-    def __init__(self, scene: Scene):
+    def __init__(self, scene: Scene, sensor: Sensor | None = None):
         self.scene = scene
+        self.sensor = sensor
+        self._noise = None if sensor is None else sensor.generator()
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         # geom id -> object index (-1 for the robot, the table, the floor)
         self._geom_object = np.full(scene.model.ngeom, -1, dtype=np.int32)
@@ -104,9 +167,15 @@ class SceneRenderer:
         return r.render()
 
     def wrist_rgb(self) -> np.ndarray:
-        """Wrist camera colour image, shape (H, W, 3) uint8, row 0 at the top."""
+        """Wrist camera colour image, shape (H, W, 3) uint8, row 0 at the top.
+
+        Through the `sensor` (blur, then noise) when the renderer has one.
+        """
         m = self.scene.model
-        return self._render(self.scene.ids.wrist_cam, wrist_resolution(m), "rgb")
+        rgb = self._render(self.scene.ids.wrist_cam, wrist_resolution(m), "rgb")
+        if self.sensor is None:
+            return rgb
+        return sensor_image(rgb, self.sensor, self._noise)
 
     def wrist_depth(self) -> np.ndarray:
         """Wrist camera depth along the optical axis [m], shape (H, W) float32."""

@@ -28,6 +28,7 @@ from sim.errors import SimError
 from sim.names import name_to_id, names_to_ids
 from sim.objects import SimObject
 from sim.poses import sample_pose
+from sim.visual import VisualSpec
 
 # Height of the table top above the floor [m] (table_top geom in scene.xml).
 TABLE_HEIGHT = 0.5
@@ -312,7 +313,11 @@ def _at_rest(before: np.ndarray, now: np.ndarray) -> bool:
 
 
 def build_scene(
-    objects: Sequence[SimObject], mu: float, seed: int, grip_force: float | None = None
+    objects: Sequence[SimObject],
+    mu: float,
+    seed: int,
+    grip_force: float | None = None,
+    visual: VisualSpec | None = None,
 ) -> Scene:
     """Compose the ADEPT-1 scene with `objects` and compile it.
 
@@ -328,6 +333,8 @@ def build_scene(
         seed: seed of the pose draws.
         grip_force: squeeze force limit of each pad [N] (`robot.grip_force_limit`), or
             None for the model's own (30 N).
+        visual: lights, table and object colours written into the MJCF before compiling
+            (`sim.visual`), or None for the look of scene.xml.
 
     Returns:
         The compiled scene, reset (robot at home, objects at their drawn poses) but not
@@ -346,13 +353,14 @@ def build_scene(
         root.find("geom", pad).friction = [mu, mu * PAD_TORSION_PER_MU, PAD_ROLLING]
 
     names = _unique_names(objects)
-    frames = []
+    children = []
     for obj, name in zip(objects, names, strict=True):
         child = copy.copy(obj.mjcf_model)
         child.model = name
-        frame = root.attach(child)
-        frame.add("freejoint")
-        frames.append(frame)
+        root.attach(child).add("freejoint")
+        children.append(child)
+    if visual is not None:
+        visual.apply(root, children)
 
     try:
         model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())

@@ -13,6 +13,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from scripts.experiments.episode import EpisodeConfig, EpisodeRecord, run_episode
 from scripts.experiments.planners import PLANNERS, PLUGIN_SYNTAX
 from sim.objects import DEFAULT_OBJECT
@@ -37,6 +39,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--grip-force", type=float, help="squeeze force limit of each pad [N] (default 30)"
     )
+    parser.add_argument(
+        "--camera-error",
+        metavar="MM,DEG",
+        help="hand-eye error of the wrist camera: a translation of MM millimetres and a "
+        "rotation of DEG degrees, their directions drawn from the seed (default none)",
+    )
+    parser.add_argument(
+        "--visual",
+        choices=("default", "random"),
+        default="default",
+        help="random: lights, shadows, table and object colours from the seed, and a "
+        "noisy, blurred wrist camera (default: the scene's own look)",
+    )
     parser.add_argument("--video", metavar="OUT.mp4", help="also record an H.264 video")
     parser.add_argument("--json", action="store_true", help="print the record as JSON")
     parser.add_argument("--record", metavar="OUT.json", type=Path, help="write the record here")
@@ -48,6 +63,11 @@ def summary(record: EpisodeRecord) -> str:
     head = f"{c.object} seed {c.seed} mu {c.mu:g} {c.planner}"
     if c.mass is not None or c.grip_force is not None:
         head += f" ({record.object_mass:.3g} kg, grip {record.grip_force:g} N)"
+    if c.camera_error is not None:
+        mm, deg = c.camera_error[0] * 1e3, float(np.rad2deg(c.camera_error[1]))
+        head += f" camera error {mm:g} mm {deg:g} deg"
+    if c.visual != "default":
+        head += f" visual {c.visual}"
     if record.success:
         lift, slip = record.criteria["is_lifted"].value, record.criteria["is_held"].value
         outcome = (
@@ -62,6 +82,9 @@ def summary(record: EpisodeRecord) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sim.calibration import parse_camera_error
+
+    error = None if args.camera_error is None else parse_camera_error(args.camera_error)
     config = EpisodeConfig(
         object=args.object,
         size=args.size,
@@ -70,6 +93,8 @@ def run(args: argparse.Namespace) -> int:
         planner=args.planner,
         mass=args.mass,
         grip_force=args.grip_force,
+        camera_error=error,
+        visual=args.visual,
     )
     if args.video:
         from scripts.experiments.video import record_episode

@@ -9,6 +9,14 @@ results with two plots (``<out>.summary.md``, ``<out>.success_vs_mu.png``,
 ``--summary-of RESULTS.jsonl`` runs nothing: it rewrites the summary and plots of an
 existing results file (plain evaluation or friction sweep) from its lines.
 
+``--suite default|hard`` sets the defaults of a named benchmark (`SUITES`); an option
+given explicitly overrides the suite's value. ``default`` is today's table (built-in
+objects, mu 1, the catalogue's masses, 30 N, a perfect camera, the scene's own look);
+``hard`` is the adversity of issue 9: the built-in objects plus the first `HARD_NOVEL`
+novel objects of the report range, masses 0.1, 0.3 and 0.5 kg (each episode at all three),
+grip force 10 N, mu drawn per trial from 0.3 to 0.8, a hand-eye error of 2 mm and 1
+degree (directions per trial) and ``--visual random``.
+
 ``--friction-sweep`` runs the friction experiment instead: type 2 grasps of known
 mu_required executed at mu = ratio x mu_required for each ``--ratios`` value (see
 `scripts.experiments.friction`); ``--objects all`` means its default objects there.
@@ -55,17 +63,62 @@ def _names(text: str) -> tuple[str, ...]:
     return tuple(x.strip() for x in text.split(",") if x.strip())
 
 
+HARD_NOVEL = 26  # novel objects of the hard suite (as many as there are built-ins)
+# --suite NAME -> the value of each option it sets (an explicit option wins).
+SUITES: dict[str, dict[str, object]] = {
+    "default": {
+        "objects": "all",
+        "mu": (1.0,),
+        "mass": None,
+        "grip_force": None,
+        "camera_error": None,
+        "visual": "default",
+    },
+    "hard": {
+        "objects": f"all,novel:{HARD_NOVEL}",
+        "mu": MuRange(0.3, 0.8),
+        "mass": (0.1, 0.3, 0.5),
+        "grip_force": (10.0,),
+        "camera_error": "2,1",
+        "visual": "random",
+    },
+}
+
+
+def _apply_suite(args: argparse.Namespace) -> None:
+    """Fill every option left unset (None) with the value of ``--suite``."""
+    for name, value in SUITES[args.suite].items():
+        if getattr(args, name) is None:
+            setattr(args, name, value)
+
+
+def _camera_errors(text: str | None) -> tuple[tuple[float, float] | None, ...]:
+    """``--camera-error``: ``MM,DEG`` or several separated by ';', as (m, rad) pairs."""
+    if text is None:
+        return (None,)
+    from sim.calibration import parse_camera_error
+
+    return tuple(parse_camera_error(item.strip()) for item in text.split(";"))
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
+        "--suite",
+        choices=tuple(SUITES),
+        default="default",
+        help="defaults of a named benchmark (default: today's table; hard: novel objects, "
+        "0.1-0.5 kg, 10 N, mu 0.3:0.8, camera error 2 mm 1 deg, visual random); "
+        "options given explicitly override it",
+    )
+    parser.add_argument(
         "--objects",
-        default="all",
-        help="'all' (the built-in objects) or comma-separated object names and mesh paths",
+        help="'all' (the built-in objects) or comma-separated object names and mesh paths "
+        "(default: the suite's)",
     )
     parser.add_argument("--trials", type=int, default=10, help="poses per object (default 10)")
     parser.add_argument(
         "--mu",
         type=_mus,
-        default=(1.0,),
         help="comma-separated mu values (default 1.0), or a range LOW:HIGH sampled per trial",
     )
     parser.add_argument(
@@ -73,6 +126,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--grip-force", type=_floats, help="comma-separated pad force limits [N] (default 30)"
+    )
+    parser.add_argument(
+        "--camera-error",
+        metavar="MM,DEG[;MM,DEG...]",
+        help="hand-eye error of the wrist camera: translation [mm] and rotation [deg], "
+        "directions drawn per trial; several separated by ';' (default none)",
+    )
+    parser.add_argument(
+        "--visual",
+        choices=("default", "random"),
+        help="random: lights, shadows, colours and a noisy, blurred wrist camera drawn per "
+        "trial (default: the scene's own look)",
     )
     parser.add_argument(
         "--planner",
@@ -149,6 +214,7 @@ def _run_options(args: argparse.Namespace) -> dict:
 def run(args: argparse.Namespace) -> int:
     from scripts.experiments import batch, friction, friction_report, report
 
+    _apply_suite(args)
     if args.summary_of is not None:
         records = batch.load_records(args.summary_of)
         sweep = bool(records) and all("ratio" in r for r in records)
@@ -179,6 +245,8 @@ def run(args: argparse.Namespace) -> int:
             masses=args.mass or (None,),
             grip_forces=args.grip_force or (None,),
             mu_range=tuple(args.mu) if isinstance(args.mu, MuRange) else None,
+            camera_errors=_camera_errors(args.camera_error),
+            visual=args.visual,
         )
         records = batch.run_batch(plan.episodes(), args.out, jobs=args.jobs, **_run_options(args))
         paths = report.write_summary(records, args.out)

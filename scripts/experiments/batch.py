@@ -32,6 +32,7 @@ from scripts.experiments.episode import EpisodeConfig, run_episode
 from scripts.experiments.errors import EvaluationError
 from scripts.experiments.planners import PLANNERS, check_planner
 from scripts.experiments.progress import ProgressBar
+from scripts.experiments.record import VISUAL_MODES
 from scripts.experiments.results_file import ResultsFile
 from scripts.experiments.workers import WorkerPool
 from sim import novel
@@ -103,6 +104,9 @@ class EpisodeSpec:
         concave: whether the object's outline has concavities.
         mass: the object's mass [kg], or None for the catalogue's density.
         grip_force: the pads' squeeze force limit [N], or None for the model's.
+        camera_error: (translation [m], rotation [rad]) of the wrist camera's hand-eye
+            error (directions drawn from the seed), or None.
+        visual: ``"default"`` or ``"random"`` (`EpisodeConfig.visual`).
     """
 
     index: int
@@ -114,6 +118,8 @@ class EpisodeSpec:
     concave: bool
     mass: float | None = None
     grip_force: float | None = None
+    camera_error: tuple[float, float] | None = None
+    visual: str = "default"
 
 
 @dataclass(frozen=True)
@@ -131,6 +137,9 @@ class EvaluationPlan:
         grip_forces: squeeze force limits [N] (None: the model's 30 N).
         mu_range: (low, high): instead of `mus`, one mu per trial drawn uniformly from
             the trial's seed (every planner, mass and force of a trial sees the same mu).
+        camera_errors: hand-eye error sizes (translation [m], rotation [rad]), None for
+            none; each trial's directions come from its seed (shared by its planners).
+        visual: ``"default"`` or ``"random"`` (each trial's look from its seed).
     """
 
     objects: tuple[str, ...]
@@ -142,6 +151,8 @@ class EvaluationPlan:
     masses: tuple[float | None, ...] = (None,)
     grip_forces: tuple[float | None, ...] = (None,)
     mu_range: tuple[float, float] | None = None
+    camera_errors: tuple[tuple[float, float] | None, ...] = (None,)
+    visual: str = "default"
 
     def __post_init__(self) -> None:
         if not self.objects:
@@ -169,6 +180,16 @@ class EvaluationPlan:
             )
         for planner in self.planners:
             check_planner(planner)  # a plug-in (module:attr) resolves here, before any episode
+        bad_errors = [e for e in self.camera_errors if e is not None and not _camera_error_ok(e)]
+        if not self.camera_errors or bad_errors:
+            raise EvaluationError(
+                f"every camera error needs a translation >= 0 and a rotation in [0, 180] "
+                f"degrees, got {bad_errors}"
+            )
+        if self.visual not in VISUAL_MODES:
+            raise EvaluationError(
+                f"visual must be one of {', '.join(VISUAL_MODES)}, got {self.visual!r}"
+            )
 
     def trial_mus(self, trial: int) -> tuple[float, ...]:
         """The mu values of one trial: `mus`, or one draw from `mu_range`."""
@@ -178,19 +199,42 @@ class EvaluationPlan:
         return (round(float(rng.uniform(*self.mu_range)), 4),)
 
     def episodes(self) -> list[EpisodeSpec]:
-        """All episodes in batch order: object, trial, mass, grip force, mu, planner."""
+        """All episodes in batch order: object, trial, mass, grip force, camera error, mu,
+        planner."""
         specs: list[EpisodeSpec] = []
         for (name, concave), trial in itertools.product(
             zip(self.objects, self.concave, strict=True), range(self.trials)
         ):
             seed = trial_seed(self.seed, trial)
-            for mass, force, mu, planner in itertools.product(
-                self.masses, self.grip_forces, self.trial_mus(trial), self.planners
+            for mass, force, error, mu, planner in itertools.product(
+                self.masses,
+                self.grip_forces,
+                self.camera_errors,
+                self.trial_mus(trial),
+                self.planners,
             ):
                 specs.append(
-                    EpisodeSpec(len(specs), name, trial, seed, mu, planner, concave, mass, force)
+                    EpisodeSpec(
+                        len(specs),
+                        name,
+                        trial,
+                        seed,
+                        mu,
+                        planner,
+                        concave,
+                        mass,
+                        force,
+                        camera_error=error,
+                        visual=self.visual,
+                    )
                 )
         return specs
+
+
+def _camera_error_ok(error: tuple[float, float]) -> bool:
+    """Whether a camera error is (translation >= 0 [m], rotation in [0, pi] [rad])."""
+    translation, rotation = error
+    return math.isfinite(translation) and translation >= 0 and 0 <= rotation <= math.pi
 
 
 def run_spec(spec: EpisodeSpec) -> dict[str, Any]:
@@ -208,6 +252,8 @@ def run_spec(spec: EpisodeSpec) -> dict[str, Any]:
             planner=spec.planner,
             mass=spec.mass,
             grip_force=spec.grip_force,
+            camera_error=spec.camera_error,
+            visual=spec.visual,
         )
         record = run_episode(config).to_dict()
     except Exception as err:  # an evaluation never loses results
@@ -252,7 +298,15 @@ def spec_key(spec: EpisodeSpec) -> str:
     return (
         f"{spec.index}|{spec.object}|{spec.trial}|{spec.seed}|{spec.mu!r}|{spec.planner}"
         f"|{spec.mass!r}|{spec.grip_force!r}"
-    )
+    ) + _adversity_key(spec)
+
+
+def _adversity_key(spec: EpisodeSpec) -> str:
+    """The camera error and look in `spec_key` (nothing when both are the defaults, so a
+    results file from before these options keeps its keys)."""
+    if spec.camera_error is None and spec.visual == "default":
+        return ""
+    return f"|{spec.camera_error!r}|{spec.visual}"
 
 
 def _matches(record: dict[str, Any], spec: EpisodeSpec) -> bool:

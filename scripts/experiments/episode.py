@@ -14,6 +14,12 @@ outcome as named sub-criteria, each with its measured value, ANDed into ``succes
 - ``is_held``: held for `controllers.grasping.HOLD_TIME` (1 s) with less than
   `SLIP_SUCCESS` displacement relative to the pads; value: the largest displacement [m].
 
+Two kinds of adversity act on what the robot sees, both drawn from the seed: a hand-eye
+error of the wrist camera (``camera_error``: every image is rendered from the true camera
+pose, and the planner is given the pose it believes, `sim.calibration`) and a random look
+(``visual="random"``: lights, shadows, table and object colours, and a noisy, blurred
+wrist sensor, `sim.visual` and `sim.render.Sensor`).
+
 Failures end the episode as a typed `controllers.failures.Failure`, success false, and
 never an exception: a physics blow-up (a MuJoCo instability warning or a non-finite
 acceleration), the object off the table or never at rest before the robot moves, an
@@ -42,11 +48,13 @@ from scripts.experiments.record import (
     EpisodeRecord,
     contacts_dict,
 )
+from sim.calibration import CameraError
 from sim.frames import lowest_point
 from sim.objects import load_object
-from sim.render import SceneRenderer, wrist_camera
+from sim.render import SceneRenderer, Sensor, wrist_camera
 from sim.robot import grip_force_limit, gripper_from_model, gripper_geometry
 from sim.scene import TABLE_HEIGHT, TABLE_TOP, WORKSPACE, Scene, SettleReport, build_scene
+from sim.visual import VisualSpec, random_visual
 
 __all__ = [
     "LIFT_SUCCESS",
@@ -103,17 +111,29 @@ class GraspEpisode:
         self.bridging: bool | None = None
         self.scene: Scene | None = None
         self.settle: SettleReport | None = None
+        self.visual: VisualSpec | None = None
+        self.camera_error: CameraError | None = None
 
     # ------------------------------------------------------------------ composer hooks
 
     def initialize_episode(self) -> None:
-        """Build the scene from the configuration and let the object settle."""
+        """Build the scene from the configuration and let the object settle.
+
+        The look (``visual="random"``) and the camera's hand-eye error are drawn here from
+        the seed, each from its own stream (`sim.visual`, `sim.calibration`).
+        """
         c = self.config
+        self.visual = random_visual(c.seed) if c.visual == "random" else None
+        self.camera_error = (
+            None if c.camera_error is None else CameraError.draw(*c.camera_error, seed=c.seed)
+        )
         self.object = load_object(c.object, size=c.size)
         if c.mass is not None:
             density = self.object.density * c.mass / self.object.mass
             self.object = load_object(c.object, size=c.size, density=density)
-        self.scene = build_scene([self.object], c.mu, c.seed, grip_force=c.grip_force)
+        self.scene = build_scene(
+            [self.object], c.mu, c.seed, grip_force=c.grip_force, visual=self.visual
+        )
         self.body = int(self.scene.ids.object_bodies[0])
         self._vertices = np.asarray(self.object.vertices)
         self.settle = self.scene.settle(SETTLE_MAX_TIME)
@@ -171,11 +191,16 @@ class GraspEpisode:
             pad_height=gripper_geometry(scene.model).pad_height,
         )
         rig = Rig(scene.model, scene.data, self.monitor)
-        self.renderer = renderer = SceneRenderer(scene)
+        v = self.visual
+        sensor = None if v is None else Sensor(v.noise_sigma, v.blur_sigma, v.seed)
+        self.renderer = renderer = SceneRenderer(scene, sensor)
+        # The image is taken from the true pose; the planner is given the believed one.
+        error = self.camera_error
+        believed = (lambda camera: camera) if error is None else error.believed
         self.sequence = GraspSequence(
             rig,
             setup,
-            lambda: (renderer.wrist_rgb(), wrist_camera(scene)),
+            lambda: (renderer.wrist_rgb(), believed(wrist_camera(scene))),
             self.plan,
             self.body,
             self.object_lowest_z,
@@ -283,6 +308,8 @@ class GraspEpisode:
             hold_slip_rate=st.slip_rate,
             sim_time=float(sim_time),
             wall_time=wall_time,
+            camera_error=self.camera_error,
+            visual=self.visual,
         )
 
 

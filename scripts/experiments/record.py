@@ -16,7 +16,11 @@ from controllers.failures import Failure
 from controllers.gripper import PadContacts
 from controllers.state import WorldGrasp
 from scripts.experiments.planners import check_planner
+from sim.calibration import CameraError
 from sim.errors import SimError
+from sim.visual import VisualSpec
+
+VISUAL_MODES = ("default", "random")  # scene.xml's look; `sim.visual.random_visual(seed)`
 
 
 @dataclass(frozen=True)
@@ -33,6 +37,12 @@ class EpisodeConfig:
         mass: the object's mass [kg] (its density scaled to it), or None for the density
             of the catalogue.
         grip_force: the squeeze force limit of each pad [N], or None for the model's (30).
+        camera_error: (translation [m], rotation [rad]) sizes of the wrist camera's
+            hand-eye error, its directions drawn from the seed
+            (`sim.calibration.CameraError.draw`), or None for a perfect calibration.
+        visual: ``"default"`` (scene.xml's look, clean images) or ``"random"`` (lights,
+            table, object colour from the seed and a noisy, blurred wrist sensor:
+            `sim.visual`).
     """
 
     object: str
@@ -42,6 +52,8 @@ class EpisodeConfig:
     planner: str = "symmetry"
     mass: float | None = None
     grip_force: float | None = None
+    camera_error: tuple[float, float] | None = None
+    visual: str = "default"
 
     def __post_init__(self) -> None:
         check_planner(self.planner)
@@ -54,6 +66,10 @@ class EpisodeConfig:
                 raise SimError(f"{label} must be a positive number [{unit}], got {value}")
         if int(self.seed) != self.seed or self.seed < 0:
             raise SimError(f"seed must be a non-negative integer, got {self.seed}")
+        if self.camera_error is not None:
+            CameraError.draw(*self.camera_error, seed=0)  # checks the sizes
+        if self.visual not in VISUAL_MODES:
+            raise SimError(f"visual must be one of {', '.join(VISUAL_MODES)}, got {self.visual!r}")
 
 
 @dataclass(frozen=True)
@@ -93,6 +109,8 @@ class EpisodeRecord:
             hold [m/s], or None without a hold.
         sim_time: total simulated time [s].
         wall_time: total wall time [s].
+        camera_error: the drawn hand-eye error of the wrist camera, or None.
+        visual: the drawn look of the scene (``visual="random"``), or None.
     """
 
     config: EpisodeConfig
@@ -113,6 +131,8 @@ class EpisodeRecord:
     hold_slip_rate: float | None
     sim_time: float
     wall_time: float
+    camera_error: CameraError | None = None
+    visual: VisualSpec | None = None
 
     @property
     def failure_reason(self) -> str | None:
@@ -151,7 +171,19 @@ class EpisodeRecord:
             "hold_slip_rate": self.hold_slip_rate,
             "sim_time": self.sim_time,
             "wall_time": self.wall_time,
+            "camera_error": camera_error_dict(c.camera_error, self.camera_error),
+            "visual": {"mode": c.visual, **({} if self.visual is None else self.visual.to_dict())},
         }
+
+
+def camera_error_dict(
+    size: tuple[float, float] | None, error: CameraError | None
+) -> dict[str, Any] | None:
+    """A camera error as JSON: its sizes [m, rad] and the drawn translation [m] and
+    rotation vector [rad] (camera frame), or None without one."""
+    if size is None or error is None:
+        return None
+    return {"size": [float(size[0]), float(size[1])], **error.to_dict()}
 
 
 def contacts_dict(contacts: PadContacts | None) -> dict[str, Any] | None:
