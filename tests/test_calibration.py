@@ -160,7 +160,8 @@ def test_an_episode_with_camera_error_and_random_visuals_is_deterministic(box_ru
     again = GraspEpisode(episode.config).run()
     assert _without_wall_times(again.to_dict()) == _without_wall_times(record.to_dict())
     d = record.to_dict()
-    assert d["visual"]["mode"] == "random" and d["visual"]["seed"] == 2
+    assert d["visual"]["mode"] == "random"
+    assert d["visual"]["seed"] == episode.config.adversity_seed  # drawn per object and seed
     assert (
         d["camera_error"]["translation"]
         == CameraError.draw(0.004, 0.0, seed=2).to_dict()["translation"]

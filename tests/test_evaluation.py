@@ -405,7 +405,7 @@ def test_a_tiny_real_evaluation(tmp_path):
     assert f"({k}/{n})" in text.split("## All objects")[1].splitlines()[4]
 
 
-def test_mu_range_draws_one_mu_per_trial_shared_by_every_planner_mass_and_force():
+def test_mu_range_draws_one_mu_per_object_and_trial_shared_by_its_planners_and_masses():
     plan = EvaluationPlan(
         ("egg", "box"),
         (False, False),
@@ -423,10 +423,10 @@ def test_mu_range_draws_one_mu_per_trial_shared_by_every_planner_mass_and_force(
     for s in specs:
         by_trial.setdefault((s.object, s.trial), set()).add(s.mu)
         assert s.grip_force == 10.0 and s.mass in (0.1, 0.4)
-    # one mu per trial, the same for both objects (paired), inside the range
+    # one mu per object and trial (shared by its planners and masses), its own per object
     assert all(len(mus) == 1 for mus in by_trial.values())
     mus = [by_trial[("egg", t)].pop() for t in range(4)]
-    assert mus == [by_trial[("box", t)].pop() for t in range(4)]
+    assert all(m != by_trial[("box", t)].pop() for t, m in enumerate(mus))
     assert all(0.3 <= mu <= 0.8 for mu in mus) and len(set(mus)) == 4
     assert [s.mu for s in plan.episodes()] == [s.mu for s in specs]  # deterministic
     with pytest.raises(EvaluationError, match="mu range"):

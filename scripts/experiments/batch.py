@@ -32,7 +32,7 @@ from scripts.experiments.episode import EpisodeConfig, run_episode
 from scripts.experiments.errors import EvaluationError
 from scripts.experiments.planners import PLANNERS, check_planner
 from scripts.experiments.progress import ProgressBar
-from scripts.experiments.record import VISUAL_MODES
+from scripts.experiments.record import VISUAL_MODES, adversity_seed
 from scripts.experiments.results_file import ResultsFile
 from scripts.experiments.workers import WorkerPool
 from sim import novel
@@ -191,11 +191,14 @@ class EvaluationPlan:
                 f"visual must be one of {', '.join(VISUAL_MODES)}, got {self.visual!r}"
             )
 
-    def trial_mus(self, trial: int) -> tuple[float, ...]:
-        """The mu values of one trial: `mus`, or one draw from `mu_range`."""
+    def trial_mus(self, trial: int, object_name: str) -> tuple[float, ...]:
+        """The mu values of one object's trial: `mus`, or one draw from `mu_range` (from
+        the trial's pose seed and the object, `record.adversity_seed`: every planner, mass
+        and force of that object and trial sees the same mu)."""
         if self.mu_range is None:
             return self.mus
-        rng = np.random.default_rng([int(self.seed), int(trial), MU_STREAM])
+        words = [adversity_seed(trial_seed(self.seed, trial), object_name), MU_STREAM]
+        rng = np.random.default_rng(words)
         return (round(float(rng.uniform(*self.mu_range)), 4),)
 
     def episodes(self) -> list[EpisodeSpec]:
@@ -210,7 +213,7 @@ class EvaluationPlan:
                 self.masses,
                 self.grip_forces,
                 self.camera_errors,
-                self.trial_mus(trial),
+                self.trial_mus(trial, name),
                 self.planners,
             ):
                 specs.append(

@@ -120,12 +120,14 @@ class GraspEpisode:
         """Build the scene from the configuration and let the object settle.
 
         The look (``visual="random"``) and the camera's hand-eye error are drawn here from
-        the seed, each from its own stream (`sim.visual`, `sim.calibration`).
+        the configuration's `adversity_seed`, each from its own stream (`sim.visual`,
+        `sim.calibration`).
         """
         c = self.config
-        self.visual = random_visual(c.seed) if c.visual == "random" else None
+        seed = c.adversity_seed
+        self.visual = random_visual(seed) if c.visual == "random" else None
         self.camera_error = (
-            None if c.camera_error is None else CameraError.draw(*c.camera_error, seed=c.seed)
+            None if c.camera_error is None else CameraError.draw(*c.camera_error, seed=seed)
         )
         self.object = load_object(c.object, size=c.size)
         if c.mass is not None:

@@ -7,6 +7,7 @@ measured value it was decided on, ANDed into ``success``. A failure is a typed v
 
 from __future__ import annotations
 
+import zlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,6 +22,12 @@ from sim.errors import SimError
 from sim.visual import VisualSpec
 
 VISUAL_MODES = ("default", "random")  # scene.xml's look; `sim.visual.random_visual(seed)`
+
+
+def adversity_seed(seed: int, object_name: str) -> int:
+    """A seed from a pose seed and an object name (stable across runs and machines)."""
+    words = [int(seed), zlib.crc32(str(object_name).encode("utf-8"))]
+    return int(np.random.SeedSequence(words).generate_state(1)[0])
 
 
 @dataclass(frozen=True)
@@ -54,6 +61,13 @@ class EpisodeConfig:
     grip_force: float | None = None
     camera_error: tuple[float, float] | None = None
     visual: str = "default"
+
+    @property
+    def adversity_seed(self) -> int:
+        """Seed of the episode's look, camera error (and an evaluation's mu draw): the pose
+        seed mixed with the object's name, so that objects sharing a trial's pose seed do
+        not share one draw, while every planner of an (object, seed) sees the same."""
+        return adversity_seed(self.seed, self.object)
 
     def __post_init__(self) -> None:
         check_planner(self.planner)
