@@ -164,7 +164,7 @@ def test_an_episode_with_camera_error_and_random_visuals_is_deterministic(box_ru
     assert d["visual"]["seed"] == episode.config.adversity_seed  # drawn per object and seed
     assert (
         d["camera_error"]["translation"]
-        == CameraError.draw(0.004, 0.0, seed=2).to_dict()["translation"]
+        == CameraError.draw(0.004, 0.0, seed=episode.config.adversity_seed).to_dict()["translation"]
     )
 
 
