@@ -1,9 +1,11 @@
 """The looking phases of the grasp sequence: survey, inspect, parallax, the world contour.
 
 1. survey: the camera high over the workspace (quill raised), view after view until one
-   shows an object; its silhouette's centroid on the table is the first estimate.
+   shows a region wholly inside it; its centroid on the table is the first estimate, the
+   other regions seen are the next candidates.
 2. inspect: the camera straight over the estimate; the object's whole silhouette (a second
-   look, re-centred, when the first one cuts it).
+   look, re-centred, when the first one cuts it); when nothing is there (the survey's
+   first region was a shadow edge or a glint), the survey's next region.
 3. parallax: two small transverse camera motions (x, then y: the second direction covers
    the first one's aperture problem); the height of each point of the extremal contour.
 
@@ -30,6 +32,7 @@ from planner.silhouette import Silhouette, find_silhouettes
 
 HEIGHT_FILTER = 9  # median window of the parallax heights along the contour [points]
 PARALLAX_STEP = 0.02  # transverse camera motion of each parallax view [m]
+MAX_CANDIDATES = 4  # survey regions inspect tries before giving up
 VISION_YAW = 0.0  # tcp yaw while looking: image columns run along world y [rad]
 
 # A camera: () -> (RGB image (H, W, 3) uint8, the camera model at the pose it was taken).
@@ -78,11 +81,21 @@ class Looking:
         return min(silhouettes, key=lambda sil: float(np.linalg.norm(sil.centroid - target[0])))
 
     def survey(self) -> None:
+        """View after view until one shows a region wholly inside it; the candidates for
+        inspect are every region seen, those wholly inside a view first (a region cut by
+        the border is more often the arm's shadow than an object)."""
+        inside: list[np.ndarray] = []
+        cut: list[np.ndarray] = []
         for cam_xy in self.setup.survey_xy:
             silhouettes, camera = self.look_from(np.asarray(cam_xy, dtype=float))
-            if silhouettes:
-                self.state.object_xy = self.table_xy(camera, silhouettes[0].centroid)
-                return
+            for sil in silhouettes:
+                (cut if sil.touches_border else inside).append(self.table_xy(camera, sil.centroid))
+            if inside:
+                break
+        if inside or cut:
+            self.state.candidates = inside + cut
+            self.state.object_xy = self.state.candidates[0]
+            return
         raise ControlError(
             f"{len(self.setup.survey_xy)} survey views show nothing (an empty table, or an "
             "object larger than the wrist camera's view)",
@@ -91,6 +104,21 @@ class Looking:
         )
 
     def inspect(self) -> None:
+        """Look straight down at each survey candidate in turn until one shows a whole
+        silhouette; the last candidate's failure when none does."""
+        st = self.state
+        candidates = st.candidates or [st.object_xy]
+        failure = None
+        for xy in candidates[:MAX_CANDIDATES]:
+            st.object_xy = np.asarray(xy, dtype=float)
+            try:
+                self._inspect_candidate()
+                return
+            except ControlError as err:
+                failure = err
+        raise failure
+
+    def _inspect_candidate(self) -> None:
         st = self.state
         for _ in range(2):  # a second look if the first one cut the object
             silhouettes, camera = self.look_from(st.object_xy)

@@ -100,6 +100,7 @@ class SequenceState:
 
     Attributes:
         object_xy: the object's position estimate on the table [m], shape (2,).
+        candidates: the survey's regions on the table [m], each (2,), best first.
         view: the inspection view's silhouette and camera.
         view_image: the inspection view's RGB image, (H, W, 3) uint8 (image-level planners).
         parallax: the extremal contour found by parallax.
@@ -117,6 +118,7 @@ class SequenceState:
     """
 
     object_xy: np.ndarray | None = None
+    candidates: list[np.ndarray] = field(default_factory=list)
     view: tuple[Silhouette, PinholeCamera] | None = None
     view_image: np.ndarray | None = None
     parallax: ParallaxResult | None = None

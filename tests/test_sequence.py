@@ -236,3 +236,28 @@ def test_no_object_in_view(world):
     assert not log.ok
     assert log.failure.kind is FailureKind.NO_OBJECT_IN_VIEW
     assert log.failure.values == {"views": 2}
+
+
+def test_survey_prefers_a_region_wholly_in_view_and_keeps_the_others_for_inspect(world):
+    # the first view shows only a dark band cut by the border (the arm's shadow), the
+    # second a disc wholly inside: the disc is the estimate, the band the next candidate
+    sequence, camera = world.sequence, world.camera
+    band = np.full((480, 640, 3), TABLE_RGB, np.uint8)
+    band[:120, :200] = 40
+    disc = np.full((480, 640, 3), TABLE_RGB, np.uint8)
+    cv2.circle(disc, (400, 300), 40, (200, 60, 40), -1)
+    images = iter([band, disc])
+    taken = []
+
+    def capture():
+        taken.append(camera.camera())
+        return next(images), taken[-1]
+
+    sequence.looking.capture = capture
+    log = sequence.run_phase("survey")
+    assert log.ok
+    st = sequence.state
+    assert len(st.candidates) >= 2  # the disc, then the band (which may come in pieces)
+    expected = taken[1].intersect_plane(np.array([[400.0, 300.0]]), TABLE_HEIGHT)[0, :2]
+    np.testing.assert_allclose(st.candidates[0], expected, atol=2e-4)  # the disc: 0.2 mm
+    np.testing.assert_allclose(st.object_xy, st.candidates[0])
