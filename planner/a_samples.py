@@ -17,7 +17,7 @@ import numpy as np
 from planner.antisymmetry import AntiSymmetrySet
 from planner.bspline import Contour
 from planner.grasp_map import GraspGeometry, frame_pair
-from planner.grasps import ACCESS_SAMPLES, Grasp
+from planner.grasps import ACCESS_SAMPLES, Grasp, grasp_at
 from planner.gripper import ParallelJawGripper
 
 MAX_SAMPLES = 400  # points of A checked at the most
@@ -60,24 +60,18 @@ def sampled_a_grasps(
     for k, (i, access) in enumerate(zip(keep, verdicts, strict=True)):
         if not (access.accessible or access.pad_contacts is not None):
             continue
-        p1, p2 = g.p1[i].copy(), g.p2[i].copy()
         grasps.append(
-            Grasp(
-                kind="A",
-                s1=float(s[k, 0]),
-                s2=float(s[k, 1]),
-                u1=float(u[i, 0]),
-                u2=float(u[i, 1]),
-                p1=p1,
-                p2=p2,
-                width=float(abs((p2 - p1) @ closing[k])),
-                angle=float(np.arctan2(closing[k, 1], closing[k, 0])),
-                mu_required=float(g.mu_required[i]),
-                compressive=True,
-                stability=None,
-                accessible=access.accessible,
-                reason=access.reason,
-                pad_contacts=access.pad_contacts,
+            grasp_at(
+                "A",
+                s[k],
+                u[i],
+                g.p1[i],
+                g.p2[i],
+                closing[k],
+                float(g.mu_required[i]),
+                True,
+                None,
+                access,
             )
         )
     return grasps

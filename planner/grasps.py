@@ -268,27 +268,55 @@ def _build(
     mu, compressive = g.mu_required, g.compressive
     grasps = []
     for k, i in enumerate(chosen):
-        p1, p2 = g.p1[i].copy(), g.p2[i].copy()
         grasps.append(
-            Grasp(
-                kind=str(kinds[i]),
-                s1=float(s[i, 0]),
-                s2=float(s[i, 1]),
-                u1=float(u[i, 0]),
-                u2=float(u[i, 1]),
-                p1=p1,
-                p2=p2,
-                width=float(abs((p2 - p1) @ closing[k])),
-                angle=float(np.arctan2(closing[k, 1], closing[k, 0])),
-                mu_required=float(mu[i]),
-                compressive=bool(compressive[i]),
-                stability=float(stability[i]) if kinds[i] == "1" else None,
-                accessible=access[k].accessible,
-                reason=access[k].reason,
-                pad_contacts=access[k].pad_contacts,
+            grasp_at(
+                str(kinds[i]),
+                s[i],
+                u[i],
+                g.p1[i],
+                g.p2[i],
+                closing[k],
+                float(mu[i]),
+                bool(compressive[i]),
+                float(stability[i]) if kinds[i] == "1" else None,
+                access[k],
             )
         )
     return grasps
+
+
+def grasp_at(
+    kind: str,
+    s: np.ndarray,
+    u: np.ndarray,
+    p1: np.ndarray,
+    p2: np.ndarray,
+    closing: np.ndarray,
+    mu_required: float,
+    compressive: bool,
+    stability: float | None,
+    access: Access,
+) -> Grasp:
+    """A `Grasp` from its contacts: arc lengths s (2,), parameters u (2,), points (2,),
+    the unit closing direction (2,) (width and angle follow from it) and its verdicts."""
+    p1, p2 = np.array(p1, dtype=float), np.array(p2, dtype=float)
+    return Grasp(
+        kind=kind,
+        s1=float(s[0]),
+        s2=float(s[1]),
+        u1=float(u[0]),
+        u2=float(u[1]),
+        p1=p1,
+        p2=p2,
+        width=float(abs((p2 - p1) @ closing)),
+        angle=float(np.arctan2(closing[1], closing[0])),
+        mu_required=mu_required,
+        compressive=compressive,
+        stability=stability,
+        accessible=access.accessible,
+        reason=access.reason,
+        pad_contacts=access.pad_contacts,
+    )
 
 
 def squeeze_stability(kappa1: float, kappa2: float, width: float, compressive: bool) -> float:
