@@ -41,7 +41,7 @@ __all__ = ["PHASES", "TIME_LIMITS", "GraspPlanner", "GraspSequence", "SequenceSe
 
 # Simulated-time limit of each phase [s], in the order the phases run.
 TIME_LIMITS = {
-    "survey": 4.0,
+    "survey": 8.0,  # views until one shows a region wholly inside it
     "inspect": 8.0,  # up to MAX_CANDIDATES survey regions looked at
     "parallax": 4.0,
     "plan": 0.5,
