@@ -433,3 +433,26 @@ def test_mu_range_draws_one_mu_per_object_and_trial_shared_by_its_planners_and_m
         EvaluationPlan(("egg",), (False,), 1, (), ("symmetry",), mu_range=(0.8, 0.3))
     with pytest.raises(EvaluationError, match="mass"):
         EvaluationPlan(("egg",), (False,), 1, (1.0,), ("symmetry",), masses=(0.0,))
+
+
+def test_summary_tabulates_and_plots_a_varied_mass_and_leaves_constant_ones_out(tmp_path):
+    rng = np.random.default_rng(9)
+    records = []
+    for i in range(48):
+        mass = (0.1, 0.3, 0.5)[i % 3]
+        planner = ("symmetry", "pca")[(i // 3) % 2]
+        records.append(
+            {"object": "egg", "planner": planner, "mu": 0.5, "mass": mass, "grip_force": 10.0,
+             "success": bool(rng.random() < 1.0 - mass), "concave": False, "index": i}
+        )  # fmt: skip
+    out = tmp_path / "m.jsonl"
+    out.write_text("".join(json.dumps(r) + "\n" for r in records))
+    paths = write_summary(records, out)
+    text = paths["summary"].read_text()
+    table = text.split("## By object mass [kg]")[1].split("##")[0]
+    for planner in ("symmetry", "pca"):
+        row = next(line for line in table.splitlines() if line.startswith(f"| {planner}"))
+        cells = [(int(a), int(b)) for a, b in re.findall(r"\((\d+)/(\d+)\)", row)]
+        assert cells == [_count(records, planner=planner, mass=m) for m in (0.1, 0.3, 0.5)]
+    assert paths["mass_plot"].read_bytes()[:4] == b"\x89PNG"
+    assert "grip force" not in text and "grip_force_plot" not in paths  # constant: left out

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -10,29 +10,56 @@ import numpy as np
 
 from scripts.experiments.statistics import SuccessRate, success_rates, unique
 
+# Conditions an evaluation can vary besides mu: name -> (axis label, value of a record).
+CONDITIONS: dict[str, tuple[str, Callable[[dict[str, Any]], float | None]]] = {
+    "mu": ("simulated friction coefficient mu", lambda r: r.get("mu")),
+    "mass": ("object mass [kg]", lambda r: r.get("mass")),
+    "grip_force": ("grip force limit per pad [N]", lambda r: r.get("grip_force")),
+    "camera_error": (
+        "hand-eye camera error [mm]",
+        lambda r: 1e3 * float((r.get("camera_error") or {}).get("size", [0.0])[0]),
+    ),
+}
 
-def plot_success_vs_mu(records: Sequence[dict[str, Any]], path: str | Path) -> None:
-    """Success rate against mu, one line per planner with Wilson error bars (PNG)."""
+
+def condition_values(records: Sequence[dict[str, Any]], name: str) -> list[float]:
+    """The distinct values (rounded to 4 significant digits) of a condition, sorted."""
+    value = CONDITIONS[name][1]
+    found = {_round(value(r)) for r in records if value(r) is not None}
+    return sorted(found)
+
+
+def _round(v: float) -> float:
+    return float(f"{float(v):.4g}")
+
+
+def plot_success_vs(records: Sequence[dict[str, Any]], name: str, path: str | Path) -> None:
+    """Success rate against one of `CONDITIONS`, a line per planner, Wilson bars (PNG)."""
+    label, value = CONDITIONS[name]
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=110)
     for planner in unique(r["planner"] for r in records):
-        rates = success_rates(
-            [r for r in records if r["planner"] == planner], lambda r: (f"{float(r['mu'])!r}",)
-        )
+        mine = [r for r in records if r["planner"] == planner and value(r) is not None]
+        rates = success_rates(mine, lambda r: (repr(_round(value(r))),))
         items = sorted(rates.items(), key=lambda item: float(item[0][0]))
-        mu = np.array([float(g[0]) for g, _ in items])
-        rate = np.array([s.rate for _, s in items])
-        err = error_bars([s for _, s in items])
-        ax.errorbar(mu, rate, yerr=err, marker="o", capsize=3, label=planner)
-    ax.set_xlabel("simulated friction coefficient mu")
+        x = np.array([float(g[0]) for g, _ in items])
+        rate = np.array([q.rate for _, q in items])
+        ax.errorbar(x, rate, yerr=error_bars([q for _, q in items]), marker="o", capsize=3,
+                    label=planner)  # fmt: skip
+    ax.set_xlabel(label)
     ax.set_ylabel("success rate")
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)
     ax.legend()
-    ax.set_title("Grasp success against mu (95% Wilson intervals)")
+    ax.set_title(f"Grasp success against {label.split(' [')[0]} (95% Wilson intervals)")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def plot_success_vs_mu(records: Sequence[dict[str, Any]], path: str | Path) -> None:
+    """Success rate against mu, one line per planner with Wilson error bars (PNG)."""
+    plot_success_vs(records, "mu", path)
 
 
 def plot_per_object(records: Sequence[dict[str, Any]], path: str | Path) -> None:

@@ -14,7 +14,13 @@ from pathlib import Path
 from typing import Any
 
 from scripts.experiments.errors import EvaluationError
-from scripts.experiments.plots import plot_per_object, plot_success_vs_mu
+from scripts.experiments.plots import (
+    CONDITIONS,
+    condition_values,
+    plot_per_object,
+    plot_success_vs,
+    plot_success_vs_mu,
+)
 from scripts.experiments.statistics import SuccessRate, failure_kind, success_rates, unique
 
 
@@ -22,7 +28,8 @@ def summary_text(records: Sequence[dict[str, Any]]) -> str:
     """The evaluation summary as Markdown tables.
 
     Sections: per planner overall, on concave objects and on convex ones (rows planner,
-    columns mu and all mu pooled); per object (rows object, columns planner, all mu
+    columns mu and all mu pooled); per varied mass, grip force and camera error (rows
+    planner, columns its values); per object (rows object, columns planner, all mu
     pooled); the failure reasons per planner with their counts; and per object and planner
     the failures with their reasons.
     """
@@ -52,6 +59,7 @@ def summary_text(records: Sequence[dict[str, Any]]) -> str:
                 row.append(_cell(pooled, (planner,)))
             rows.append(row)
         lines += markdown_table(header, rows)
+    lines += _condition_tables(records, planners)
     per_object = success_rates(records, lambda r: (r["object"], r["planner"]))
     concave = {r["object"]: bool(r.get("concave")) for r in records}
     lines += ["", "## Per object (all mu pooled; * = concave)", ""]
@@ -85,6 +93,24 @@ def summary_text(records: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _condition_tables(records: Sequence[dict[str, Any]], planners: list[str]) -> list[str]:
+    """A table per varied condition of `VARIED`: rows planner, columns its values."""
+    lines = []
+    for name in VARIED:
+        values = condition_values(records, name)
+        if len(values) < 2:
+            continue
+        label, value = CONDITIONS[name]
+        rates = success_rates(
+            [r for r in records if value(r) is not None],
+            lambda r, v=value: (r["planner"], f"{float(f'{float(v(r)):.4g}'):g}"),
+        )
+        lines += ["", f"## By {label}", ""]
+        rows = [[p] + [_cell(rates, (p, f"{x:g}")) for x in values] for p in planners]
+        lines += markdown_table(["planner", *[f"{x:g}" for x in values]], rows)
+    return lines
+
+
 def summary_paths(out_path: str | Path) -> dict[str, Path]:
     """Where the summary and plots of a results file go: beside it, same stem."""
     out_path = Path(out_path)
@@ -103,7 +129,11 @@ _SUMMARY_SUFFIXES = (
     ".success_vs_mu.png",
     ".per_object.png",
     ".success_vs_ratio.png",
+    ".success_vs_mass.png",
+    ".success_vs_grip_force.png",
+    ".success_vs_camera_error.png",
 )
+VARIED = ("mass", "grip_force", "camera_error")  # conditions tabulated and plotted if varied
 
 
 def discard_summary(out_path: str | Path) -> None:
@@ -148,6 +178,12 @@ def write_summary(records: Sequence[dict[str, Any]], out_path: str | Path) -> di
         plot_success_vs_mu(records, tmp)
     with _replacing(paths["object_plot"]) as tmp:
         plot_per_object(records, tmp)
+    stem = Path(out_path).with_suffix("")
+    for name in VARIED:
+        if len(condition_values(records, name)) > 1:
+            paths[f"{name}_plot"] = stem.with_name(f"{stem.name}.success_vs_{name}.png")
+            with _replacing(paths[f"{name}_plot"]) as tmp:
+                plot_success_vs(records, name, tmp)
     return paths
 
 
