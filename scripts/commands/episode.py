@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from scripts.experiments.episode import EpisodeConfig, EpisodeRecord, run_episode
-from scripts.experiments.planners import PLANNERS, PLUGIN_SYNTAX
+from scripts.experiments.planners import add_planner_option
 from sim.objects import DEFAULT_OBJECT
 
 
@@ -29,12 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=float, help="largest extent of the object [m]")
     parser.add_argument("--seed", type=int, default=0, help="pose seed (default 0)")
     parser.add_argument("--mu", type=float, default=1.0, help="pad friction (default 1.0)")
-    parser.add_argument(
-        "--planner",
-        default="symmetry",
-        metavar="NAME",
-        help=f"{', '.join(PLANNERS)} (default symmetry), or {PLUGIN_SYNTAX} of your own",
-    )
+    add_planner_option(parser)
     parser.add_argument("--mass", type=float, help="object mass [kg] (default: its density)")
     parser.add_argument(
         "--grip-force", type=float, help="squeeze force limit of each pad [N] (default 30)"

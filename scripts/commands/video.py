@@ -14,7 +14,7 @@ import argparse
 import json
 from pathlib import Path
 
-from scripts.experiments.planners import PLANNERS, PLUGIN_SYNTAX
+from scripts.experiments.planners import add_planner_option
 from sim.errors import SimError
 
 
@@ -25,12 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=float, default=None, help="object size [m]")
     parser.add_argument("--seed", type=int, default=0, help="pose seed (default 0)")
     parser.add_argument("--mu", type=float, default=1.0, help="pad friction (default 1.0)")
-    parser.add_argument(
-        "--planner",
-        default="symmetry",
-        metavar="NAME",
-        help=f"{', '.join(PLANNERS)} (default symmetry), or {PLUGIN_SYNTAX} of your own",
-    )
+    add_planner_option(parser)
     parser.add_argument(
         "--out",
         type=Path,

@@ -376,3 +376,13 @@ def make_planner(name: str, seed: int) -> GraspPlanner:
     if kind == "contour":
         return ContourPlugin(obj, name)
     return ViewPlanner(obj, name)
+
+
+def add_planner_option(parser) -> None:
+    """The ``--planner NAME`` option of the one-episode commands (episode, video)."""
+    parser.add_argument(
+        "--planner",
+        default="symmetry",
+        metavar="NAME",
+        help=f"{', '.join(PLANNERS)} (default symmetry), or {PLUGIN_SYNTAX} of your own",
+    )
