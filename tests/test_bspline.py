@@ -9,12 +9,11 @@ from scipy.special import ellipe
 
 from planner import shapes
 from planner.bspline import (
-    CORNER_ANGLE,
-    CORNER_ROUNDING,
     Contour,
     default_n_spans,
     design_matrix,
 )
+from planner.corner_fit import CORNER_ANGLE, CORNER_ROUNDING
 from planner.errors import PlannerError
 
 

@@ -7,7 +7,8 @@ from hypothesis import strategies as st
 
 from planner import shapes
 from planner.antisymmetry import antisymmetry_set
-from planner.bspline import CORNER_ANGLE, Contour
+from planner.bspline import Contour
+from planner.corner_fit import CORNER_ANGLE
 from planner.errors import PlannerError, SymgraspError
 from planner.grasps import find_grasps, squeeze_stability
 from planner.gripper import ParallelJawGripper
