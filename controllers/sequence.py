@@ -121,30 +121,44 @@ class GraspSequence:
         return self.state
 
     def run_phase(self, name: str) -> PhaseLog:
-        """Run one phase under its time limit; a failure is logged, never raised.
+        """Run one phase under its time limit (`run_phase`); a failure is logged, never raised.
 
         Args:
             name: one of `PHASES`; the phases before it must have run.
-
-        Returns:
-            The phase's log (also appended to ``state.phases``); a failed phase sets
-            ``state.failure``.
         """
-        rig = self.rig
-        rig.phase = name
-        rig.deadline = rig.data.time + TIME_LIMITS[name]
-        t_sim, t_wall = rig.data.time, time.perf_counter()
-        failure = None
-        try:
-            self.phases[name]()
-        except SymgraspError as err:
-            failure = classify(err, name)
-        rig.deadline = np.inf
-        log = PhaseLog(name, rig.data.time - t_sim, time.perf_counter() - t_wall, failure)
-        self.state.phases.append(log)
-        if failure is not None:
-            self.state.failure = failure
-        return log
+        return run_phase(self.rig, self.state, name, self.phases[name], TIME_LIMITS[name])
+
+
+def run_phase(
+    rig: Rig, state: SequenceState, name: str, method: Callable[[], None], limit: float
+) -> PhaseLog:
+    """Run one phase's method under a simulated-time limit; a failure is logged, never raised.
+
+    Args:
+        rig: the robot (its phase name and deadline are set while the phase runs).
+        state: the sequence's state: the phase's log is appended to ``state.phases``, a
+            failure (`classify`) sets ``state.failure``.
+        name: the phase's name.
+        method: runs the phase; raises a `SymgraspError` when it fails.
+        limit: simulated-time limit [s].
+
+    Returns:
+        The phase's log.
+    """
+    rig.phase = name
+    rig.deadline = rig.data.time + limit
+    t_sim, t_wall = rig.data.time, time.perf_counter()
+    failure = None
+    try:
+        method()
+    except SymgraspError as err:
+        failure = classify(err, name)
+    rig.deadline = np.inf
+    log = PhaseLog(name, rig.data.time - t_sim, time.perf_counter() - t_wall, failure)
+    state.phases.append(log)
+    if failure is not None:
+        state.failure = failure
+    return log
 
 
 def classify(err: SymgraspError, phase: str) -> Failure:

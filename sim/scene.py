@@ -24,6 +24,7 @@ from dm_control import mjcf
 from mink.utils import get_subtree_geom_ids
 
 from sim import robot
+from sim.drop_bin import DropBin
 from sim.errors import SimError
 from sim.names import name_to_id, names_to_ids
 from sim.objects import SimObject
@@ -186,6 +187,7 @@ class Scene:
         mu: pad-object sliding friction coefficient.
         seed: the seed the initial object poses were drawn from.
         initial_poses: each object's free-joint qpos (position, quaternion), shape (K, 7).
+        drop_bin: the bin beside the workspace, or None.
     """
 
     def __init__(
@@ -204,6 +206,7 @@ class Scene:
         self.mu = mu
         self.seed = seed
         self.initial_poses = initial_poses
+        self.drop_bin: DropBin | None = None  # set by build_scene
         self.home_key = name_to_id(model, "key", robot.HOME_KEY)
         self.reset()
 
@@ -318,6 +321,7 @@ def build_scene(
     seed: int,
     grip_force: float | None = None,
     visual: VisualSpec | None = None,
+    drop_bin: DropBin | None = None,
 ) -> Scene:
     """Compose the ADEPT-1 scene with `objects` and compile it.
 
@@ -335,6 +339,7 @@ def build_scene(
             None for the model's own (30 N).
         visual: lights, table and object colours written into the MJCF before compiling
             (`sim.visual`), or None for the look of scene.xml.
+        drop_bin: a bin beside the workspace (`sim.drop_bin`, clearing a table), or None.
 
     Returns:
         The compiled scene, reset (robot at home, objects at their drawn poses) but not
@@ -361,6 +366,8 @@ def build_scene(
         children.append(child)
     if visual is not None:
         visual.apply(root, children)
+    if drop_bin is not None:
+        drop_bin.add_to(root, TABLE_HEIGHT)
 
     try:
         model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
@@ -375,7 +382,9 @@ def build_scene(
     rng = np.random.default_rng(seed)
     radii = [_horizontal_radius(model, b, g) for b, g in zip(bodies, ids.object_geoms, strict=True)]
     poses = _place(objects, radii, rng)
-    return Scene(model, ids, names, float(mu), seed, poses)
+    scene = Scene(model, ids, names, float(mu), seed, poses)
+    scene.drop_bin = drop_bin
+    return scene
 
 
 def _place(
