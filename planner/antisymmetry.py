@@ -40,7 +40,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from planner.bspline import Contour
 from planner.errors import PlannerError
@@ -329,10 +328,12 @@ def _chains(ends: np.ndarray, n_spans: int) -> list[tuple[list[int], bool]]:
     partner[pair_second[distinct]] = pair_first[distinct]
     rest = np.flatnonzero(partner < 0)
     if len(rest) > 1:
-        distance, index = cKDTree(ends[rest], boxsize=n_spans).query(ends[rest], k=2)
-        self_first = index[:, 0] == np.arange(len(rest))
-        nearest = np.where(self_first, index[:, 1], index[:, 0])
-        near = np.where(self_first, distance[:, 1], distance[:, 0]) <= _JOIN_TOLERANCE
+        # few ends: all pairs on the torus [0, L)^2 (scipy.spatial costs 0.25 s to import)
+        gap = periodic_gap(ends[rest][:, None, :], ends[rest][None, :, :], n_spans)
+        distance = np.hypot(gap[..., 0], gap[..., 1])
+        np.fill_diagonal(distance, np.inf)
+        nearest = distance.argmin(axis=1)
+        near = distance[np.arange(len(rest)), nearest] <= _JOIN_TOLERANCE
         near &= arc_of_end[rest[nearest]] != arc_of_end[rest]
         candidate = np.where(near, nearest, -1)
         mutual = near & (candidate[np.maximum(candidate, 0)] == np.arange(len(rest)))

@@ -36,7 +36,6 @@ the survivors are parameter pairs, not yet grasps (validity, merging and ranking
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from planner.bspline import Contour
 from planner.grasp_map import GraspGeometry, frame_pair
@@ -103,11 +102,72 @@ def seeds(
         core += [np.r_[~middle, middle, ~middle] if loop else middle, np.array([False])]
     index, core = np.concatenate(index), np.concatenate(core)
     signal = np.where(index >= 0, -f[index], 2.0)
-    peaks, _ = find_peaks(signal, prominence=MIN_PROMINENCE)
+    peaks = prominent_peaks(signal, MIN_PROMINENCE)
     k = index[peaks[core[peaks]]]
     sign = np.sign(sin_a1)
     k = k[(sign[k] == sign[prv[k]]) & (sign[k] == sign[nxt[k]]) & (f[k] < 1.0)]
     return type1, u[k]
+
+
+def prominent_peaks(x: np.ndarray, min_prominence: float) -> np.ndarray:
+    """Indices of the local maxima of ``x`` whose prominence is at least ``min_prominence``.
+
+    The peaks of ``scipy.signal.find_peaks(x, prominence=min_prominence)`` in NumPy
+    (importing scipy.signal costs every process about 0.4 s): a plateau's peak is its
+    middle sample, rounded down; a maximum at either end is none; the prominence is the
+    peak's height above the higher of the lowest values on each side before a higher
+    sample or the end. Vectorised over the peaks with sparse tables of range maxima and
+    minima (O(N log N)).
+
+    Args:
+        x: finite signal, shape (N,).
+        min_prominence: least prominence kept, in the units of ``x``.
+
+    Returns:
+        increasing peak indices, shape (K,) int.
+    """
+    x = np.asarray(x, dtype=float)
+    n = len(x)
+    if n < 3:
+        return np.zeros(0, dtype=int)
+    start = np.flatnonzero(np.r_[True, x[1:] != x[:-1]])  # runs of equal samples
+    end = np.r_[start[1:] - 1, n - 1]
+    level = x[start]
+    top = np.flatnonzero((level[1:-1] > level[:-2]) & (level[1:-1] > level[2:])) + 1
+    peaks = (start[top] + end[top]) // 2
+    height = x[peaks]
+    highest, lowest = _sparse_table(x, np.maximum), _sparse_table(x, np.minimum)
+    left, right = peaks.copy(), peaks + 1  # grown while every sample stays <= the peak
+    for k in range(len(highest) - 1, -1, -1):
+        w = 1 << k
+        ok = left - w >= 0
+        ok[ok] = highest[k][left[ok] - w] <= height[ok]
+        left[ok] -= w
+        ok = right + w <= n
+        ok[ok] = highest[k][right[ok]] <= height[ok]
+        right[ok] += w
+    base = np.maximum(_range_min(lowest, left, peaks + 1), _range_min(lowest, peaks, right))
+    return peaks[height - base >= min_prominence]
+
+
+def _sparse_table(x: np.ndarray, reduce: np.ufunc) -> list[np.ndarray]:
+    """Level k holds ``reduce`` over x[i : i + 2^k] for every i, shape (N - 2^k + 1,)."""
+    table, width = [x], 1
+    while 2 * width <= len(x):
+        table.append(reduce(table[-1][:-width], table[-1][width:]))
+        width *= 2
+    return table
+
+
+def _range_min(lowest: list[np.ndarray], lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """min x[lo:hi] per row (non-empty ranges) from the minima table, shape (K,)."""
+    k = np.frexp(hi - lo)[1] - 1  # floor(log2(hi - lo)), exactly
+    out = np.empty(len(lo))
+    for level in np.unique(k):
+        rows = k == level
+        t = lowest[level]
+        out[rows] = np.minimum(t[lo[rows]], t[hi[rows] - (1 << level)])
+    return out
 
 
 def _geometry(contour: Contour, u: np.ndarray) -> tuple[GraspGeometry, np.ndarray, np.ndarray]:

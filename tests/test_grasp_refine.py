@@ -172,3 +172,25 @@ def test_gaussian_bell_flank_type2s_mu_is_sigma_root_e_at_every_resolution(n, n_
     ]
     assert len(flanks) == 1
     assert flanks[0].mu_required == pytest.approx(sigma * np.exp(0.5), rel=2e-3)
+
+
+def test_prominent_peaks_are_those_of_scipy_find_peaks():
+    """The NumPy peak finder of the type 2 seeds against scipy.signal.find_peaks (the
+    reference it replaces) on random walks and on small-integer signals full of plateaus,
+    at several prominences; plus one hand-worked case: the peaks 3 (plateau middle, index
+    2) and 5 rise 1 and 5 above their bases; the 4 at the end is no peak."""
+    from scipy.signal import find_peaks
+
+    rng = np.random.default_rng(3)
+    for trial in range(2000):
+        n = int(rng.integers(0, 70))
+        if trial % 2:
+            x = np.round(rng.standard_normal(n).cumsum(), 1)
+        else:
+            x = rng.integers(0, 4, n).astype(float)
+        for prominence in (0.0, 0.01, 0.5, 1.0, 2.0):
+            expected = find_peaks(x, prominence=prominence)[0]
+            np.testing.assert_array_equal(grasp_refine.prominent_peaks(x, prominence), expected)
+    x = np.array([0.0, 3, 3, 3, 2, 5, 0, 4])
+    np.testing.assert_array_equal(grasp_refine.prominent_peaks(x, 1.0), [2, 5])
+    np.testing.assert_array_equal(grasp_refine.prominent_peaks(x, 1.5), [5])

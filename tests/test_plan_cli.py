@@ -188,3 +188,21 @@ def test_ring_hole_in_json_text_and_overlay(ring_png, ellipse_png, tmp_path, cap
     assert main(["plan", str(ellipse_png), "--json"]) == 0
     (obj,) = json.loads(capsys.readouterr().out)["objects"]
     assert obj["holes"] == []
+
+
+def test_plan_loads_no_simulator_scipy_or_matplotlib(ellipse_png):
+    """`symgrasp plan` on a 640 x 480 image imports only what planning needs: no mujoco,
+    dm_control or matplotlib, and no scipy (scipy.signal, .spatial and .ndimage cost the
+    process 0.6 s of imports; the planner does their few jobs in NumPy)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from scripts.cli import main\n"
+        f"assert main(['plan', {str(ellipse_png)!r}]) == 0\n"
+        "heavy = ('mujoco', 'dm_control', 'matplotlib', 'scipy')\n"
+        "print(sorted(m for m in heavy if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]"
