@@ -19,11 +19,11 @@ sysdeps:
 	  else echo "symgrasp: off-screen rendering needs: sudo apt-get install libegl1 libgl1-mesa-dri" >&2; fi; \
 	fi
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml Makefile
 	@$(MAKE) --no-print-directory sysdeps
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[dev]'
+	$(PY) -m pip install -q -e '.[dev,ray]'
 	@touch $(STAMP)
 
 # One headless episode on the default object (the paper's egg): video and JSON record.
