@@ -38,6 +38,8 @@ class FailureKind(StrEnum):
     DROPPED = "dropped"
     NOT_LIFTED = "not lifted"
     SLIP = "slip"
+    # clearing a table
+    MISSED_BIN = "dropped outside the bin"
     # the world
     BLOW_UP = "physics blow-up"
     OFF_TABLE = "object fell off the table"

@@ -2,7 +2,7 @@
 
 An open box standing on the table top, outside the survey views (they cover the
 `sim.scene.WORKSPACE` rectangle, y within about +-0.27 m) and within the arm's reach
-(0.232 to 0.800 m from the joint-1 axis: `DEFAULT_BIN`'s corners are 0.43 to 0.63 m from
+(0.232 to 0.800 m from the joint-1 axis: `DEFAULT_BIN`'s corners are 0.45 to 0.68 m from
 it). Its walls are lower than the raised quill's pad bottoms, so the arm carries an
 object over them at its travelling height.
 """
@@ -28,16 +28,16 @@ class DropBin:
         wall_thickness: thickness of its walls and its floor.
     """
 
-    centre: tuple[float, float] = (0.30, 0.46)
-    inner_half: tuple[float, float] = (0.075, 0.075)
-    wall_height: float = 0.04
+    centre: tuple[float, float] = (0.30, 0.48)
+    inner_half: tuple[float, float] = (0.10, 0.10)
+    wall_height: float = 0.05
     wall_thickness: float = 0.006
 
     def contains(self, position: np.ndarray, table_height: float) -> bool:
-        """Whether a point (3,) [m] lies inside the box: within its walls, below their top."""
+        """Whether a point (3,) [m] lies in the box: within its walls, above the table top
+        (an object resting on another one in the box is in it too)."""
         d = np.abs(np.asarray(position[:2], dtype=float) - np.asarray(self.centre))
-        inside = bool(np.all(d <= np.asarray(self.inner_half)))
-        return inside and table_height <= float(position[2]) <= table_height + self.wall_height
+        return bool(np.all(d <= np.asarray(self.inner_half))) and float(position[2]) >= table_height
 
     def add_to(self, root: mjcf.RootElement, table_height: float) -> None:
         """Add the box as a static body of five boxes (floor and four walls) to `root`."""

@@ -1,0 +1,234 @@
+"""Clearing a table: one pick at a time into a bin, looking again after each.
+
+A pick is the grasp sequence's looking and grasping phases (`controllers.looking`,
+`controllers.grasping`) with two changes for a table holding several objects:
+
+- plan among neighbours: every other silhouette of the inspection view, back-projected to
+  the table plane (a tall neighbour's top edge lands outside its footprint: the outline
+  errs on the safe side), is a `planner.neighbours.Neighbour`; the chooser judges the
+  planner's grasps against them (the open jaws must fit between) and takes the best that
+  fits. An object no grasp can reach is deferred: the next picks try the other objects
+  first, and it is tried again after a neighbour has gone.
+- after the lift, instead of hold and release: ``transport`` (the object carried over the
+  bin at the travelling height) and ``drop`` (the jaws opened, the object left to fall in).
+
+Phases and their simulated-time limits: `PICK_LIMITS`. Which object the jaws are going for
+is the simulator's bookkeeping (`identify`, used only to measure the lift and the pad
+contacts, as the single-object sequence uses its object's body); the robot's choice comes
+from the images alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controllers.errors import ControlError
+from controllers.failures import Failure, FailureKind
+from controllers.grasping import Grasping
+from controllers.looking import Capture, Looking
+from controllers.rig import Rig
+from controllers.sequence import TIME_LIMITS, run_phase
+from controllers.state import SequenceSetup, SequenceState
+from controllers.wrist import Wrist
+from planner.bspline import Contour
+from planner.errors import PlannerError
+from planner.grasps import Grasp
+from planner.gripper import ParallelJawGripper
+from planner.neighbours import Neighbour
+from planner.silhouette import find_silhouettes
+
+PICK_LIMITS = {
+    **{name: TIME_LIMITS[name] for name in ("survey", "inspect", "parallax", "plan")},
+    **{name: TIME_LIMITS[name] for name in ("pre_grasp", "descend", "close", "lift")},
+    "transport": 6.0,
+    "drop": 3.0,
+}
+PICK_PHASES = tuple(PICK_LIMITS)
+# The quill carries an object this far below its top stop: at the stop itself the loaded
+# quill did not settle (tracking error 2.5 mm with the box).
+TRAVEL_BELOW_TOP = 0.02  # [m]
+DROP_WAIT = 0.4  # jaws open over the bin before the arm leaves [s]
+DEFER_RADIUS = 0.02  # a survey region this near a deferred object is that object [m]
+# Failures of a pick that leave the object where it was and say the jaws cannot take it
+# now: the object is deferred (tried after the others).
+DEFERRING = (FailureKind.NO_ACCESSIBLE_GRASP, FailureKind.TOO_WIDE, FailureKind.BLOCKED)
+
+# (contour [m], gripper, mu, neighbours) -> the grasp to execute, or None.
+ClearPlanner = Callable[
+    [Contour, ParallelJawGripper, float | None, Sequence[Neighbour]], Grasp | None
+]
+
+
+@dataclass
+class PickState:
+    """One pick: the sequence state of its phases, and what it went for.
+
+    Attributes:
+        sequence: the looking and grasping phases' state (grasp, contacts, lift, failure).
+        body: body id of the object the jaws went for (simulator bookkeeping), or None
+            before the inspection found one.
+        neighbours: the neighbours the plan was judged among.
+        table_clear: True when the survey saw nothing (the table looks clear).
+    """
+
+    sequence: SequenceState = field(default_factory=SequenceState)
+    body: int | None = None
+    neighbours: tuple[Neighbour, ...] = ()
+    table_clear: bool = False
+
+    @property
+    def failure(self) -> Failure | None:
+        """The pick's first failure, or None."""
+        return self.sequence.failure
+
+
+class Picker:
+    """Picks one object after another off the table into the bin.
+
+    Args:
+        rig: the robot on the scene.
+        setup: workspace, table, friction and gripper.
+        capture: takes a wrist-camera image with its (believed) camera model.
+        choose: the grasp among neighbours (`ClearPlanner`).
+        identify: table point (2,) [m] -> body id of the object there, or None
+            (bookkeeping: which object's contacts and lift to measure).
+        lowest_point: body id -> its lowest point z [m].
+        drop_xy: where the arm lets go over the bin, shape (2,) [m].
+    """
+
+    def __init__(
+        self,
+        rig: Rig,
+        setup: SequenceSetup,
+        capture: Capture,
+        choose: ClearPlanner,
+        identify: Callable[[np.ndarray], int | None],
+        lowest_point: Callable[[int], float],
+        drop_xy: np.ndarray,
+    ):
+        self.rig = rig
+        self.setup = setup
+        self.capture = capture
+        self.choose = choose
+        self.identify = identify
+        self.lowest_point = lowest_point
+        self.drop_xy = np.asarray(drop_xy, dtype=float)
+        self.wrist = Wrist.from_model(rig.model)
+        self.deferred: list[np.ndarray] = []
+        self.top_z = rig.ik.kinematics.z0 - TRAVEL_BELOW_TOP  # travelling tcp height [m]
+
+    def pick(self) -> PickState:
+        """Look, choose an object and a grasp among its neighbours, take it to the bin.
+
+        Returns:
+            The pick's state; ``table_clear`` when the survey saw nothing, a failure
+            otherwise when a phase failed (a deferring one defers the object).
+        """
+        pick = PickState()
+        st = pick.sequence
+        looking = Looking(self.rig, self.setup, st, self.wrist, self.capture)
+        if not self._run(st, "survey", looking.survey):
+            pick.table_clear = st.failure.kind is FailureKind.NO_OBJECT_IN_VIEW
+            return pick
+        st.candidates = self._order(st.candidates)
+        for name, method in (("inspect", looking.inspect), ("parallax", looking.parallax)):
+            if not self._run(st, name, method):
+                return pick
+        pick.neighbours = self._neighbours(st)
+        pick.body = self.identify(st.object_xy)
+        if pick.body is None:
+            self._run(st, "plan", self._nothing_there)
+            return pick
+        body = pick.body
+        grasping = Grasping(
+            self.rig,
+            self.setup,
+            st,
+            self.wrist,
+            lambda contour, gripper, mu: self.choose(contour, gripper, mu, pick.neighbours),
+            looking.world_contour,
+            body,
+            lambda: self.lowest_point(body),
+        )
+        phases = (
+            ("plan", grasping.plan),
+            ("pre_grasp", grasping.pre_grasp),
+            ("descend", grasping.descend),
+            ("close", grasping.close),
+            ("lift", grasping.lift),
+            ("transport", lambda: self._transport(st)),
+            ("drop", lambda: self._drop(st)),
+        )
+        for name, method in phases:
+            if not self._run(st, name, method):
+                if st.failure.kind in DEFERRING:
+                    self.deferred.append(np.asarray(st.object_xy, dtype=float))
+                self._open_and_raise(st)
+                break
+        return pick
+
+    # ------------------------------------------------------------------ steps
+
+    def _run(self, st: SequenceState, name: str, method: Callable[[], None]) -> bool:
+        return run_phase(self.rig, st, name, method, PICK_LIMITS[name]).ok
+
+    def _order(self, candidates: list[np.ndarray]) -> list[np.ndarray]:
+        """Survey regions, those near a deferred object last (in the survey's order)."""
+
+        def deferred(xy: np.ndarray) -> bool:
+            return any(np.linalg.norm(xy - d) < DEFER_RADIUS for d in self.deferred)
+
+        return [c for c in candidates if not deferred(c)] + [c for c in candidates if deferred(c)]
+
+    def _neighbours(self, st: SequenceState) -> tuple[Neighbour, ...]:
+        """The inspection view's other silhouettes on the table plane (world xy [m])."""
+        sil, camera = st.view
+        try:
+            silhouettes = find_silhouettes(st.view_image)
+        except PlannerError:
+            return ()
+        out = []
+        for k, other in enumerate(silhouettes):
+            if np.linalg.norm(other.centroid - sil.centroid) < 1.0:  # the target itself
+                continue
+            xy = camera.intersect_plane(other.boundary, self.setup.table_height)[:, :2]
+            centre = camera.intersect_plane(other.centroid[None], self.setup.table_height)[0]
+            name = f"{k} at ({centre[0]:.3f}, {centre[1]:.3f}) m"
+            out.append(Neighbour(name, xy))
+        return tuple(out)
+
+    def _nothing_there(self) -> None:
+        raise ControlError("no object lies where the inspection saw one", FailureKind.LOST_OBJECT)
+
+    def _transport(self, st: SequenceState) -> None:
+        """Carry the object over the bin at the travelling height (the objects already in
+        the bin may stand above its walls: lowering onto them blocked the quill)."""
+        rig = self.rig
+        p, _ = rig.tcp
+        rig.move_to(np.array([*p[:2], self.top_z]), st.yaw)
+        rig.move_to(np.array([*self.drop_xy, self.top_z]), st.yaw)
+
+    def _drop(self, st: SequenceState) -> None:
+        rig = self.rig
+        rig.gripper.open_to(rig.data, self.setup.gripper.max_opening)
+        rig.wait(DROP_WAIT)
+        p, _ = rig.tcp
+        rig.move_to(np.array([*p[:2], self.top_z]), st.yaw)
+
+    def _open_and_raise(self, st: SequenceState) -> None:
+        """After a failed phase: open the jaws and raise the quill, so the next pick starts
+        clear of the table (a failure here is not the pick's: it stays as it was)."""
+        rig = self.rig
+        try:
+            rig.deadline = rig.data.time + PICK_LIMITS["drop"]
+            rig.gripper.open_to(rig.data, self.setup.gripper.max_opening)
+            p, _ = rig.tcp
+            yaw = st.yaw if st.yaw is not None else rig.tcp[1]
+            rig.move_to(np.array([*p[:2], self.top_z]), yaw)
+        except (ControlError, PlannerError):
+            pass
+        finally:
+            rig.deadline = np.inf
