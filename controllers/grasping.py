@@ -1,14 +1,18 @@
 """The planning and grasping phases of the grasp sequence: plan the grasp, take it, hold it.
 
 4. plan: the world contour (`controllers.looking`) fitted with a B-spline in metres, a grasp
-   from the planner for the gripper measured in the compiled model, lifted to the
-   contour's heights (`WorldGrasp`).
+   from the planner for the gripper measured in the compiled model (flat pads or thin
+   fingers: `closing_line` says where its axis goes), lifted to the contour's heights
+   (`WorldGrasp`); with ``grasp_mode`` "internal" (or "any" when the planner has none) an
+   expansive grasp of a hole of the silhouette (`planner.holes`).
 5. pre_grasp: tcp above the grasp centre at the raised height, the jaws' closing axis
-   along the grasp's closing direction, jaws open to the planned width plus clearance.
+   along the grasp's closing direction, jaws open to the planned width plus clearance
+   (closed, for an internal grasp: they go down into the hole).
 6. descend: straight down until the pad tops are just above the contacts' height, the
    pad bottoms clear of the table.
 7. close: squeeze at the actuator's force limit until the jaws stop (or `CLOSE_MAX_TIME`);
-   both pads must then touch the object.
+   both pads must then touch the object. An internal grasp spreads the jaws instead, and
+   its contacts are those of the whole jaws (their backs push on the hole).
 8. lift: straight up by `LIFT_HEIGHT`; fails as "not lifted" when the object did not rise
    with the jaws (`LIFT_CHECK`).
 9. hold: `HOLD_TIME` still, measuring the object's slip relative to the pads (the largest
@@ -24,10 +28,14 @@ import numpy as np
 
 from controllers.errors import ControlError
 from controllers.failures import FailureKind
+from controllers.gripper import PadContacts
 from controllers.rig import CONTROL_DT, SETTLE_TOL, Rig
 from controllers.state import GraspPlanner, SequenceSetup, SequenceState, WorldGrasp
 from controllers.wrist import Wrist
 from planner.bspline import SMOOTHING_WORLD, Contour
+from planner.grasps import Grasp, _rank_key
+from planner.gripper import ParallelJawGripper
+from planner.holes import find_hole_grasps
 from planner.periodic import wrap_angle
 
 APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
@@ -92,7 +100,17 @@ class Grasping:
         st, setup = self.state, self.setup
         points = self.world_contour()
         contour = Contour.fit(points[:, :2], smoothing=SMOOTHING_WORLD)
-        grasp = self.planner(contour, setup.gripper, setup.mu)
+        grasp = None
+        if setup.grasp_mode in ("external", "any"):
+            try:
+                grasp = self.planner(contour, setup.gripper, setup.mu)
+            except ControlError as err:
+                if setup.grasp_mode == "external" or err.failure is None:
+                    raise
+                if err.failure.kind is not FailureKind.NO_ACCESSIBLE_GRASP:
+                    raise
+        if grasp is None and setup.grasp_mode in ("internal", "any"):
+            grasp, points, contour = self.plan_internal()
         if grasp is None:
             raise ControlError("the planner returned none", FailureKind.NO_ACCESSIBLE_GRASP)
 
@@ -100,17 +118,20 @@ class Grasping:
             nearest = np.argmin(np.linalg.norm(points[:, :2] - p, axis=1))
             return np.array([p[0], p[1], points[nearest, 2]])
 
+        line = setup.gripper.closing_line(contour, grasp)
         st.grasp = WorldGrasp(
             grasp.kind,
             lift(grasp.p1),
             lift(grasp.p2),
-            float(grasp.width),
+            float(line.width),
             float(grasp.mu_required),
             grasp.stability,
-            float(grasp.angle),
+            float(line.angle),
+            axis_xy=np.asarray(line.centre, dtype=float),
+            expansive=not grasp.compressive,
         )
         opening = setup.gripper.opening(st.grasp.width)
-        if setup.gripper.too_wide(st.grasp.width):
+        if not st.grasp.expansive and setup.gripper.too_wide(st.grasp.width):
             raise ControlError(
                 f"grasp width {st.grasp.width * 1e3:.1f} mm needs an opening of "
                 f"{opening * 1e3:.1f} mm, the jaws open {setup.gripper.max_opening * 1e3:.1f} mm",
@@ -129,6 +150,44 @@ class Grasping:
         )
         st.grasp_z = pad_centre - float(self.wrist.p_tcp_pad[2])
 
+    def plan_internal(self) -> tuple[Grasp | None, np.ndarray, Contour]:
+        """The best executable expansive grasp of the silhouette's holes (`world_holes`),
+        with that hole's world points (N, 3) and contour; (None, ...) when there is none.
+
+        Raises:
+            ControlError: NO_ACCESSIBLE_GRASP when the silhouette has no hole (or the
+                gripper is not flat pads: the hole planner models pads back to back).
+        """
+        setup = self.setup
+        if not isinstance(setup.gripper, ParallelJawGripper):
+            raise ControlError(
+                "internal grasps are planned for flat pads only", FailureKind.NO_ACCESSIBLE_GRASP
+            )
+        holes = self.world_holes()
+        if not holes:
+            raise ControlError(
+                "the silhouette has no hole for an internal grasp", FailureKind.NO_ACCESSIBLE_GRASP
+            )
+        best = None
+        for points in holes:
+            contour = Contour.fit(points[:, :2], smoothing=SMOOTHING_WORLD)
+            grasps = [g for g in find_hole_grasps(contour, setup.gripper, setup.mu) if g.executable]
+            if grasps and (best is None or _rank_key(grasps[0]) < _rank_key(best[0])):
+                best = (grasps[0], points, contour)
+        if best is None:
+            raise ControlError(
+                f"no executable internal grasp in {len(holes)} hole(s)",
+                FailureKind.NO_ACCESSIBLE_GRASP,
+            )
+        return best
+
+    def world_holes(self) -> list[np.ndarray]:
+        """The inspection view's holes in the world, at the extremal contour's mean height
+        (a washer's rim is level with its outline's top) [m], each (M, 3)."""
+        silhouette, camera = self.state.view
+        z = float(self.state.parallax.height)
+        return [camera.intersect_plane(h, z) for h in silhouette.holes]
+
     def grasp_yaw(self, grasp: WorldGrasp) -> float:
         """Tcp yaw putting the jaw closing axis along the grasp's closing direction [rad].
 
@@ -139,7 +198,10 @@ class Grasping:
         return min((line, line + np.pi), key=lambda y: abs(wrap_angle(y - yaw_now)))
 
     def open_width(self) -> float:
-        """The opening of the approach: the grasp width plus the clearance on each side [m]."""
+        """The opening of the approach: the grasp width plus the clearance on each side; for
+        an internal grasp 0, the jaws closed to go into the hole [m]."""
+        if self.state.grasp.expansive:
+            return 0.0
         return self.setup.gripper.opening(self.state.grasp.width)
 
     # ------------------------------------------------------------------ grasping
@@ -171,8 +233,13 @@ class Grasping:
             ) from None
 
     def close(self) -> None:
+        """Squeeze (or, for an internal grasp, spread the jaws against the hole) at the
+        force limit until the jaws stop; both jaws must then touch the object."""
         st, rig = self.state, self.rig
-        rig.gripper.close(rig.data)
+        if st.grasp.expansive:
+            rig.gripper.spread(rig.data)
+        else:
+            rig.gripper.close(rig.data)
         window = round(CLOSE_STOP_WINDOW / CONTROL_DT)
         widths = [rig.gripper.width(rig.data)]
         t_end = rig.data.time + CLOSE_MAX_TIME
@@ -183,7 +250,7 @@ class Grasping:
             if long_enough and abs(widths[-1] - widths[-1 - window]) < CLOSE_STOP_MOTION:
                 break
         st.close_width = widths[-1]
-        st.close_contacts = c = rig.gripper.contacts(rig.data, self.object_body)
+        st.close_contacts = c = self.contacts()
         if not c.both:
             raise ControlError(
                 f"pads touch the object {c.left_count} and {c.right_count} times, jaws "
@@ -199,7 +266,7 @@ class Grasping:
         rig.move_to(p + np.array([0.0, 0.0, LIFT_HEIGHT]), self.state.yaw, APPROACH_SPEED)
         rise = self.lowest_point() - self.settled_low
         if rise < LIFT_CHECK * LIFT_HEIGHT:
-            contacts = rig.gripper.contacts(rig.data, self.object_body)
+            contacts = self.contacts()
             raise ControlError(
                 f"the object rose {rise * 1e3:.1f} mm of the jaws' {LIFT_HEIGHT * 1e3:.0f} mm "
                 f"(pads touch it {contacts.left_count} and {contacts.right_count} times)",
@@ -207,6 +274,14 @@ class Grasping:
                 rise=rise,
                 contacts=[contacts.left_count, contacts.right_count],
             )
+
+    def contacts(self) -> PadContacts:
+        """The jaws' contacts with the object: the pads' for a squeeze; for an internal
+        grasp every collision geom of each jaw (the outward push rests on the jaws' backs)."""
+        rig = self.rig
+        return rig.gripper.contacts(
+            rig.data, self.object_body, whole_jaws=self.state.grasp.expansive
+        )
 
     def object_in_tcp(self) -> np.ndarray:
         """The object's position in the tcp frame [m], shape (3,)."""
@@ -226,7 +301,7 @@ class Grasping:
         st.slip = max(offsets)
         # least-squares slope of the displacement over the hold [m/s]
         st.slip_rate = float(np.polyfit(times, offsets, 1)[0]) if len(times) > 2 else 0.0
-        st.hold_contacts = c = rig.gripper.contacts(rig.data, self.object_body)
+        st.hold_contacts = c = self.contacts()
         st.lift_height = self.lowest_point() - self.settled_low
         if not c.both:
             raise ControlError(

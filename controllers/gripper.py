@@ -1,7 +1,9 @@
 """Parallel-jaw gripper control: open to a width, close at the force limit, sense the pads.
 
-The jaw opening is measured geometrically, as the distance between the inner faces of the
-two pad boxes along the closing axis, so it never depends on how the actuator is geared.
+The pads are the model's flat boxes or, with thin fingers (`sim.robot.fit_fingers`),
+cylinders under the same geom names: everything here works for both. The jaw opening is
+measured geometrically, as the distance between the facing sides of the two pads along the
+closing axis, so it never depends on how the actuator is geared.
 The map from opening to actuator command is calibrated once from the compiled model
 (opening and actuator length at two jaw positions; the position actuator's ctrl is its
 length target). Closing commands the fully closed opening: the actuator's force range then
@@ -18,7 +20,7 @@ from mink.utils import get_subtree_geom_ids
 
 from controllers.errors import ControlError
 from sim.names import name_to_id, names_to_ids
-from sim.robot import GRIPPER_ACTUATOR, JAW_JOINTS, PAD_GEOMS
+from sim.robot import GRIPPER_ACTUATOR, JAW_BODIES, JAW_JOINTS, PAD_GEOMS, pad_half_extent
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,16 @@ class GripperControl:
         self.model = model
         self.actuator = name_to_id(model, "actuator", GRIPPER_ACTUATOR)
         self.pads = tuple(name_to_id(model, "geom", n) for n in PAD_GEOMS)
+        jaw_bodies = names_to_ids(model, "body", JAW_BODIES)
+        self.jaw_geoms = tuple(
+            {
+                g
+                for g in range(model.ngeom)
+                if model.geom_bodyid[g] == b
+                and (model.geom_contype[g] or model.geom_conaffinity[g])
+            }
+            for b in jaw_bodies
+        )
         joints = names_to_ids(model, "joint", JAW_JOINTS)
         self._jaw_qadr = [int(model.jnt_qposadr[j]) for j in joints]
         self.ctrl_range = model.actuator_ctrlrange[self.actuator].copy()
@@ -78,9 +90,10 @@ class GripperControl:
         """Opening between the inner pad faces along the closing axis [m]."""
         left, right = self.pads
         R_left = data.geom_xmat[left].reshape(3, 3)
-        axis = R_left[:, 1]  # pad boxes are thin along their local y
+        axis = R_left[:, 1]  # the jaws close along the pads' local y (boxes or cylinders)
         gap = abs(float(axis @ (data.geom_xpos[left] - data.geom_xpos[right])))
-        return gap - float(self.model.geom_size[left, 1] + self.model.geom_size[right, 1])
+        y = np.array([0.0, 1.0, 0.0])
+        return gap - sum(pad_half_extent(self.model, pad, y) for pad in self.pads)
 
     def ctrl_to_width(self, ctrl: float) -> float:
         """Opening [m] that an actuator command holds."""
@@ -104,21 +117,34 @@ class GripperControl:
         """Command the fully closed position: the actuator's force range limits the grip."""
         data.ctrl[self.actuator] = self.width_to_ctrl(0.0)
 
+    def spread(self, data: mujoco.MjData) -> None:
+        """Command the fully open position: inside a hole the actuator's force range limits
+        the outward push of each pad (an expansive grasp)."""
+        data.ctrl[self.actuator] = self.width_to_ctrl(self.max_opening)
+
     def grip_force(self, data: mujoco.MjData) -> float:
         """Squeeze force of the actuator [N] (positive when closing)."""
         return float(-data.actuator_force[self.actuator] * np.sign(self._ctrl_per_width))
 
-    def contacts(self, data: mujoco.MjData, body: int) -> PadContacts:
-        """Contacts between each pad and the subtree rooted at `body` (a body id)."""
+    def contacts(self, data: mujoco.MjData, body: int, whole_jaws: bool = False) -> PadContacts:
+        """Contacts between each pad and the subtree rooted at `body` (a body id).
+
+        Args:
+            data: the running state.
+            body: the object's body id.
+            whole_jaws: count every collision geom of each jaw (pad and finger), as an
+                internal grasp pushes outwards with the jaws' backs; else the pads only.
+        """
         model = self.model
         geoms = set(get_subtree_geom_ids(model, body))
+        sides = self.jaw_geoms if whole_jaws else tuple({pad} for pad in self.pads)
         counts, forces, points = [0, 0], [0.0, 0.0], [np.zeros(3), np.zeros(3)]
         wrench = np.zeros(6)
         for i in range(data.ncon):
             contact = data.contact[i]
             g1, g2 = int(contact.geom1), int(contact.geom2)
-            for side, pad in enumerate(self.pads):
-                other = g2 if g1 == pad else g1 if g2 == pad else -1
+            for side, jaw in enumerate(sides):
+                other = g2 if g1 in jaw else g1 if g2 in jaw else -1
                 if other < 0 or other not in geoms:
                     continue
                 mujoco.mj_contactForce(model, data, i, wrench)

@@ -16,6 +16,7 @@ from controllers.failures import Failure
 from controllers.gripper import PadContacts
 from planner.bspline import Contour
 from planner.camera import PinholeCamera
+from planner.fingers import ThinFingerGripper
 from planner.grasps import Grasp
 from planner.gripper import ParallelJawGripper
 from planner.parallax import ParallaxResult
@@ -50,7 +51,8 @@ class PhaseLog:
 
 # A planner: (contour in world metres, gripper in metres, mu) -> the grasp to execute, or
 # None when there is no accessible one.
-GraspPlanner = Callable[[Contour, ParallelJawGripper, float], Grasp | None]
+GraspPlanner = Callable[[Contour, ParallelJawGripper | ThinFingerGripper, float], Grasp | None]
+GRASP_MODES = ("external", "internal", "any")  # squeeze the outline, open in a hole, either
 
 
 @dataclass(frozen=True)
@@ -66,7 +68,12 @@ class WorldGrasp:
         stability: squeeze-stability index (type 1) or None.
         closing: direction in which the jaws close, world yaw [rad]: the common contact
             normal for grasps on the anti-symmetry set (a type 2a grasp's contacts are
-            offset across the pads, so this is not the chord p1 -> p2), else the chord.
+            offset across the pads, so this is not the chord p1 -> p2), else the chord;
+            for thin fingers the line of the finger centres (`planner.fingers`).
+        axis_xy: where the jaw axis is centred, world xy [m], shape (2,): the contacts'
+            midpoint for flat pads, the finger centres' midpoint for thin fingers (beside
+            the chord of a type 2s grasp by r sin a); None: the contacts' midpoint.
+        expansive: True for an internal grasp (the jaws open inside a hole and push out).
     """
 
     kind: str
@@ -76,11 +83,15 @@ class WorldGrasp:
     mu_required: float
     stability: float | None
     closing: float
+    axis_xy: np.ndarray | None = None
+    expansive: bool = False
 
     @property
     def centre(self) -> np.ndarray:
-        """Midpoint of the contacts [m], shape (3,)."""
-        return 0.5 * (self.p1_world + self.p2_world)
+        """Where the jaw axis is centred [m], shape (3,): ``axis_xy`` (or the contacts'
+        midpoint) at the contacts' mean height."""
+        mid = 0.5 * (self.p1_world + self.p2_world)
+        return mid if self.axis_xy is None else np.array([*self.axis_xy[:2], mid[2]])
 
     def to_dict(self) -> dict:
         """JSON-able form (lists of floats)."""
@@ -91,6 +102,8 @@ class WorldGrasp:
             "contacts_world": [[float(v) for v in p] for p in (self.p1_world, self.p2_world)],
             "width": float(self.width),
             "closing_yaw": float(self.closing),
+            "axis_centre": [float(v) for v in self.centre],
+            "expansive": bool(self.expansive),
         }
 
 
@@ -148,12 +161,18 @@ class SequenceSetup:
         survey_xy: camera positions of the survey views over the workspace [m], (K, 2).
         table_height: z of the table top [m].
         mu: the friction coefficient the planner assumes.
-        gripper: the planner's gripper (metres), measured in the compiled model.
+        gripper: the planner's gripper (metres), measured in the compiled model: flat
+            pads or thin fingers.
         pad_height: vertical extent of the pads [m].
+        grasp_mode: one of `GRASP_MODES`: "external" squeezes the outline (the planner's
+            grasp), "internal" opens the jaws in a hole of the silhouette
+            (`planner.holes.find_hole_grasps`, flat pads only), "any" the external grasp
+            when the planner has one, else an internal one.
     """
 
     survey_xy: np.ndarray
     table_height: float
     mu: float
-    gripper: ParallelJawGripper
+    gripper: ParallelJawGripper | ThinFingerGripper
     pad_height: float
+    grasp_mode: str = "external"

@@ -38,11 +38,16 @@ in the way) is blocked.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from planner.errors import PlannerError
 from planner.shapes import point_in_polygon
+
+if TYPE_CHECKING:
+    from planner.bspline import Contour
+    from planner.grasps import Grasp
 
 CONTACT_TOLERANCE_OF_DEPTH = 0.02  # default contact_tolerance, as a fraction of jaw_depth
 TORSION_OF_DEPTH = 0.2  # default torsion_length, as a fraction of jaw_depth
@@ -63,6 +68,21 @@ class Access:
     accessible: bool
     reason: str
     pad_contacts: tuple[np.ndarray, np.ndarray] | None = None
+
+
+@dataclass(frozen=True)
+class ClosingLine:
+    """Where a gripper closes for one grasp, in contour units.
+
+    Attributes:
+        centre: the point the jaw axis is centred on, shape (2,) [units] (the tcp's place).
+        angle: direction of the closing line, jaw 1 towards jaw 2 [rad].
+        width: opening between the jaws' facing sides at the grasp [units].
+    """
+
+    centre: np.ndarray
+    angle: float
+    width: float
 
 
 @dataclass(frozen=True)
@@ -140,6 +160,11 @@ class ParallelJawGripper:
             contact_tolerance=self.contact_tolerance * factor,
             torsion_length=self.torsion_length * factor,
         )
+
+    def closing_line(self, contour: Contour, grasp: Grasp) -> ClosingLine:
+        """The jaws close on the grasp as planned: centred on the contacts' midpoint, along
+        ``grasp.angle``, to ``grasp.width`` (``contour`` is not needed for flat pads)."""
+        return ClosingLine(grasp.midpoint, float(grasp.angle), float(grasp.width))
 
     def access(
         self,

@@ -109,7 +109,7 @@ def grasp_quality(
     d = abs(float(axis[0] * offset[1] - axis[1] * offset[0])) / length if length > 0 else 0.0
     moment, friction, grip = _grip(d, mu_required, mu, torsion_length)
     turn = max(abs(float(k)) for k in curvatures) * pose_error
-    tan_worst = float(np.tan(np.arctan(mu_required) + turn))
+    tan_worst = float(np.tan(min(np.arctan(mu_required) + turn, 0.5 * np.pi)))  # <= 1.6e16
     _, _, robust = _grip(d + pose_error, tan_worst, mu, torsion_length)
     return GraspQuality(d, moment, friction, grip, robust)
 

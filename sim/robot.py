@@ -41,6 +41,13 @@ SCENE_CAMERA = "scene_cam"  # in scene.xml only
 HOME_KEY = "home"
 # Stand-off of each open pad from its contact before closing [m], handed to the planner.
 GRIPPER_CLEARANCE = 0.01
+# The grippers a scene can carry (`fit_fingers`): the model's flat pads, or thin fingers.
+GRIPPERS = ("jaws", "fingers")
+FINGER_RADIUS = 0.003  # default radius of the thin fingers [m]
+FINGER_RADIUS_RANGE = (0.0005, 0.0125)  # a finger radius outside it is refused [m]
+# Torsional friction of a finger contact per unit mu [m], per metre of finger radius: the
+# planner's default (`planner.fingers.TORSION_OF_RADIUS`), a contact strip about r / 3 wide.
+FINGER_TORSION_OF_RADIUS = 0.1
 
 
 @functools.lru_cache(maxsize=1)
@@ -81,19 +88,80 @@ class GripperGeometry:
     grip_force: float
 
 
+def fit_fingers(root: mjcf.RootElement, radius: float) -> float:
+    """Replace the flat pads of the ADEPT-1 in an MJCF model by thin cylindrical fingers.
+
+    Each jaw's pad becomes a vertical cylinder of ``radius`` with the pad's height and
+    contact class (priority, condim, solver parameters: the same friction semantics), its
+    surface touching the pad's face plane, so the tendon length stays the opening between
+    the fingers' facing sides; the finger box above the pad becomes a cylinder of the same
+    radius over the same height range above the pad (no second geom beside the finger's
+    contact). Visual geoms follow.
+
+    Args:
+        root: the scene or robot MJCF (names of ``adept1.xml``), changed in place.
+        radius: finger radius [m], within `FINGER_RADIUS_RANGE`.
+
+    Returns:
+        The fingers' torsional friction per unit mu [m] (`FINGER_TORSION_OF_RADIUS` x r),
+        for the caller that sets the pads' friction.
+
+    Raises:
+        SimError: a radius outside `FINGER_RADIUS_RANGE`.
+    """
+    lo, hi = FINGER_RADIUS_RANGE
+    if not (np.isfinite(radius) and lo <= radius <= hi):
+        raise SimError(f"finger radius must be in [{lo}, {hi}] m, got {radius}")
+    for pad_name, sign in zip(PAD_GEOMS, (1.0, -1.0), strict=True):
+        side = pad_name.split("_")[0]
+        pad = root.find("geom", pad_name)
+        finger = root.find("geom", f"{side}_finger_col")
+        pad_z, pad_half = float(pad.pos[2]), float(pad.size[2])
+        finger_top = float(finger.pos[2] + finger.size[2])
+        finger_half = 0.5 * (finger_top - (pad_z + pad_half))
+        shapes = (
+            (pad, pad_half, pad_z),
+            (root.find("geom", f"{side}_pad_visual"), pad_half, pad_z),
+            (finger, finger_half, finger_top - finger_half),
+            (root.find("geom", f"{side}_finger_visual"), finger_half, finger_top - finger_half),
+        )
+        for geom, half, z in shapes:
+            geom.type = "cylinder"
+            geom.size = [radius, half]
+            geom.pos = [0.0, sign * radius, z]
+    return FINGER_TORSION_OF_RADIUS * radius
+
+
 def _box_interval(model: mujoco.MjModel, data: mujoco.MjData, geom: int, axis: np.ndarray):
-    """Interval (lo, hi) [m] covered by box `geom` along the world unit vector `axis` (3,)."""
+    """Interval (lo, hi) [m] covered by box or cylinder `geom` along the world unit vector
+    `axis` (3,) (a cylinder's axis is its local z)."""
     R = data.geom_xmat[geom].reshape(3, 3)
     centre = float(data.geom_xpos[geom] @ axis)
-    half = float(np.abs(R.T @ axis) @ model.geom_size[geom])
+    half = pad_half_extent(model, geom, R.T @ axis)
     return centre - half, centre + half
+
+
+def pad_half_extent(model: mujoco.MjModel, geom: int, axis_local: np.ndarray) -> float:
+    """Half extent [m] of box or cylinder ``geom`` along a unit vector in its own frame (3,).
+
+    Raises:
+        SimError: the geom is neither a box nor a cylinder.
+    """
+    size = model.geom_size[geom]
+    if model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_BOX:
+        return float(np.abs(axis_local) @ size)
+    if model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        along = abs(float(axis_local[2]))
+        return float(size[0] * np.sqrt(max(0.0, 1.0 - along**2)) + size[1] * along)
+    raise SimError(f"jaw geom {model.geom(geom).name!r} is neither a box nor a cylinder")
 
 
 def gripper_geometry(model: mujoco.MjModel) -> GripperGeometry:
     """Measure the parallel-jaw gripper of the ADEPT-1 in a compiled model.
 
     The jaws are posed at their upper joint limits (fully open) in a scratch `MjData`;
-    the pad faces and finger extents are then read from the box geoms of each jaw body.
+    the pad faces and finger extents are then read from the box (or, with thin fingers,
+    cylinder) geoms of each jaw body.
 
     Args:
         model: a compiled model containing the ADEPT-1 (the robot alone or a scene).
@@ -102,7 +170,7 @@ def gripper_geometry(model: mujoco.MjModel) -> GripperGeometry:
         The gripper's dimensions [m] and grip force limit [N].
 
     Raises:
-        SimError: a name is missing or a jaw geom is not a box.
+        SimError: a name is missing or a jaw geom is neither a box nor a cylinder.
     """
     data = mujoco.MjData(model)
     joints = [name_to_id(model, "joint", n) for n in JAW_JOINTS]
@@ -124,9 +192,6 @@ def gripper_geometry(model: mujoco.MjModel) -> GripperGeometry:
             for g in range(model.ngeom)
             if model.geom_bodyid[g] == body and (model.geom_contype[g] or model.geom_conaffinity[g])
         ]
-        for g in coll:
-            if model.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:
-                raise SimError(f"jaw geom {model.geom(g).name!r} is not a box")
         outward = sign * closing
         faces.append(_box_interval(model, data, pad, outward)[0])
         backs.append(max(_box_interval(model, data, g, outward)[1] for g in coll))
@@ -170,11 +235,23 @@ def gripper_from_model(model: mujoco.MjModel, clearance: float = GRIPPER_CLEARAN
         clearance: stand-off of each open pad from its contact before closing [m].
 
     Returns:
-        planner.gripper.ParallelJawGripper in metres.
+        planner.gripper.ParallelJawGripper in metres, or planner.fingers.ThinFingerGripper
+        when the pads are cylinders (`fit_fingers`: radius and torsional friction per mu
+        read from the pad geom).
     """
+    from planner.fingers import ThinFingerGripper
     from planner.gripper import ParallelJawGripper
 
     g = gripper_geometry(model)
+    pad = name_to_id(model, "geom", PAD_GEOMS[0])
+    if model.geom_type[pad] == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        friction = model.geom_friction[pad]
+        return ThinFingerGripper(
+            finger_radius=float(model.geom_size[pad, 0]),
+            max_opening=g.max_opening,
+            clearance=clearance,
+            torsion_length=float(friction[1] / friction[0]) if friction[0] > 0 else None,
+        )
     return ParallelJawGripper(
         jaw_thickness=g.jaw_thickness,
         jaw_depth=g.jaw_depth,

@@ -322,6 +322,8 @@ def build_scene(
     grip_force: float | None = None,
     visual: VisualSpec | None = None,
     drop_bin: DropBin | None = None,
+    gripper: str = "jaws",
+    finger_radius: float = robot.FINGER_RADIUS,
 ) -> Scene:
     """Compose the ADEPT-1 scene with `objects` and compile it.
 
@@ -340,6 +342,9 @@ def build_scene(
         visual: lights, table and object colours written into the MJCF before compiling
             (`sim.visual`), or None for the look of scene.xml.
         drop_bin: a bin beside the workspace (`sim.drop_bin`, clearing a table), or None.
+        gripper: ``"jaws"`` (the model's flat pads) or ``"fingers"`` (thin cylinders of
+            ``finger_radius`` [m] in their place, `robot.fit_fingers`, torsional friction
+            mu x `robot.FINGER_TORSION_OF_RADIUS` x r).
 
     Returns:
         The compiled scene, reset (robot at home, objects at their drawn poses) but not
@@ -353,9 +358,14 @@ def build_scene(
         raise SimError(f"grip force must be a positive force [N], got {grip_force}")
     if not np.isfinite(mu) or mu < 0:
         raise SimError(f"friction coefficient mu must be finite and >= 0, got {mu}")
+    if gripper not in robot.GRIPPERS:
+        raise SimError(f"gripper must be one of {', '.join(robot.GRIPPERS)}, got {gripper!r}")
     root = mjcf.from_path(str(robot.SCENE_PATH))
+    torsion = PAD_TORSION_PER_MU
+    if gripper == "fingers":
+        torsion = robot.fit_fingers(root, finger_radius)
     for pad in robot.PAD_GEOMS:
-        root.find("geom", pad).friction = [mu, mu * PAD_TORSION_PER_MU, PAD_ROLLING]
+        root.find("geom", pad).friction = [mu, mu * torsion, PAD_ROLLING]
 
     names = _unique_names(objects)
     children = []

@@ -139,23 +139,23 @@
                 <joint name="left_jaw_joint" class="jaw" axis="0 1 0"/>
                 <geom name="left_finger_col" class="collision"
                     size="0.0125 0.005 0.045" pos="0 0.01 -0.085" mass="0.04"/>
-                <geom class="visual" size="0.0125 0.005 0.045" pos="0 0.01 -0.085"
-                    material="steel"/>
+                <geom name="left_finger_visual" class="visual" size="0.0125 0.005 0.045"
+                    pos="0 0.01 -0.085" material="steel"/>
                 <geom name="left_pad" class="pad" size="0.0125 0.0025 0.02" pos="0 0.0025 -0.11"
                     mass="0.01"/>
-                <geom class="visual" size="0.0125 0.0025 0.02" pos="0 0.0025 -0.11"
-                    material="rubber"/>
+                <geom name="left_pad_visual" class="visual" size="0.0125 0.0025 0.02"
+                    pos="0 0.0025 -0.11" material="rubber"/>
               </body>
               <body name="right_jaw" gravcomp="1">
                 <joint name="right_jaw_joint" class="jaw" axis="0 -1 0"/>
                 <geom name="right_finger_col" class="collision"
                     size="0.0125 0.005 0.045" pos="0 -0.01 -0.085" mass="0.04"/>
-                <geom class="visual" size="0.0125 0.005 0.045" pos="0 -0.01 -0.085"
-                    material="steel"/>
+                <geom name="right_finger_visual" class="visual" size="0.0125 0.005 0.045"
+                    pos="0 -0.01 -0.085" material="steel"/>
                 <geom name="right_pad" class="pad" size="0.0125 0.0025 0.02"
                     pos="0 -0.0025 -0.11" mass="0.01"/>
-                <geom class="visual" size="0.0125 0.0025 0.02" pos="0 -0.0025 -0.11"
-                    material="rubber"/>
+                <geom name="right_pad_visual" class="visual" size="0.0125 0.0025 0.02"
+                    pos="0 -0.0025 -0.11" material="rubber"/>
               </body>
             </body>
           </body>

@@ -45,6 +45,7 @@ from planner.baselines import pca_grasp, random_antipodal_grasp
 from planner.bspline import Contour
 from planner.camera import PinholeCamera
 from planner.errors import PlannerError, SymgraspError
+from planner.fingers import ThinFingerGripper, find_finger_grasps
 from planner.grasps import Grasp, default_antisymmetry, find_grasps
 from planner.gripper import ParallelJawGripper
 from planner.protocol import (
@@ -90,14 +91,14 @@ def ranking(name: str, seed: int) -> GraspRanking:
         raise SimError(f"unknown built-in planner {name!r}; choose from {', '.join(PLANNERS)}")
     if name == "symmetry":
         return lambda contour, gripper, mu: for_lifting(
-            contour, find_grasps(contour, gripper, mu), gripper, mu
+            contour, optimal_grasps(contour, gripper, mu), gripper, mu
         )
     if name == "paper":
-        return lambda contour, gripper, mu: find_grasps(contour, gripper, mu)
+        return lambda contour, gripper, mu: optimal_grasps(contour, gripper, mu)
     if name == "brute":
         return lambda contour, gripper, mu: for_lifting(
             contour,
-            find_grasps(contour, gripper, mu, antisymmetry=antisymmetry_set_brute),
+            optimal_grasps(contour, gripper, mu, antisymmetry=antisymmetry_set_brute),
             gripper,
             mu,
         )
@@ -107,6 +108,14 @@ def ranking(name: str, seed: int) -> GraspRanking:
     return lambda contour, gripper, mu: _listed(
         random_antipodal_grasp(contour, gripper, MU_UNKNOWN if mu is None else mu, rng)
     )
+
+
+def optimal_grasps(contour: Contour, gripper, mu: float | None, antisymmetry=None) -> list[Grasp]:
+    """The optimal grasps for the gripper: `find_grasps` for flat pads (grasps on A),
+    `planner.fingers.find_finger_grasps` for thin fingers (on A and S, type 2s included)."""
+    if isinstance(gripper, ThinFingerGripper):
+        return find_finger_grasps(contour, gripper, mu, antisymmetry)
+    return find_grasps(contour, gripper, mu, antisymmetry=antisymmetry)
 
 
 def for_lifting(
