@@ -54,7 +54,10 @@ import cv2
 import numpy as np
 
 from planner.errors import PlannerError
+from planner.segmentation import SegmentationConfig, cut_apart, split_regions
 from planner.shapes import polygon_centroid, signed_area
+
+DEFAULT_SEGMENTATION = SegmentationConfig()
 
 
 @dataclass(frozen=True)
@@ -72,6 +75,9 @@ class SilhouetteConfig:
         min_contrast: lowest threshold on the colour distance [grey levels].
         refine_radius_px: half length of the sub-pixel search profile [px].
         refine_sigma_px: Gaussian smoothing of the image for the sub-pixel search [px].
+        segmentation: how touching objects are cut apart (`planner.segmentation`, in
+            pixels of the working resolution), or None to keep every connected region
+            whole.
     """
 
     min_area_px: float = 150.0
@@ -82,6 +88,7 @@ class SilhouetteConfig:
     min_contrast: float = 18.0
     refine_radius_px: float = 4.0
     refine_sigma_px: float = 1.2
+    segmentation: SegmentationConfig | None = DEFAULT_SEGMENTATION
 
 
 @dataclass(frozen=True, eq=False)
@@ -257,14 +264,20 @@ class _Detection:
     lost: tuple[tuple[float, float], ...]  # (area [px^2], width [px]) of removed regions
 
 
-def _detect(img: np.ndarray, config: SilhouetteConfig, scale: int) -> _Detection:
+def _detect(img: np.ndarray, config: SilhouetteConfig, scale: int, depth) -> _Detection:
     work = (cv2.pyrDown(img) if scale == 2 else img).astype(np.float32)
     work = cv2.GaussianBlur(work, (0, 0), 1.0)
     dist, thresh = _table_distance(work, config)
     raw = (dist > thresh).astype(np.uint8)
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
-    mask = cv2.morphologyEx(raw, cv2.MORPH_OPEN, kernel)
-    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, kernel, iterations=2)
+    opened = cv2.morphologyEx(raw, cv2.MORPH_OPEN, kernel)
+    mask = cv2.morphologyEx(opened, cv2.MORPH_CLOSE, kernel, iterations=2)
+    if config.segmentation is not None:
+        work_depth = (
+            None if depth is None else depth[::scale, ::scale][: mask.shape[0], : mask.shape[1]]
+        )
+        labels = split_regions(mask, work, work_depth, config.segmentation, core=opened)
+        mask = cut_apart(labels)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(raw, connectivity=8)
     big = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] * scale * scale >= config.min_area_px)
     big = big[big > 0]
@@ -350,13 +363,18 @@ def _silhouettes(img, detection: _Detection, config: SilhouetteConfig) -> list[S
 
 
 def find_silhouettes(
-    image: np.ndarray, config: SilhouetteConfig = SilhouetteConfig()
+    image: np.ndarray,
+    config: SilhouetteConfig = SilhouetteConfig(),
+    depth: np.ndarray | None = None,
 ) -> list[Silhouette]:
-    """Every object in an image of a table, largest first, with its holes.
+    """Every object in an image of a table, largest first, with its holes; touching
+    objects cut apart (`planner.segmentation`, unless ``config.segmentation`` is None).
 
     Args:
         image: RGB (H, W, 3) or grey (H, W) uint8 image, row 0 at the top.
         config: thresholds and sizes.
+        depth: the same view's depth along the optical axis [m], (H, W), or None: a cue
+            for separating touching objects of different heights.
 
     Returns:
         Silhouettes ordered by area, descending (partly visible ones included, flagged).
@@ -367,11 +385,15 @@ def find_silhouettes(
     """
     img = as_rgb(image)
     height, width = img.shape[:2]
-    detection = _detect(img, config, 2 if min(height, width) >= 200 else 1)
+    if depth is not None and np.shape(depth) != (height, width):
+        raise PlannerError(
+            f"depth must have the image's shape {(height, width)}, got {np.shape(depth)}"
+        )
+    detection = _detect(img, config, 2 if min(height, width) >= 200 else 1, depth)
     found = _silhouettes(img, detection, config)
     if detection.scale == 2 and (detection.lost or not found):
         # thin objects (under 6 px wide) vanish at half resolution: redo at full
-        detection = _detect(img, config, 1)
+        detection = _detect(img, config, 1, depth)
         found = _silhouettes(img, detection, config)
     if not found:
         if detection.lost:
