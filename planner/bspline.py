@@ -10,8 +10,9 @@ Every contour is counter-clockwise (signed area > 0) in the frame of its control
 so the inward normal is n = (-t2, t1) and the signed curvature is > 0 where convex.
 Arc length s lies in [0, length); `arclength(u)` and `param(s)` convert between them.
 
-Corners (`Contour.fit(..., corner_angle=...)`): the fit that keeps sharp corners and
-straight sides is `planner.corner_fit`.
+Corners: `Contour.fit` keeps sharp corners sharp and straight sides straight by default
+(`planner.corner_fit`, ``corner_angle=CORNER_ANGLE``); an outline with no corner gets the
+smooth ring fit.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.corner_fit import corner_samples, fit_with_corners
+from planner.corner_fit import CORNER_ANGLE, corner_samples, fit_with_corners
 from planner.errors import PlannerError
 from planner.spline_basis import BSPLINE_BASIS
 
@@ -229,7 +230,7 @@ class Contour:
         points: np.ndarray,
         n_spans: int | None = None,
         smoothing: float = SMOOTHING_DEFAULT,
-        corner_angle: float | None = None,
+        corner_angle: float | None = CORNER_ANGLE,
     ) -> Contour:
         """Least-squares periodic B-spline through an ordered closed polyline.
 
@@ -245,11 +246,11 @@ class Contour:
             n_spans: number of spans L >= 4; default `default_n_spans(N)`.
             smoothing: weight of the second-difference penalty (>= 0, dimensionless);
                 `SMOOTHING_IMAGE` and `SMOOTHING_WORLD` for noisy boundaries.
-            corner_angle: None fits one smooth ring (the default); an angle [rad] (e.g.
-                `planner.corner_fit.CORNER_ANGLE`) keeps every sample where the polyline
-                turns by more than it as a sharp corner and fits the pieces between
-                corners apart (`planner.corner_fit`); without such a sample the fit is the
-                smooth ring.
+            corner_angle: an angle [rad] (default `planner.corner_fit.CORNER_ANGLE`):
+                every sample where the polyline turns by more than it is kept as a sharp
+                corner and the pieces between corners are fitted apart
+                (`planner.corner_fit`); with fewer than two such samples the fit is the
+                smooth ring. None always fits the smooth ring.
 
         Returns:
             The counter-clockwise contour.

@@ -1,15 +1,23 @@
 """A contour fit that keeps sharp corners sharp and straight sides straight.
 
-`planner.bspline.Contour.fit(..., corner_angle=...)` uses it: where the sampled outline
-turns by more than the angle at one sample, the fit keeps the corner sharp and the sides
-straight. Each corner V gets five fixed control points V - 2e d_in, V - e d_in, V, V + e
-d_out, V + 2e d_out (d_in, d_out the unit tangents of the pieces meeting there, e =
+`planner.bspline.Contour.fit` uses it by default (``corner_angle=CORNER_ANGLE``): where the
+sampled outline turns by more than the angle at one sample, the fit keeps the corner sharp
+and the sides straight; an outline without such a sample gets the smooth ring fit,
+unchanged. Each corner V gets the control points V - 2e d_in, V - e d_in, V, V + e d_out,
+V + 2e d_out (d_in, d_out the unit tangents of the pieces meeting there, e =
 `CORNER_ROUNDING` x the outline's extent): the two spans holding both tangents turn through
-the corner's normal cone within 2e of V, and every other span sees control points of one
-piece only. Each piece between corners is then fitted alone with its end points fixed; a
-straight piece (samples within `STRAIGHT_TOLERANCE` of its chord) gets no free control
-points, its three spans are exactly straight (collinear control points), so its curvature is
-exactly zero.
+the corner's normal cone within 2e of V. A straight piece (samples within
+`STRAIGHT_TOLERANCE` of its chord) keeps all five fixed and gets no free control points:
+its three spans are exactly straight (collinear control points), curvature exactly zero.
+
+A curved piece keeps only V and V + e d_out (and w - e d_in, w at its far corner) fixed;
+the next ones (V + 2e d_out, w - 2e d_in) are free like its inner control points. Fixing
+them too (the first version) forced r'' = 0, zero curvature, at both ends of every curved
+piece; the fit answered the curvature it could not have there with ripple (the cookie
+cutter: 36 inflections, 22 type 2a and 32 type 2s grasps). Freed, the turn still happens
+within about 2e of V (a span starting at V with speed e leaves along its free control
+point within e^1.5 / h^0.5 of V, h the span size), and the cookie cutter's fit has 12
+inflections, 4 type 2a and 1 type 2s grasp (tests/test_corners.py).
 """
 
 from __future__ import annotations
@@ -23,22 +31,35 @@ CORNER_ROUNDING = 1e-3  # corner spans lie within 2 x this x extent of the corne
 STRAIGHT_TOLERANCE = 1e-9  # a piece within this x extent of its chord is straight
 
 
+def _turn(xy: np.ndarray, k: int) -> np.ndarray:
+    """Turn [rad] at every sample of a closed polyline (N, 2) between its chords to the
+    k-th sample before and after."""
+    d_in = xy - np.roll(xy, k, axis=0)
+    d_out = np.roll(xy, -k, axis=0) - xy
+    cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
+    return np.abs(np.arctan2(cross, np.sum(d_in * d_out, axis=1)))
+
+
 def corner_samples(xy: np.ndarray, corner_angle: float) -> tuple[np.ndarray, np.ndarray]:
     """The closed polyline (N', 2) with its corners as samples, and their indices.
 
-    A corner is a sample where the polyline turns by more than ``corner_angle``; a run of
-    such samples (a corner that falls between samples) becomes one sample where the lines
-    of the segments before and after the run meet (kept as is when they barely meet).
+    A corner is a sample where the polyline turns by more than ``corner_angle`` between
+    its neighbouring segments and also between its chords to the second and to the third
+    samples before and after: noise of standard deviation sigma on samples h apart turns a
+    straight side's segments by about 2.4 sigma / h rad, its k-sample chords by 1 / k of
+    that, while a real corner turns all three (on a parallelogram with sigma = h / 10 the
+    one-sample test alone found 18 to 26 corners instead of 4). A run of such samples (a corner that
+    falls between samples) becomes one sample where the lines of the segments before and
+    after the run meet, when they meet within the run's reach (its extent and one segment
+    either side); otherwise the run's sharpest sample.
     """
     n = len(xy)
-    d_in = xy - np.roll(xy, 1, axis=0)
-    d_out = np.roll(xy, -1, axis=0) - xy
-    cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
-    sharp = np.abs(np.arctan2(cross, np.sum(d_in * d_out, axis=1))) > corner_angle
+    turn = _turn(xy, 1)
+    sharp = (turn > corner_angle) & (_turn(xy, 2) > corner_angle) & (_turn(xy, 3) > corner_angle)
     if sharp.all() or not sharp.any():
         return xy, np.flatnonzero(sharp)
     start = int(np.flatnonzero(~sharp)[0])  # roll so that no run wraps round the end
-    xy, sharp = np.roll(xy, -start, axis=0), np.roll(sharp, -start)
+    xy, sharp, turn = np.roll(xy, -start, axis=0), np.roll(sharp, -start), np.roll(turn, -start)
     points, corners, i = [], [], 0
     while i < n:
         if not sharp[i]:
@@ -48,14 +69,18 @@ def corner_samples(xy: np.ndarray, corner_angle: float) -> tuple[np.ndarray, np.
         j = i
         while j + 1 < n and sharp[j + 1]:
             j += 1
-        corner = xy[i]
+        corner = xy[i + int(np.argmax(turn[i : j + 1]))]
         if j > i:  # meet the line into the run with the line out of it
             a, da = xy[i], xy[i] - xy[i - 1]
             b, db = xy[j], xy[(j + 1) % n] - xy[j]
             det = da[0] * db[1] - da[1] * db[0]
             if abs(det) > 1e-6 * np.linalg.norm(da) * np.linalg.norm(db):
                 k = ((b - a)[0] * db[1] - (b - a)[1] * db[0]) / det
-                corner = a + k * da
+                meet = a + k * da
+                run = xy[i : j + 1]
+                reach = np.linalg.norm(b - a) + np.linalg.norm(da) + np.linalg.norm(db)
+                if np.linalg.norm(meet - run.mean(axis=0)) <= reach:
+                    corner = meet
         corners.append(len(points))
         points.append(corner)
         i = j + 1
@@ -114,24 +139,39 @@ def fit_with_corners(
         if m == 0:  # straight: v, v + e d, v + 2e d, w - 2e d, w - e d (w starts the next)
             out += [v, *head[1:], *tail[:2]]
             continue
-        fixed = np.array(head + tail)  # the piece's control points: head, m free, tail
-        inner = p[1:-1]
-        t = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))][1:-1]
-        spans = m + 3
-        u = spans * t / lengths[j]  # local parameter over the piece's spans
-        span = np.minimum(u.astype(int), spans - 1)
-        weights = np.stack([(u - span) ** k for k in range(4)], -1) @ BSPLINE_BASIS
-        design = np.zeros((len(inner), m + 6))
-        for k in range(4):
-            design[np.arange(len(inner)), span + k] = weights[:, k]
-        columns = np.r_[0:3, m + 3 : m + 6]
-        free_cols = np.arange(3, m + 3)
-        penalty = second_difference(m + 6)
-        weight2 = smoothing * max(len(inner), 1) / spans
-        lhs = design[:, free_cols].T @ design[:, free_cols]
-        lhs += weight2 * penalty[:, free_cols].T @ penalty[:, free_cols]
-        rhs = design[:, free_cols].T @ (inner - design[:, columns] @ fixed)
-        rhs -= weight2 * penalty[:, free_cols].T @ (penalty[:, columns] @ fixed)
-        q = np.linalg.lstsq(lhs, rhs, rcond=None)[0]
-        out += [v, *head[1:], *q, *tail[:2]]
+        # curved: the corner points next to the piece (v + 2e d, w - 2e d) are free too
+        q = _fit_piece(p, np.array(head[:2]), np.array(tail[1:]), m + 2, smoothing)
+        out += [v, head[1], *q, tail[1]]
     return np.array(out)
+
+
+def _fit_piece(
+    p: np.ndarray, head: np.ndarray, tail: np.ndarray, n_free: int, smoothing: float
+) -> np.ndarray:
+    """The free control points (n_free, 2) of a curved piece between two corners.
+
+    The piece's control points are ``head`` (2, 2: v, v + e d_out), the free ones and
+    ``tail`` (2, 2: w - e d_in, w), over n_free + 1 uniform spans: a least-squares fit of
+    its samples ``p`` (K, 2, from corner v to corner w), chord-length parameterised, with
+    the smoothing on the second differences from v + e d_out to w - e d_in (not on the
+    corner's own tight spacing).
+    """
+    inner = p[1:-1]
+    spans = n_free + 1
+    chord = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
+    u = spans * chord[1:-1] / chord[-1]
+    span = np.minimum(u.astype(int), spans - 1)
+    weights = np.stack([(u - span) ** k for k in range(4)], -1) @ BSPLINE_BASIS
+    design = np.zeros((len(inner), n_free + 4))
+    for k in range(4):
+        design[np.arange(len(inner)), span + k] = weights[:, k]
+    fixed = np.vstack([head, tail])
+    columns = np.r_[0:2, n_free + 2 : n_free + 4]
+    free_cols = np.arange(2, n_free + 2)
+    penalty = second_difference(n_free + 4)[1:-1]  # rows v + e d .. w - e d
+    weight2 = smoothing * max(len(inner), 1) / spans
+    lhs = design[:, free_cols].T @ design[:, free_cols]
+    lhs += weight2 * penalty[:, free_cols].T @ penalty[:, free_cols]
+    rhs = design[:, free_cols].T @ (inner - design[:, columns] @ fixed)
+    rhs -= weight2 * penalty[:, free_cols].T @ (penalty[:, columns] @ fixed)
+    return np.linalg.lstsq(lhs, rhs, rcond=None)[0]

@@ -29,7 +29,6 @@ from dataclasses import dataclass
 
 import contourpy
 import numpy as np
-from scipy.ndimage import maximum_filter
 
 from planner.bspline import Contour
 from planner.errors import PlannerError
@@ -106,7 +105,7 @@ def symmetry_set(contour: Contour, n_grid: int | None = None) -> SymmetrySet:
         phase = phase / np.abs(chord) ** 2
     k = np.arange(n)
     gap = periodic_gap(k[None, :], k[:, None], n)
-    flat = maximum_filter(np.abs(np.nan_to_num(phase.imag)), size=3, mode="wrap") < SIGMA_FLOOR
+    flat = _max_of_neighbours(np.abs(np.nan_to_num(phase.imag))) < SIGMA_FLOOR
     masked = (gap < _DIAGONAL_BAND) | ~(phase.real > 0) | flat
     wrap = np.r_[k, 0]
     z = np.ma.masked_array(phase.imag[np.ix_(wrap, wrap)], mask=masked[np.ix_(wrap, wrap)])
@@ -146,6 +145,13 @@ def symmetry_set(contour: Contour, n_grid: int | None = None) -> SymmetrySet:
     )
 
 
+def _max_of_neighbours(a: np.ndarray) -> np.ndarray:
+    """The maximum over each cell's 3 x 3 neighbourhood of a periodic grid, shape of ``a``
+    (``scipy.ndimage.maximum_filter(a, size=3, mode="wrap")``, whose import costs 0.2 s)."""
+    a = np.maximum(np.maximum(a, np.roll(a, 1, axis=0)), np.roll(a, -1, axis=0))
+    return np.maximum(np.maximum(a, np.roll(a, 1, axis=1)), np.roll(a, -1, axis=1))
+
+
 def _refine(
     contour: Contour, u: np.ndarray
 ) -> tuple[np.ndarray, CurveFrames, GraspGeometry, np.ndarray]:
@@ -155,6 +161,7 @@ def _refine(
         The projected parameters (M, 2), the frames at u1, the geometry, and a bool mask
         (M,) of the vertices that converged onto a valid grasp.
     """
+    finite = np.ones(len(u), dtype=bool)
     for _ in range(_NEWTON_ITERATIONS):
         f1 = curve_frames(contour, u[:, 0])
         f2 = curve_frames(contour, u[:, 1])
@@ -167,11 +174,14 @@ def _refine(
         )
         with np.errstate(invalid="ignore", divide="ignore"):
             step = sigma(g) / np.sum(grad * grad, axis=1)
-        u = np.mod(u - step[:, None] * grad, contour.n_spans)
-    u = np.where(np.isfinite(u), u, 0.0)
+            moved = np.mod(u - step[:, None] * grad, contour.n_spans)
+        # a zero gradient (a chord between two straight sides, both of them on S) stops
+        # a vertex where it is; it is dropped below
+        finite &= np.isfinite(moved).all(axis=1)
+        u = np.where(finite[:, None], moved, u)
     f1 = curve_frames(contour, u[:, 0])
     g = GraspGeometry.from_frames(f1, curve_frames(contour, u[:, 1]))
-    good = (np.abs(sigma(g)) < _MAX_RESIDUAL) & g.valid & np.isfinite(step)
+    good = (np.abs(sigma(g)) < _MAX_RESIDUAL) & g.valid & finite
     return u, f1, g, good
 
 

@@ -154,7 +154,9 @@ def test_subspans_have_constant_curvature_sign() -> None:
 def test_default_span_count() -> None:
     assert default_n_spans(20) == 8 and default_n_spans(200) == 25 and default_n_spans(5000) == 64
     assert default_n_spans(6) == 6
-    assert Contour.fit(ellipse_points(1.0, 0.5, n=6)).n_spans == 6
+    assert Contour.fit(ellipse_points(1.0, 0.5, n=6), corner_angle=None).n_spans == 6
+    # by default six samples turning by 60 degrees each are a hexagon: 5 spans per corner
+    assert Contour.fit(ellipse_points(1.0, 0.5, n=6)).n_spans == 30
     assert Contour.fit(ellipse_points(1.0, 1.0, n=200)).n_spans == 25
 
 
