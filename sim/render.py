@@ -154,7 +154,9 @@ class SceneRenderer:
                 raise SimError(f"{_gl_help()} ({type(err).__name__}: {err})") from None
         return self._renderers[key]
 
-    def _render(self, camera: int, size: tuple[int, int], mode: str) -> np.ndarray:
+    def _render(
+        self, camera: int | mujoco.MjvCamera, size: tuple[int, int], mode: str
+    ) -> np.ndarray:
         r = self._renderer(*size)
         if mode == "depth":
             r.enable_depth_rendering()
@@ -194,13 +196,17 @@ class SceneRenderer:
         out[is_geom] = self._geom_object[seg[:, :, 0][is_geom]]
         return out
 
-    def scene_rgb(self, size: tuple[int, int] = SCENE_RESOLUTION) -> np.ndarray:
+    def scene_rgb(
+        self, size: tuple[int, int] = SCENE_RESOLUTION, view: mujoco.MjvCamera | None = None
+    ) -> np.ndarray:
         """Scene camera colour image (for videos), shape (H, W, 3) uint8.
 
         Args:
             size: (width, height) [px], at most the model's off-screen buffer (1280 x 960).
+            view: a free camera (lookat, distance, azimuth, elevation) to render from
+                instead of the model's fixed ``scene_cam``.
         """
-        return self._render(self.scene.ids.scene_cam, size, "rgb")
+        return self._render(self.scene.ids.scene_cam if view is None else view, size, "rgb")
 
     def close(self) -> None:
         """Free the GL contexts (they are also freed when the renderer is collected)."""

@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 
 from sim.mp4 import Mp4Writer, VideoError, thumbnail_path, write_thumbnail
-from sim.overlay import CONTACT_RGB, INSET_FRACTION, INSET_MARGIN_PX, GraspPixels, compose_frame
+from sim.overlay import (
+    CONTACT_RGB,
+    GRASP_RGB,
+    FrameLayout,
+    GraspPixels,
+    compose_frame,
+    draw_grasp,
+)
 
 
 def _probe(path) -> str:
@@ -60,31 +67,75 @@ def test_wrong_frame_shape_is_refused(tmp_path):
         writer.write(np.zeros((48, 64, 3), np.uint8))
 
 
-def test_compose_places_inset_and_grasp_contacts():
-    scene = np.full((480, 640, 3), 30, np.uint8)
+def _wrist_with_corners() -> np.ndarray:
+    """A 640 x 480 wrist image, grey, with a distinct colour block in each corner."""
     wrist = np.full((480, 640, 3), 128, np.uint8)
+    wrist[:40, :40] = (255, 0, 0)
+    wrist[:40, -40:] = (0, 255, 0)
+    wrist[-40:, :40] = (0, 0, 255)
+    wrist[-40:, -40:] = (255, 255, 0)
+    return wrist
+
+
+def test_compose_shows_the_whole_wrist_image_with_the_contacts():
+    layout = FrameLayout.of((960, 540))
+    scene_w, scene_h = layout.scene_size
+    scene = np.full((scene_h, scene_w, 3), 30, np.uint8)
     grasp = GraspPixels((160.0, 240.0), (480.0, 240.0))
-    frame = compose_frame(scene, wrist, grasp, "egg  close  t=1.00 s")
-    assert frame.shape == scene.shape and frame.dtype == np.uint8
-    # The inset sits in the top-right corner, scaled by INSET_FRACTION.
-    inset_w = round(640 * INSET_FRACTION)
-    scale = inset_w / 640
-    x0, y0 = 640 - inset_w - INSET_MARGIN_PX, INSET_MARGIN_PX
-    assert tuple(frame[y0 + 5, x0 + 5]) == (128, 128, 128)
-    assert tuple(frame[y0 + 5, x0 - 5]) == (30, 30, 30)
-    # Each contact is drawn (contact colour) where the scaled wrist pixel maps to.
+    frame = compose_frame(layout, scene, _wrist_with_corners(), grasp, ("egg", "close"))
+    assert frame.shape == (540, 960, 3) and frame.dtype == np.uint8
+    np.testing.assert_array_equal(frame[:scene_h, :scene_w], scene)
+    # The wrist image fills the panel's width, scaled, and all four corners are in it.
+    panel_w = 960 - layout.panel_x
+    scale = panel_w / 640
+    x0 = layout.panel_x
+    inset_h = round(480 * scale)
+    for (row, col), rgb in {
+        (5, 5): (255, 0, 0),
+        (5, panel_w - 6): (0, 255, 0),
+        (inset_h - 6, 5): (0, 0, 255),
+        (inset_h - 6, panel_w - 6): (255, 255, 0),
+    }.items():
+        assert tuple(frame[row, x0 + col]) == rgb
+    # Each contact is drawn (contact colour) where its wrist pixel maps to.
     for u, v in (grasp.p1_px, grasp.p2_px):
-        pixel = frame[y0 + round(v * scale), x0 + round(u * scale)]
+        pixel = frame[round(v * scale), x0 + round(u * scale)]
         np.testing.assert_allclose(pixel, CONTACT_RGB, atol=40)
-    # The caption strip is darkened and carries text.
-    strip = frame[-28:]
-    assert strip.max() == 255 and np.median(strip) < 30
+    # The caption lines are text on the dark strip below the scene.
+    strip = frame[layout.caption_y :, :scene_w]
+    assert strip.max() == 255 and np.median(strip) < 40
 
 
-def test_compose_without_inset_or_grasp_keeps_the_scene():
-    scene = np.random.default_rng(0).integers(0, 256, (120, 160, 3), dtype=np.uint8)
-    frame = compose_frame(scene, None, None, "")
-    np.testing.assert_array_equal(frame[:-28], scene[:-28])
+def test_compose_fits_a_tall_wrist_image_whole_in_the_panel():
+    layout = FrameLayout.of((640, 360))
+    tall = np.full((480, 200, 3), 200, np.uint8)
+    frame = compose_frame(layout, np.zeros((10, 10, 3), np.uint8), tall, None, ("a",))
+    panel = frame[:, layout.panel_x :]
+    rows = np.flatnonzero((panel == 200).all(axis=2).any(axis=1))
+    # scaled to the height above the caption (less one text line), not cut by the strip
+    assert rows[0] == 0 and rows[-1] < layout.caption_y - layout.line_px + 1
+
+
+def test_pad_bars_are_drawn_across_the_closing_direction():
+    image = np.zeros((100, 100, 3), np.uint8)
+    # A diagonal chord, the jaws closing along +u: the pad bars are vertical.
+    draw_grasp(image, GraspPixels((30.0, 40.0), (70.0, 60.0), "", (1.0, 0.0)))
+    for u, v in ((30, 40), (70, 60)):
+        for dv in (-5, 5):
+            assert tuple(image[v + dv, u]) == GRASP_RGB
+    # Without a closing direction the bars are across the chord: not vertical here.
+    image = np.zeros((100, 100, 3), np.uint8)
+    draw_grasp(image, GraspPixels((30.0, 40.0), (70.0, 60.0)))
+    assert not image[46, 30].any() and not image[34, 30].any()
+
+
+def test_small_videos_are_refused(tmp_path):
+    from scripts.experiments.episode import EpisodeConfig
+    from scripts.experiments.video import record_episode
+
+    with pytest.raises(VideoError, match="at least 320x240"):
+        record_episode(EpisodeConfig(object="egg"), tmp_path / "x.mp4", size=(160, 120))
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.slow

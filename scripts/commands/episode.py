@@ -30,6 +30,47 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="pose seed (default 0)")
     parser.add_argument("--mu", type=float, default=1.0, help="pad friction (default 1.0)")
     add_planner_option(parser)
+    add_adversity_options(parser)
+    add_gripper_options(parser)
+    parser.add_argument("--video", metavar="OUT.mp4", help="also record an H.264 video")
+    parser.add_argument("--json", action="store_true", help="print the record as JSON")
+    parser.add_argument("--record", metavar="OUT.json", type=Path, help="write the record here")
+
+
+def add_gripper_options(parser: argparse.ArgumentParser) -> None:
+    """--gripper, --finger-radius, --grasp-mode (one episode's; `gripper_fields`)."""
+    parser.add_argument(
+        "--gripper",
+        choices=("jaws", "fingers"),
+        default="jaws",
+        help="jaws: the flat pads (default); fingers: thin cylindrical fingers (type 2s too)",
+    )
+    parser.add_argument(
+        "--finger-radius",
+        type=float,
+        default=0.003,
+        help="thin fingers' radius [m] (default 0.003)",
+    )
+    parser.add_argument(
+        "--grasp-mode",
+        choices=("external", "internal", "any"),
+        default="external",
+        help="external: squeeze the outline (default); internal: open the jaws in a hole; "
+        "any: external, else internal",
+    )
+
+
+def gripper_fields(args: argparse.Namespace) -> dict:
+    """The `EpisodeConfig` fields of `add_gripper_options`' options."""
+    return {
+        "gripper": args.gripper,
+        "finger_radius": args.finger_radius,
+        "grasp_mode": args.grasp_mode,
+    }
+
+
+def add_adversity_options(parser: argparse.ArgumentParser) -> None:
+    """--mass, --grip-force, --camera-error, --visual (one episode's; `adversity`)."""
     parser.add_argument("--mass", type=float, help="object mass [kg] (default: its density)")
     parser.add_argument(
         "--grip-force", type=float, help="squeeze force limit of each pad [N] (default 30)"
@@ -47,9 +88,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="random: lights, shadows, table and object colours from the seed, and a "
         "noisy, blurred wrist camera (default: the scene's own look)",
     )
-    parser.add_argument("--video", metavar="OUT.mp4", help="also record an H.264 video")
-    parser.add_argument("--json", action="store_true", help="print the record as JSON")
-    parser.add_argument("--record", metavar="OUT.json", type=Path, help="write the record here")
+
+
+def adversity(args: argparse.Namespace) -> dict:
+    """The `EpisodeConfig` fields of `add_adversity_options`' options."""
+    from sim.calibration import parse_camera_error
+
+    error = None if args.camera_error is None else parse_camera_error(args.camera_error)
+    return {
+        "mass": args.mass,
+        "grip_force": args.grip_force,
+        "camera_error": error,
+        "visual": args.visual,
+    }
 
 
 def summary(record: EpisodeRecord) -> str:
@@ -77,19 +128,14 @@ def summary(record: EpisodeRecord) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sim.calibration import parse_camera_error
-
-    error = None if args.camera_error is None else parse_camera_error(args.camera_error)
     config = EpisodeConfig(
         object=args.object,
         size=args.size,
         seed=args.seed,
         mu=args.mu,
         planner=args.planner,
-        mass=args.mass,
-        grip_force=args.grip_force,
-        camera_error=error,
-        visual=args.visual,
+        **adversity(args),
+        **gripper_fields(args),
     )
     if args.video:
         from scripts.experiments.video import record_episode

@@ -4,7 +4,8 @@ One JSON line per episode is appended (and flushed) to ``--out`` as each ends; a
 bar runs on stderr; at the end the summary (success with 95 % Wilson intervals per planner,
 overall, on concave and convex objects, per object) is printed and written beside the
 results with two plots (``<out>.summary.md``, ``<out>.success_vs_mu.png``,
-``<out>.per_object.png``).
+``<out>.per_object.png``), and the HTML report with the failure gallery in ``<out>.report/``
+(`scripts.experiments.html_report`, as ``symgrasp report`` writes it).
 
 ``--summary-of RESULTS.jsonl`` runs nothing: it rewrites the summary and plots of an
 existing results file (plain evaluation or friction sweep) from its lines.
@@ -182,6 +183,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="run the friction experiment on type 2 grasps instead (uses --ratios)",
     )
     parser.add_argument(
+        "--gripper",
+        choices=("jaws", "fingers"),
+        default="jaws",
+        help="friction sweep: jaws (type 2a grasps, default) or thin fingers (type 2s)",
+    )
+    parser.add_argument(
+        "--finger-radius",
+        type=float,
+        default=0.003,
+        help="thin fingers' radius [m] (default 0.003)",
+    )
+    parser.add_argument(
         "--ratios",
         type=_floats,
         default=(0.5, 0.7, 0.85, 1.0, 1.15, 1.3, 1.6, 2.0),
@@ -229,10 +242,14 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             out_path=args.out,
             jobs=args.jobs,
+            gripper=args.gripper,
+            finger_radius=args.finger_radius,
             **_run_options(args),
         )
         paths = friction_report.write_report(records, args.out)
     else:
+        if args.gripper != "jaws":
+            raise batch.EvaluationError("--gripper fingers is run by --friction-sweep only")
         objects = batch.resolve_objects(args.objects)
         planners = batch.PLANNERS if args.planner == ("all",) else args.planner
         plan = batch.EvaluationPlan(
@@ -250,8 +267,12 @@ def run(args: argparse.Namespace) -> int:
         )
         records = batch.run_batch(plan.episodes(), args.out, jobs=args.jobs, **_run_options(args))
         paths = report.write_summary(records, args.out)
+    from scripts.experiments.html_report import report_dir, write_html_report
+
+    results = args.summary_of or args.out
+    paths["report"] = write_html_report(records, results, report_dir(results))
     print(paths["summary"].read_text(encoding="utf-8"), end="")
-    print(f"results: {args.summary_of or args.out}")
+    print(f"results: {results}")
     for path in paths.values():
         print(f"wrote {path}")
     return 0

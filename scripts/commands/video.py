@@ -4,8 +4,9 @@ One object: ``--object NAME [--out out/episode.mp4]`` writes that file and its t
 (``.png`` beside it); ``--out`` must end in ``.mp4``, and an episode that fails to run
 leaves no file. A batch: ``--objects a,b,c [--out out/videos]`` writes one MP4 and one
 thumbnail per object into the ``--out`` folder (``<object>_seed<N>.mp4``), one episode at a
-time, each with the same seed, mu and planner. Each episode's record is printed as one
-JSON line (``--json``) or as a one-line outcome.
+time, each with the same seed, mu, planner and adversity (``--mass``, ``--grip-force``,
+``--camera-error``, ``--visual``, as in ``symgrasp episode``). Each episode's record is
+printed as one JSON line (``--json``) or as a one-line outcome.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import argparse
 import json
 from pathlib import Path
 
+from scripts.commands.episode import add_adversity_options, adversity
 from scripts.experiments.planners import add_planner_option
 from sim.errors import SimError
 
@@ -26,6 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="pose seed (default 0)")
     parser.add_argument("--mu", type=float, default=1.0, help="pad friction (default 1.0)")
     add_planner_option(parser)
+    add_adversity_options(parser)
     parser.add_argument(
         "--out",
         type=Path,
@@ -34,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--fps", type=float, default=30.0, help="playback rate (30 = real time)")
     parser.add_argument(
-        "--resolution", default="640x480", help="video WIDTHxHEIGHT, even (default 640x480)"
+        "--resolution", default="960x540", help="video WIDTHxHEIGHT, even (default 960x540)"
     )
     parser.add_argument("--json", action="store_true", help="print each record as JSON")
 
@@ -68,7 +71,12 @@ def run(args: argparse.Namespace) -> int:
         ]
     for name, out in jobs:
         config = EpisodeConfig(
-            object=name, size=args.size, seed=args.seed, mu=args.mu, planner=args.planner
+            object=name,
+            size=args.size,
+            seed=args.seed,
+            mu=args.mu,
+            planner=args.planner,
+            **adversity(args),
         )
         record = record_episode(config, out, fps=args.fps, size=size)
         if args.json:

@@ -25,22 +25,35 @@ never an exception: a physics blow-up (a MuJoCo instability warning or a non-fin
 acceleration), the object off the table or never at rest before the robot moves, an
 unreachable grasp, no accessible grasp, an object too wide for the jaws; a criterion that
 fails after every phase ran is a failure of its own ("dropped", "not lifted", "slip").
+
+A failed episode's record keeps its failure gallery (`scripts.experiments.gallery`): the
+inspection view with the planned grasp, downsampled, and one close view of the object
+rendered when the failure happened (at the end of the hold for a failed criterion, else at
+the end of the failed phase). Nothing is rendered for it in a successful episode.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 
 import numpy as np
 
 from controllers.errors import ControlError
 from controllers.failures import Failure, FailureKind
 from controllers.rig import Rig
-from controllers.sequence import GraspPlanner, GraspSequence, SequenceSetup, WorldGrasp
+from controllers.sequence import PHASES, GraspPlanner, GraspSequence, SequenceSetup, WorldGrasp
 from planner.bspline import Contour
 from planner.grasps import Grasp
 from planner.gripper import ParallelJawGripper
+from scripts.experiments.gallery import (
+    FailureGallery,
+    encode_jpeg,
+    failure_frame,
+    grasp_pixels,
+    wrist_thumbnail,
+)
 from scripts.experiments.planners import ViewPlanner, make_planner
 from scripts.experiments.record import (
     Criterion,
@@ -113,6 +126,7 @@ class GraspEpisode:
         self.settle: SettleReport | None = None
         self.visual: VisualSpec | None = None
         self.camera_error: CameraError | None = None
+        self.failure_frame: tuple[str, np.ndarray] | None = None  # (phase, close view)
 
     # ------------------------------------------------------------------ composer hooks
 
@@ -134,7 +148,13 @@ class GraspEpisode:
             density = self.object.density * c.mass / self.object.mass
             self.object = load_object(c.object, size=c.size, density=density)
         self.scene = build_scene(
-            [self.object], c.mu, c.seed, grip_force=c.grip_force, visual=self.visual
+            [self.object],
+            c.mu,
+            c.seed,
+            grip_force=c.grip_force,
+            visual=self.visual,
+            gripper=c.gripper,
+            finger_radius=c.finger_radius,
         )
         self.body = int(self.scene.ids.object_bodies[0])
         self._vertices = np.asarray(self.object.vertices)
@@ -171,8 +191,24 @@ class GraspEpisode:
     def run(self) -> EpisodeRecord:
         """Initialize, run the sequence (unless the world failed first), score, record."""
         if self.start():
-            self.sequence.run()
+            self.run_phases(PHASES)
         return self.finish()
+
+    def run_phases(self, names: Iterable[str]) -> bool:
+        """Run these phases in order until one fails (after `start`); returns whether all
+        ran. After the hold, a failed success criterion has its close view rendered then
+        (`failure_frame`), while the object is still in (or just out of) the jaws."""
+        for name in names:
+            if not self.sequence.run_phase(name).ok:
+                return False
+            if name == "hold" and not all(c.ok for c in self.check_success().values()):
+                self.keep_failure_frame("hold")
+        return True
+
+    def keep_failure_frame(self, phase: str) -> None:
+        """Render the close view of the object now as the failure's frame."""
+        frame = failure_frame(self.renderer, self.scene.data.xpos[self.body])
+        self.failure_frame = (phase, frame)
 
     def start(self) -> bool:
         """Initialize and build the sequence on the scene, running no phase (`run` is
@@ -191,6 +227,7 @@ class GraspEpisode:
             mu=self.config.mu,
             gripper=gripper_from_model(scene.model),
             pad_height=gripper_geometry(scene.model).pad_height,
+            grasp_mode=self.config.grasp_mode,
         )
         rig = Rig(scene.model, scene.data, self.monitor)
         v = self.visual
@@ -228,10 +265,35 @@ class GraspEpisode:
         return state.failure is None
 
     def finish(self) -> EpisodeRecord:
-        """Close the renderer, score the outcome, record it (after `start`)."""
-        self.renderer.close()
+        """Score the outcome, record it (with its gallery if it failed), close the
+        renderer (after `start`). The wall time excludes the gallery's rendering."""
         sim_time = self.scene.data.time - self._sim_start
-        return self.record(sim_time, time.perf_counter() - self._t_wall)
+        record = self.record(sim_time, time.perf_counter() - self._t_wall)
+        if not record.success:
+            record = dataclasses.replace(record, gallery=self.gallery())
+        self.renderer.close()
+        return record
+
+    def gallery(self) -> FailureGallery:
+        """The failure's pictures: the inspection view (else the last image taken) with
+        the planned grasp, and the close view of the object when it failed (rendered now
+        unless the hold kept one)."""
+        st = self.sequence.state
+        if self.failure_frame is None:
+            self.keep_failure_frame(st.phases[-1].name if st.phases else "setup")
+        phase, frame = self.failure_frame
+        wrist, source = st.view_image, "inspection"
+        if wrist is None:
+            wrist, source = self.sequence.looking.image, "last look"
+        pixels = None
+        if st.grasp is not None and st.view is not None:
+            pixels = grasp_pixels(st.view[1], st.grasp)
+        return FailureGallery(
+            wrist=None if wrist is None else encode_jpeg(wrist_thumbnail(wrist, pixels)),
+            wrist_source=source,
+            frame=encode_jpeg(frame),
+            frame_phase=phase,
+        )
 
     # ------------------------------------------------------------------ success
 

@@ -11,7 +11,11 @@
     observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
 Keyword arguments: the `EpisodeConfig` fields ``object``, ``size``, ``mu``, ``mass``,
-``grip_force`` (defaults as in ``symgrasp episode``), and ``depth`` (add the depth image).
+``grip_force``, ``camera_error`` ((translation [m], rotation [rad]) of the wrist camera's
+hand-eye error: the observation's ``T_world_cam`` is then the believed pose, not the true
+one) and ``visual`` (``"random"``: a random look and a noisy, blurred wrist sensor),
+defaults as in ``symgrasp episode``, and ``depth`` (add the depth image). Both adversities
+are drawn per episode from the pose seed (`EpisodeConfig.adversity_seed`).
 
 `reset` (seed s: the object on the pose of seed s, deterministic; without a seed the next
 pose seed is drawn from the environment's generator) builds the scene, lets the object
@@ -70,6 +74,9 @@ class GraspEnv(gymnasium.Env):
         mu: pad friction, known to the planner (`planner_observation` passes it on).
         mass: the object's mass [kg], or None.
         grip_force: the pads' squeeze force limit [N], or None (30).
+        camera_error: (translation [m], rotation [rad]) sizes of the wrist camera's
+            hand-eye error, or None for a perfect calibration.
+        visual: ``"default"`` or ``"random"`` (`EpisodeConfig.visual`).
         depth: whether the observation holds the depth image.
 
     Attributes:
@@ -89,10 +96,18 @@ class GraspEnv(gymnasium.Env):
         mu: float = 1.0,
         mass: float | None = None,
         grip_force: float | None = None,
+        camera_error: tuple[float, float] | None = None,
+        visual: str = "default",
         depth: bool = False,
     ):
         self.config = EpisodeConfig(
-            object=object, size=size, mu=mu, mass=mass, grip_force=grip_force
+            object=object,
+            size=size,
+            mu=mu,
+            mass=mass,
+            grip_force=grip_force,
+            camera_error=None if camera_error is None else tuple(map(float, camera_error)),
+            visual=visual,
         )
         self.depth = bool(depth)
         model = mujoco.MjModel.from_xml_path(str(SCENE_PATH))
@@ -177,9 +192,7 @@ class GraspEnv(gymnasium.Env):
         self._grasp = PlanarGrasp.from_pose(*a.astype(float), kind="action")
         episode = self._episode
         if self._ready:
-            for name in GRASP_PHASES:
-                if not episode.sequence.run_phase(name).ok:
-                    break
+            episode.run_phases(GRASP_PHASES)
         self.record = record = episode.finish()
         self._episode = None
         info = self._info(record.failure, record.config.seed)

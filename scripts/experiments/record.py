@@ -15,10 +15,12 @@ import numpy as np
 
 from controllers.failures import Failure
 from controllers.gripper import PadContacts
-from controllers.state import WorldGrasp
+from controllers.state import GRASP_MODES, WorldGrasp
+from scripts.experiments.gallery import FailureGallery
 from scripts.experiments.planners import check_planner
 from sim.calibration import CameraError
 from sim.errors import SimError
+from sim.robot import FINGER_RADIUS, FINGER_RADIUS_RANGE, GRIPPERS
 from sim.visual import VisualSpec
 
 VISUAL_MODES = ("default", "random")  # scene.xml's look; `sim.visual.random_visual(seed)`
@@ -50,6 +52,11 @@ class EpisodeConfig:
         visual: ``"default"`` (scene.xml's look, clean images) or ``"random"`` (lights,
             table, object colour from the seed and a noisy, blurred wrist sensor:
             `sim.visual`).
+        gripper: ``"jaws"`` (flat pads) or ``"fingers"`` (thin cylindrical fingers,
+            `sim.robot.fit_fingers`, planned by `planner.fingers`).
+        finger_radius: the thin fingers' radius [m] (used with ``gripper="fingers"``).
+        grasp_mode: ``"external"`` (squeeze the outline), ``"internal"`` (open the jaws in
+            a hole) or ``"any"`` (`controllers.state.GRASP_MODES`).
     """
 
     object: str
@@ -61,6 +68,9 @@ class EpisodeConfig:
     grip_force: float | None = None
     camera_error: tuple[float, float] | None = None
     visual: str = "default"
+    gripper: str = "jaws"
+    finger_radius: float = FINGER_RADIUS
+    grasp_mode: str = "external"
 
     @property
     def adversity_seed(self) -> int:
@@ -84,6 +94,17 @@ class EpisodeConfig:
             CameraError.draw(*self.camera_error, seed=0)  # checks the sizes
         if self.visual not in VISUAL_MODES:
             raise SimError(f"visual must be one of {', '.join(VISUAL_MODES)}, got {self.visual!r}")
+        if self.gripper not in GRIPPERS:
+            raise SimError(f"gripper must be one of {', '.join(GRIPPERS)}, got {self.gripper!r}")
+        lo, hi = FINGER_RADIUS_RANGE
+        if not (np.isfinite(self.finger_radius) and lo <= self.finger_radius <= hi):
+            raise SimError(f"finger radius must be in [{lo}, {hi}] m, got {self.finger_radius}")
+        if self.grasp_mode not in GRASP_MODES:
+            raise SimError(
+                f"grasp mode must be one of {', '.join(GRASP_MODES)}, got {self.grasp_mode!r}"
+            )
+        if self.gripper == "fingers" and self.grasp_mode != "external":
+            raise SimError("internal grasps are planned for the jaws only (--gripper jaws)")
 
 
 @dataclass(frozen=True)
@@ -125,6 +146,8 @@ class EpisodeRecord:
         wall_time: total wall time [s].
         camera_error: the drawn hand-eye error of the wrist camera, or None.
         visual: the drawn look of the scene (``visual="random"``), or None.
+        gallery: a failed episode's pictures (`scripts.experiments.gallery`), or None
+            (successful records carry none: no ``gallery`` key in `to_dict`).
     """
 
     config: EpisodeConfig
@@ -147,6 +170,7 @@ class EpisodeRecord:
     wall_time: float
     camera_error: CameraError | None = None
     visual: VisualSpec | None = None
+    gallery: FailureGallery | None = None
 
     @property
     def failure_reason(self) -> str | None:
@@ -163,12 +187,15 @@ class EpisodeRecord:
                 "accessible": self.grasp_accessible,
                 "bridging": self.grasp_bridging,
             }
-        return {
+        out = {
             "object": c.object,
             "size": c.size,
             "seed": c.seed,
             "mu": c.mu,
             "planner": c.planner,
+            "gripper": c.gripper,
+            "finger_radius": c.finger_radius if c.gripper == "fingers" else None,
+            "grasp_mode": c.grasp_mode,
             "mass": self.object_mass,
             "grip_force": self.grip_force,
             "grasp": grasp,
@@ -188,6 +215,9 @@ class EpisodeRecord:
             "camera_error": camera_error_dict(c.camera_error, self.camera_error),
             "visual": {"mode": c.visual, **({} if self.visual is None else self.visual.to_dict())},
         }
+        if self.gallery is not None:
+            out["gallery"] = self.gallery.to_dict()
+        return out
 
 
 def camera_error_dict(

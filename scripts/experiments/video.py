@@ -1,12 +1,27 @@
 """Videos of episodes: `record_episode` runs one episode with a frame callback that films it.
 
-The callback renders the scene camera and the wrist camera at the sequence's frame rate
-(30 Hz of simulated time; with ``fps=30`` the video plays in real time), draws the planned
-grasp's world contacts projected through the wrist camera model (`sim.overlay`), then holds
-the last frame for one second with the outcome in the caption. The thumbnail (same name,
-``.png``) is the first frame of the pre-grasp phase (the wrist camera still over the object
-as it was inspected, the planned grasp drawn on it), or the last frame if the episode
-ended earlier, captioned with the outcome. Nothing is rendered unless a video is recorded.
+Each frame (`sim.overlay.compose_frame`) has three parts:
+
+- the scene view on the left: the object's close view (`gallery.object_view`), a free
+  camera aimed at where the object settled, so the object and the jaws fill the picture
+  rather than a patch of the whole workspace;
+- the wrist panel on the right, the wrist image whole (scaled, never cropped): the live
+  wrist camera while the robot surveys and inspects, then the inspection view the planner
+  saw, with the planned grasp drawn on it once planned (projected through the camera model
+  the planner was given). During the approach the live wrist camera shows the object cut
+  by its top edge (the camera sits beside the jaws), so the panel keeps the view the grasp
+  was planned on;
+- a two-line caption: the object and the episode's conditions (planner, mu, mass, grip
+  force, camera error, look), then the phase and the simulated time, and at the end the
+  outcome (success, or the failure's kind, detail and phase).
+
+Frames come at the sequence's frame rate (30 Hz of simulated time; with ``fps=30`` the video
+plays in real time), then the last frame is held for one second with the outcome. The
+thumbnail (same name, ``.png``) is the first frame of the pre-grasp phase (the planned
+grasp drawn on the inspection view), or the last frame if the episode ended earlier,
+captioned with the outcome. Nothing is rendered unless a video is recorded; the film has its
+own renderer, so the episode's wrist images (and their sensor noise) are those of the same
+episode without a video.
 """
 
 from __future__ import annotations
@@ -17,12 +32,25 @@ from pathlib import Path
 import numpy as np
 
 from controllers.sequence import WorldGrasp
-from planner.errors import PlannerError
-from scripts.experiments.episode import EpisodeConfig, EpisodeRecord, run_episode
+from scripts.experiments.episode import EpisodeConfig, EpisodeRecord, GraspEpisode
+from scripts.experiments.gallery import grasp_pixels, object_view
 from sim.mp4 import Mp4Writer, VideoError, thumbnail_path, write_thumbnail
-from sim.overlay import GraspPixels, compose_frame
-from sim.render import SceneRenderer, wrist_camera
+from sim.overlay import FrameLayout, GraspPixels, compose_frame
+from sim.render import SceneRenderer
 from sim.scene import Scene
+
+MIN_SIZE = (320, 240)  # smallest video (width, height) [px]
+
+
+@dataclass
+class _Shot:
+    """What one frame shows, kept to compose the held last frame and the thumbnail."""
+
+    scene_rgb: np.ndarray
+    wrist_rgb: np.ndarray | None
+    pixels: GraspPixels | None
+    panel_lines: tuple[str, ...]
+    status: str
 
 
 @dataclass
@@ -31,36 +59,84 @@ class _EpisodeFilm:
 
     config: EpisodeConfig
     writer: Mp4Writer
+    layout: FrameLayout
+    episode: GraspEpisode | None = None
     renderer: SceneRenderer | None = None
-    last: tuple[np.ndarray, np.ndarray, GraspPixels | None, str] | None = None
-    pre_grasp: tuple[np.ndarray, np.ndarray, GraspPixels | None, str] | None = None
+    target: np.ndarray | None = None
+    last: _Shot | None = None
+    pre_grasp: _Shot | None = None
 
     def __call__(self, scene: Scene, phase: str, grasp: WorldGrasp | None) -> None:
         if self.renderer is None:
             self.renderer = SceneRenderer(scene)
-        scene_rgb = self.renderer.scene_rgb(self.writer.size)
-        wrist_rgb = self.renderer.wrist_rgb()
-        pixels = None if grasp is None else _grasp_pixels(scene, grasp)
-        caption = f"{self.caption()}  {phase}  t={scene.data.time:5.2f} s"
-        self.writer.write(compose_frame(scene_rgb, wrist_rgb, pixels, caption))
-        self.last = (scene_rgb, wrist_rgb, pixels, caption)
+            self.target = scene.data.xpos[self.episode.body].copy()  # where it settled
+        scene_rgb = self.renderer.scene_rgb(self.layout.scene_size, object_view(self.target))
+        state = self.episode.sequence.state
+        if state.view_image is None:
+            wrist, pixels, lines = self.renderer.wrist_rgb(), None, ("wrist camera (live)",)
+        else:
+            wrist, camera = state.view_image, state.view[1]
+            pixels = None if grasp is None else grasp_pixels(camera, grasp)
+            lines = ("inspection view (the image planned on)", *grasp_lines(grasp))
+        shot = _Shot(scene_rgb, wrist, pixels, lines, f"{phase}   t = {scene.data.time:5.2f} s")
+        self.writer.write(self.compose(shot))
+        self.last = shot
         if phase == "pre_grasp" and self.pre_grasp is None:
-            self.pre_grasp = self.last
+            self.pre_grasp = shot
 
-    def caption(self) -> str:
-        c = self.config
-        return f"{c.object}  {c.planner}  mu={c.mu:g}"
+    def compose(self, shot: _Shot, status: str | None = None) -> np.ndarray:
+        captions = (conditions_caption(self.config), status or shot.status)
+        return compose_frame(
+            self.layout, shot.scene_rgb, shot.wrist_rgb, shot.pixels, captions, shot.panel_lines
+        )
 
     def close(self) -> None:
         if self.renderer is not None:
             self.renderer.close()
 
 
+def grasp_lines(grasp: WorldGrasp | None) -> tuple[str, ...]:
+    """The wrist panel's lines on the planned grasp (none before planning)."""
+    if grasp is None:
+        return ()
+    lines = [f"planned grasp: type {grasp.kind}, width {1e3 * grasp.width:.1f} mm"]
+    lines.append(f"mu required {grasp.mu_required:.2f}")
+    if grasp.stability is not None:
+        lines[-1] += f", stability {grasp.stability:.2f}"
+    return tuple(lines)
+
+
+def conditions_caption(config: EpisodeConfig) -> str:
+    """The first caption line: the object and the conditions the episode runs under."""
+    c = config
+    parts = [c.object, f"planner {c.planner}", f"mu {c.mu:g}"]
+    if c.mass is not None:
+        parts.append(f"mass {c.mass:g} kg")
+    if c.grip_force is not None:
+        parts.append(f"grip {c.grip_force:g} N")
+    if c.camera_error is not None:
+        mm, deg = 1e3 * c.camera_error[0], float(np.rad2deg(c.camera_error[1]))
+        parts.append(f"camera error {mm:g} mm {deg:g} deg")
+    if c.visual != "default":
+        parts.append(f"visual {c.visual}")
+    parts.append(f"seed {c.seed}")
+    return "   ".join(parts)
+
+
+def outcome_caption(record: EpisodeRecord) -> str:
+    """The last caption line: SUCCESS, or the failure and the phase it happened in."""
+    if record.success:
+        return "SUCCESS"
+    failure = record.failure
+    where = f" (in {failure.phase})" if failure is not None and failure.phase else ""
+    return f"FAILED: {record.failure_reason}{where}"
+
+
 def record_episode(
     config: EpisodeConfig,
     out_path: str | Path,
     fps: float = 30.0,
-    size: tuple[int, int] = (640, 480),
+    size: tuple[int, int] = (960, 540),
 ) -> EpisodeRecord:
     """Runs one episode and records it as an H.264 MP4 plus a PNG thumbnail beside it.
 
@@ -68,44 +144,36 @@ def record_episode(
         config: the episode.
         out_path: the ``.mp4`` file; the thumbnail is `thumbnail_path(out_path)`.
         fps: playback rate; frames come at 30 Hz of simulated time.
-        size: (width, height) of the video [px], even, at most 1280 x 960.
+        size: (width, height) of the video [px], even, from `MIN_SIZE` to 1280 x 960.
 
     Returns:
         The episode's record (the same as `run_episode` gives without video).
 
     Raises:
-        VideoError: ``out_path`` does not end in .mp4, or the episode gave no frames.
+        VideoError: ``out_path`` does not end in .mp4, a size out of range, or the
+            episode gave no frames.
         SymgraspError: from the episode (a bad object, ...). On any error no video or
             thumbnail is left behind (`Mp4Writer` deletes its partial file).
     """
+    if size[0] < MIN_SIZE[0] or size[1] < MIN_SIZE[1]:
+        raise VideoError(f"video size must be at least {MIN_SIZE[0]}x{MIN_SIZE[1]}, got {size}")
     with Mp4Writer(out_path, size, fps) as writer:
-        film = _EpisodeFilm(config, writer)
+        film = _EpisodeFilm(config, writer, FrameLayout.of(size))
+        film.episode = GraspEpisode(config, on_frame=film)
         try:
-            record = run_episode(config, on_frame=film)
+            record = film.episode.run()
         finally:
             film.close()
-        outcome = "SUCCESS" if record.success else f"FAIL: {record.failure_reason}"
+        outcome = outcome_caption(record)
         if film.last is None:
             raise VideoError(f"the episode produced no frames ({outcome})")
-        scene_rgb, wrist_rgb, pixels, _ = film.last
-        final = compose_frame(scene_rgb, wrist_rgb, pixels, f"{film.caption()}  {outcome}")
+        final = film.compose(film.last, outcome)
         for _ in range(max(1, round(fps))):
             writer.write(final)
-    scene_rgb, wrist_rgb, pixels, _ = film.pre_grasp or film.last
-    thumb = compose_frame(scene_rgb, wrist_rgb, pixels, f"{film.caption()}  {outcome}")
+    thumb = film.compose(film.pre_grasp or film.last, outcome)
     try:
         write_thumbnail(thumbnail_path(out_path), thumb)
     except BaseException:
         Path(out_path).unlink(missing_ok=True)
         raise
     return record
-
-
-def _grasp_pixels(scene: Scene, grasp: WorldGrasp) -> GraspPixels | None:
-    """The grasp's contacts in the wrist image now, or None if behind the camera."""
-    try:
-        px = wrist_camera(scene).project(np.stack([grasp.p1_world, grasp.p2_world]))
-    except PlannerError:
-        return None
-    label = f"{grasp.kind}  mu_req {grasp.mu_required:.2f}"
-    return GraspPixels(tuple(px[0]), tuple(px[1]), label)

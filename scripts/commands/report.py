@@ -1,0 +1,40 @@
+"""`symgrasp report RESULTS.jsonl --out report/`: the evaluation as one HTML page.
+
+Writes ``index.html`` into ``--out`` with the summary tables (95 % Wilson intervals), the
+plots and the failure gallery (each failure's wrist thumbnail with the planned grasp and
+the frame where it failed, kept in its record), images beside it in the folder
+(`scripts.experiments.html_report`). ``--videos DIR`` links each failure to its video
+there (``<object>_seed<N>.mp4``, as ``symgrasp video --objects`` names them). A missing or
+corrupt results file is one line and exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("results", type=Path, help="JSON lines results file of an evaluation")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="report folder (default: <results>.report/)"
+    )
+    parser.add_argument(
+        "--videos", type=Path, default=None, help="folder of episode videos to link"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from scripts.experiments.batch import load_records
+    from scripts.experiments.errors import EvaluationError
+    from scripts.experiments.html_report import report_dir, write_html_report
+
+    try:
+        records = load_records(args.results)
+    except UnicodeDecodeError:
+        raise EvaluationError(f"{args.results} is not a text file of JSON lines") from None
+    out = args.out or report_dir(args.results)
+    index = write_html_report(records, args.results, out, videos_dir=args.videos)
+    failures = sum(1 for r in records if not r["success"])
+    print(f"{len(records)} episodes, {failures} failures: wrote {index}")
+    return 0
