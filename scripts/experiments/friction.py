@@ -1,5 +1,10 @@
 """The friction experiment (run by ``symgrasp evaluate --friction-sweep``).
 
+With flat pads (``--gripper jaws``) it runs on type 2a grasps, with thin fingers
+(``--gripper fingers``, `planner.fingers`) on type 2s grasps (the Gaussian bell's and the
+smile's, `FINGER_OBJECTS`): the fingers close along the line of their centres, which for
+a 2s grasp is parallel to the chord p1 -> p2 (`best_type2` says which 2s grasp).
+
 For objects with an accessible type 2a grasp (a local minimum of the friction function on
 the anti-symmetry set, so its mu_required = tan a > 0 is known), run episodes that execute
 that grasp with the simulated pad friction set to mu = ratio x mu_required for each ratio,
@@ -41,13 +46,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from controllers.state import GraspPlanner
 from planner.bspline import Contour
+from planner.fingers import ThinFingerGripper, find_finger_grasps
 from planner.grasps import Grasp, find_grasps
 from planner.gripper import ParallelJawGripper
+from planner.quality import rank_by_weight
 from planner.registration import moved_grasp, register_outline
 from scripts.experiments.batch import (
     EpisodeSpec,
@@ -59,28 +65,45 @@ from scripts.experiments.batch import (
 from scripts.experiments.episode import EpisodeConfig, run_episode
 from scripts.experiments.errors import EvaluationError
 from sim.objects import load_object
-from sim.robot import SCENE_PATH, gripper_from_model
+from sim.robot import FINGER_RADIUS, gripper_from_model
+from sim.scene import build_scene
 
-FRICTION_OBJECTS = ("smile", "cookie_cutter_bell")
+FRICTION_OBJECTS = ("smile", "cookie_cutter_bell")  # type 2a grasps, flat pads
+FINGER_OBJECTS = ("gaussian_bell", "smile")  # type 2s grasps, thin fingers
 PLANNER_NAME = "type2a"
+PLANNER_NAMES = {"jaws": "type2a", "fingers": "type2s"}  # the line's planner, per gripper
 CONTACT_MATCH = 0.003  # measured contacts this close to the planned ones: as planned [m]
 REGISTRATION_MAX_RMS = 0.002  # a worse fit of the exact outline is a failed registration [m]
 
 
-def best_type2(contour: Contour, gripper: ParallelJawGripper) -> Grasp | None:
-    """The accessible type 2a grasp of least mu_required, planned without a mu filter."""
+def best_type2(contour: Contour, gripper: ParallelJawGripper | ThinFingerGripper) -> Grasp | None:
+    """The reference grasp, planned without a mu filter: for flat pads the accessible type
+    2a grasp of least mu_required; for thin fingers the accessible type 2s grasp the
+    fingers would lift by (least `planner.quality` grip per weight: a point contact has
+    almost no torsional friction, so the grasp nearest the centre of mass; the 2s grasps
+    of least mu_required lie across the bell's thin tails or the smile's tips)."""
+    if isinstance(gripper, ThinFingerGripper):
+        grasps = [
+            g for g in find_finger_grasps(contour, gripper) if g.kind == "2s" and g.accessible
+        ]
+        ranked = rank_by_weight(contour, grasps, gripper)
+        return ranked[0] if ranked else None
     grasps = [g for g in find_grasps(contour, gripper) if g.kind == "2a" and g.accessible]
     return min(grasps, key=lambda g: g.mu_required, default=None)
 
 
 @functools.cache
-def _model_gripper() -> ParallelJawGripper:
-    return gripper_from_model(mujoco.MjModel.from_xml_path(str(SCENE_PATH)))
+def _model_gripper(gripper: str, finger_radius: float) -> ParallelJawGripper | ThinFingerGripper:
+    scene = build_scene([], 1.0, 0, gripper=gripper, finger_radius=finger_radius)
+    return gripper_from_model(scene.model)
 
 
 @functools.cache
-def reference_grasp(name: str) -> Grasp:
-    """The best accessible type 2a grasp of a built-in extrusion's exact outline [m].
+def reference_grasp(
+    name: str, gripper: str = "jaws", finger_radius: float = FINGER_RADIUS
+) -> Grasp:
+    """The reference grasp (`best_type2`) of a built-in extrusion's exact outline [m], for
+    the gripper ("jaws" or "fingers" of ``finger_radius`` [m]) measured in the model.
 
     Raises:
         EvaluationError: for an object without an exact outline or without such a grasp.
@@ -88,17 +111,20 @@ def reference_grasp(name: str) -> Grasp:
     obj = load_object(name)
     if obj.outline is None:
         raise EvaluationError(f"{name}: the friction sweep needs an extrusion's exact outline")
-    grasp = best_type2(Contour.fit(obj.outline), _model_gripper())
+    grasp = best_type2(Contour.fit(obj.outline), _model_gripper(gripper, finger_radius))
     if grasp is None:
-        raise EvaluationError(f"{name}: no accessible type 2a grasp for the friction sweep")
+        kind = PLANNER_NAMES[gripper][4:]
+        raise EvaluationError(f"{name}: no accessible type {kind} grasp for the friction sweep")
     return grasp
 
 
-def _reference_planner(name: str, planned: list[tuple[Grasp, float]]) -> GraspPlanner:
+def _reference_planner(
+    name: str, planned: list[tuple[Grasp, float]], gripper: str, finger_radius: float
+) -> GraspPlanner:
     """A planner executing the reference grasp of object ``name``, registered onto the
     seen contour (module doc); each planned grasp and its registration
     residual [m] are appended to ``planned``."""
-    reference = reference_grasp(name)
+    reference = reference_grasp(name, gripper, finger_radius)
     outline = load_object(name).outline
 
     def plan(contour: Contour, gripper: ParallelJawGripper, mu: float) -> Grasp | None:
@@ -110,15 +136,25 @@ def _reference_planner(name: str, planned: list[tuple[Grasp, float]]) -> GraspPl
     return plan
 
 
-def run_friction_spec(spec: EpisodeSpec) -> dict[str, Any]:
+def run_friction_spec(
+    spec: EpisodeSpec, gripper: str = "jaws", finger_radius: float = FINGER_RADIUS
+) -> dict[str, Any]:
     """One friction-sweep episode as a JSON line dict (never raises for the episode)."""
     t0 = time.perf_counter()
-    reference = reference_grasp(spec.object)
+    reference = reference_grasp(spec.object, gripper, finger_radius)
     planned: list[tuple[Grasp, float]] = []
     try:
-        # the configured planner is replaced by the type 2a one; the line says "type2a"
-        config = EpisodeConfig(object=spec.object, seed=spec.seed, mu=spec.mu, planner="symmetry")
-        record = run_episode(config, planner=_reference_planner(spec.object, planned)).to_dict()
+        # the configured planner is replaced by the reference one; the line says which
+        config = EpisodeConfig(
+            object=spec.object,
+            seed=spec.seed,
+            mu=spec.mu,
+            planner="symmetry",
+            gripper=gripper,
+            finger_radius=finger_radius,
+        )
+        plan = _reference_planner(spec.object, planned, gripper, finger_radius)
+        record = run_episode(config, planner=plan).to_dict()
     except Exception as err:  # an evaluation never loses results
         record = crash_record(spec, err)
     record.update(evaluation_keys(spec, time.perf_counter() - t0))
@@ -160,7 +196,12 @@ def contact_offset(measured: dict[str, Any] | None, grasp: Grasp) -> float | Non
 
 
 def sweep_specs(
-    objects: Sequence[str], ratios: Sequence[float], trials: int, seed: int
+    objects: Sequence[str],
+    ratios: Sequence[float],
+    trials: int,
+    seed: int,
+    gripper: str = "jaws",
+    finger_radius: float = FINGER_RADIUS,
 ) -> list[EpisodeSpec]:
     """Episodes of the sweep: object, then trial (pose), then ratio."""
     if trials < 1:
@@ -169,7 +210,7 @@ def sweep_specs(
         raise EvaluationError(f"every ratio must be positive and finite, got {list(ratios)}")
     specs: list[EpisodeSpec] = []
     for name in objects:
-        mu_required = reference_grasp(name).mu_required
+        mu_required = reference_grasp(name, gripper, finger_radius).mu_required
         concave = bool(load_object(name).concave)
         for trial in range(trials):
             for ratio in ratios:
@@ -180,7 +221,7 @@ def sweep_specs(
                         trial,
                         trial_seed(seed, trial),
                         float(ratio * mu_required),
-                        PLANNER_NAME,
+                        PLANNER_NAMES[gripper],
                         concave,
                     )
                 )
@@ -194,9 +235,14 @@ def run_sweep(
     seed: int,
     out_path: str | Path,
     jobs: int = 1,
+    gripper: str = "jaws",
+    finger_radius: float = FINGER_RADIUS,
     **options: Any,
 ) -> list[dict[str, Any]]:
     """Runs the sweep, one JSON line per episode (`scripts.experiments.batch.run_batch`,
-    which takes ``options``: restart, isolate, timeout, backend, address)."""
-    specs = sweep_specs(objects or FRICTION_OBJECTS, ratios, trials, seed)
-    return run_batch(specs, out_path, jobs=jobs, runner=run_friction_spec, **options)
+    which takes ``options``: restart, isolate, timeout, backend, address), with flat pads
+    on `FRICTION_OBJECTS` or thin fingers on `FINGER_OBJECTS` by default."""
+    default = FINGER_OBJECTS if gripper == "fingers" else FRICTION_OBJECTS
+    specs = sweep_specs(objects or default, ratios, trials, seed, gripper, finger_radius)
+    runner = functools.partial(run_friction_spec, gripper=gripper, finger_radius=finger_radius)
+    return run_batch(specs, out_path, jobs=jobs, runner=runner, **options)

@@ -38,7 +38,8 @@ def report_text(records: Sequence[dict[str, Any]]) -> str:
     ratios = sorted({float(r["ratio"]) for r in records})
     objects = unique(r["object"] for r in records)
     lines += [
-        "Type 2a grasps executed at mu = ratio x mu_required; columns are the ratio; cells",
+        "Type 2a (jaws) or 2s (thin fingers) grasps executed at mu = ratio x mu_required; "
+        "columns are the ratio; cells",
         "are success with the 95% Wilson interval.",
     ]
     for title, outcome in (
@@ -157,7 +158,8 @@ def write_report(records: Sequence[dict[str, Any]], out_path: str | Path) -> dic
         ax.set_xlabel("simulated mu / mu_required")
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
-        ax.set_title(f"{name} (type 2a, mu_required {records_mu(records, name):.3f})")
+        kind = str(records[0].get("planner", "type2a"))[4:] if records else "2a"
+        ax.set_title(f"{name} (type {kind}, mu_required {records_mu(records, name):.3f})")
     axes[0, 0].set_ylabel("fraction of episodes (95% Wilson)")
     axes[0, 0].legend(fontsize="x-small", loc="center right")
     fig.tight_layout()
