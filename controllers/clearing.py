@@ -20,6 +20,7 @@ from the images alone.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -50,7 +51,10 @@ PICK_PHASES = tuple(PICK_LIMITS)
 # The quill carries an object this far below its top stop: at the stop itself the loaded
 # quill did not settle (tracking error 2.5 mm with the box).
 TRAVEL_BELOW_TOP = 0.02  # [m]
-DROP_WAIT = 0.4  # jaws open over the bin before the arm leaves [s]
+DROP_WAIT = 0.25  # jaws open over the bin before the arm leaves [s]
+# The jaws come down at the free-move speed to this far above their grasp height plus the
+# pad height (the pad bottoms then clear the object's top by the margin), then slowly.
+FAST_APPROACH_MARGIN = 0.02  # [m]
 DEFER_RADIUS = 0.02  # a survey region this near a deferred object is that object [m]
 # Failures of a pick that leave the object where it was and say the jaws cannot take it
 # now: the object is deferred (tried after the others).
@@ -129,7 +133,7 @@ class Picker:
         """
         pick = PickState()
         st = pick.sequence
-        looking = Looking(self.rig, self.setup, st, self.wrist, self.capture)
+        looking = Looking(self.rig, self.setup_from_here(), st, self.wrist, self.capture)
         if not self._run(st, "survey", looking.survey):
             pick.table_clear = st.failure.kind is FailureKind.NO_OBJECT_IN_VIEW
             return pick
@@ -155,12 +159,12 @@ class Picker:
         )
         phases = (
             ("plan", grasping.plan),
-            ("pre_grasp", grasping.pre_grasp),
+            ("pre_grasp", lambda: self._pre_grasp(grasping, st)),
             ("descend", grasping.descend),
             ("close", grasping.close),
             ("lift", grasping.lift),
             ("transport", lambda: self._transport(st)),
-            ("drop", lambda: self._drop(st)),
+            ("drop", self._drop),
         )
         for name, method in phases:
             if not self._run(st, name, method):
@@ -171,6 +175,14 @@ class Picker:
         return pick
 
     # ------------------------------------------------------------------ steps
+
+    def setup_from_here(self) -> SequenceSetup:
+        """The setup with the survey views nearest the tcp first (after a drop the arm is
+        over the bin: the nearer view saves a move across the workspace)."""
+        p, _ = self.rig.tcp
+        views = np.asarray(self.setup.survey_xy, dtype=float)
+        order = np.argsort(np.linalg.norm(views - p[:2], axis=1), kind="stable")
+        return dataclasses.replace(self.setup, survey_xy=views[order])
 
     def _run(self, st: SequenceState, name: str, method: Callable[[], None]) -> bool:
         return run_phase(self.rig, st, name, method, PICK_LIMITS[name]).ok
@@ -203,20 +215,25 @@ class Picker:
     def _nothing_there(self) -> None:
         raise ControlError("no object lies where the inspection saw one", FailureKind.LOST_OBJECT)
 
+    def _pre_grasp(self, grasping: Grasping, st: SequenceState) -> None:
+        """Over the grasp at the travelling height, then straight down at the free-move
+        speed to FAST_APPROACH_MARGIN above the pads' reach (the slow descent follows).
+        Straight down: the jaws' column is clear of the neighbours at every height."""
+        grasping.pre_grasp()
+        z_fast = st.grasp_z + self.setup.pad_height + FAST_APPROACH_MARGIN
+        p, _ = self.rig.tcp
+        if z_fast < p[2]:
+            self.rig.move_to(np.array([*p[:2], z_fast]), st.yaw)
+
     def _transport(self, st: SequenceState) -> None:
         """Carry the object over the bin at the travelling height (the objects already in
         the bin may stand above its walls: lowering onto them blocked the quill)."""
-        rig = self.rig
-        p, _ = rig.tcp
-        rig.move_to(np.array([*p[:2], self.top_z]), st.yaw)
-        rig.move_to(np.array([*self.drop_xy, self.top_z]), st.yaw)
+        self.rig.move_to(np.array([*self.drop_xy, self.top_z]), st.yaw)
 
-    def _drop(self, st: SequenceState) -> None:
+    def _drop(self) -> None:
         rig = self.rig
         rig.gripper.open_to(rig.data, self.setup.gripper.max_opening)
         rig.wait(DROP_WAIT)
-        p, _ = rig.tcp
-        rig.move_to(np.array([*p[:2], self.top_z]), st.yaw)
 
     def _open_and_raise(self, st: SequenceState) -> None:
         """After a failed phase: open the jaws and raise the quill, so the next pick starts

@@ -2,7 +2,7 @@
 
 An open box standing on the table top, outside the survey views (they cover the
 `sim.scene.WORKSPACE` rectangle, y within about +-0.27 m) and within the arm's reach
-(0.232 to 0.800 m from the joint-1 axis: `DEFAULT_BIN`'s corners are 0.45 to 0.68 m from
+(0.232 to 0.800 m from the joint-1 axis: `DEFAULT_BIN`'s corners are 0.36 to 0.62 m from
 it). Its walls are lower than the raised quill's pad bottoms, so the arm carries an
 object over them at its travelling height.
 """
@@ -28,8 +28,8 @@ class DropBin:
         wall_thickness: thickness of its walls and its floor.
     """
 
-    centre: tuple[float, float] = (0.30, 0.48)
-    inner_half: tuple[float, float] = (0.10, 0.10)
+    centre: tuple[float, float] = (0.29, 0.40)
+    inner_half: tuple[float, float] = (0.09, 0.09)
     wall_height: float = 0.05
     wall_thickness: float = 0.006
 

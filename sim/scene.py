@@ -45,6 +45,9 @@ PAD_ROLLING = 1e-4
 REST_DRIFT = 1e-4  # [m]
 REST_TURN = 5e-3  # [rad]
 SETTLE_WINDOW = 0.25  # [s]
+# MuJoCo arena (constraints and contacts) of a scene: a base plus so much per object [MB].
+ARENA_MB_BASE = 16
+ARENA_MB_PER_OBJECT = 8
 # Attempts at drawing non-overlapping poses for several objects before giving up.
 PLACEMENT_ATTEMPTS = 200
 
@@ -378,6 +381,9 @@ def build_scene(
         visual.apply(root, children)
     if drop_bin is not None:
         drop_bin.add_to(root, TABLE_HEIGHT)
+    # Several decomposed meshes resting against each other make thousands of contact
+    # constraints: MuJoCo's default arena overflowed at six objects (mjWARN_CNSTRFULL).
+    root.size.memory = f"{ARENA_MB_PER_OBJECT * max(1, len(objects)) + ARENA_MB_BASE}M"
 
     try:
         model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
