@@ -46,7 +46,8 @@ from scipy import ndimage
 
 PAD_PX = 3  # margin around a region's box when it is cut out of the image [px]
 LANDSCAPE_LEVELS = 4000  # quantisation of the watershed landscape (uint16)
-EDGE_WEIGHT = 0.5  # landscape: an edge at the threshold counts this many neck radii
+EDGE_WEIGHT = 0.5  # landscape: an edge at the threshold weighs half the deepest neck
+RIM_PX = 2  # width of the mask's rim left out of the watershed flood [px]
 
 
 @dataclass(frozen=True)
@@ -69,10 +70,10 @@ class SegmentationConfig:
 
     min_radius_px: float = 5.0
     seed_height_px: float = 2.0
-    edge_threshold: float = 6.0
+    edge_threshold: float = 15.0
     neck_ratio: float = 0.4
     hue_angle_deg: float = 8.0
-    edge_support: float = 0.5
+    edge_support: float = 0.3
     depth_step_m: float = 0.004
     flat_slope: float = 0.001
     min_area_px: float = 60.0
@@ -183,10 +184,12 @@ def _split_component(
     landscape = (peak - dist_all) / peak + EDGE_WEIGHT * np.minimum(grad / config.edge_threshold, 4)
     landscape = np.round(landscape / landscape[mask].max() * (LANDSCAPE_LEVELS - 1))
     landscape[~mask] = LANDSCAPE_LEVELS
+    # Flood the mask without its rim (where one seed's flood could run around another
+    # object at the level of the table), then give every rim pixel its nearest region.
+    inside = cv2.erode(mask.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=RIM_PX)
     markers = seeds.astype(np.int16)
-    markers[~mask] = count + 1  # the table
+    markers[~inside.astype(bool)] = count + 1
     labels = ndimage.watershed_ift(landscape.astype(np.uint16), markers).astype(np.int32)
-    # the table's flood takes the mask's rim: give each such pixel its nearest region
     assigned = (labels >= 1) & (labels <= count)
     _, (iv, iu) = ndimage.distance_transform_edt(~assigned, return_indices=True)
     labels = np.where(mask, labels[iv, iu], 0)
