@@ -16,6 +16,7 @@ SECTIONS: dict[str, str] = {
     "sim": "scripts.experiments.bench_sim",
     "friction": "scripts.experiments.bench_friction",
     "episode": "scripts.experiments.bench_episode",
+    "segmentation": "scripts.experiments.bench_segmentation",
 }
 
 
