@@ -5,10 +5,11 @@ Outline: `planner.silhouette.find_silhouettes` (default), or the imploding snake
 assumes a single object in view (around several it fails, "off the edges"), or, with
 ``all_objects``, starts around each silhouette's bounding box.
 
-Objects: ordered as the silhouettes are (area, largest first). With ``all_objects`` every
-object is returned and every fully visible one is planned on; otherwise only the largest
-fully visible object is. An object touching the image border is partly visible: it is
-reported (``partly_visible``) with no grasps, never planned on.
+Objects: ordered as the silhouettes are (area, largest first); touching objects are cut
+apart by `planner.segmentation` (inside `find_silhouettes`, optionally helped by depth).
+With ``all_objects`` every object is returned and every fully visible one is planned on;
+otherwise only the largest fully visible object is. An object touching the image border
+is partly visible: it is reported (``partly_visible``) with no grasps, never planned on.
 
 Units. Without a camera the plan is in pixels: the contour is the pixel contour, the
 gripper (if any) is in pixels, and grasps are in pixels. Given a camera and the height
@@ -136,7 +137,7 @@ def _touches_border(contour: Contour, width: int, height: int) -> bool:
     )
 
 
-def _outlines(image, use_snake: bool, all_objects: bool):
+def _outlines(image, use_snake: bool, all_objects: bool, depth=None):
     """(index, silhouette or None, pixel contour, partly visible) of the chosen objects.
 
     Raises:
@@ -148,7 +149,7 @@ def _outlines(image, use_snake: bool, all_objects: bool):
         chosen = [(0, None, contour, _touches_border(contour, width, height))]
     else:
         chosen = []
-        silhouettes = find_silhouettes(image)
+        silhouettes = find_silhouettes(image, depth=depth)
         visible = [k for k, sil in enumerate(silhouettes) if not sil.touches_border]
         for index in range(len(silhouettes)) if all_objects else visible[:1]:
             sil = silhouettes[index]
@@ -202,6 +203,7 @@ def plan_from_image(
     use_snake: bool = False,
     all_objects: bool = False,
     plane_height: float | None = None,
+    depth: np.ndarray | None = None,
 ) -> PlanResult:
     """Plan parallel-jaw grasps from a camera image of objects on a table, and expansive
     grasps inside their holes.
@@ -215,6 +217,8 @@ def plan_from_image(
         use_snake: outline by the imploding snake instead of the silhouette boundary.
         all_objects: plan on every fully visible object, not only the largest.
         plane_height: world z of the object's planar contour [m] (needs ``camera``).
+        depth: the view's depth along the optical axis [m], (H, W), or None: one more cue
+            for cutting touching objects apart (`planner.segmentation`).
 
     Returns:
         The plan (objects with no grasp keep an empty ``grasps``).
@@ -231,7 +235,7 @@ def plan_from_image(
             f"camera is {camera.width}x{camera.height} px but the image is {width}x{height}"
         )
     plans = []
-    for index, sil, contour, partly in _outlines(image, use_snake, all_objects):
+    for index, sil, contour, partly in _outlines(image, use_snake, all_objects, depth):
         holes = ()
         if partly:
             plan = ((), np.zeros((0, 2, 2)), None, None)
