@@ -92,9 +92,37 @@ def test_a_grasp_beside_the_object_scores_zero_and_bad_actions_are_refused():
     _, reward, terminated, _, info = env.step(far)
     assert reward == 0.0 and terminated and not info["success"]
     assert info["failure"] == "missed" and info["phase"] == "close"
+    assert env.record.gallery is not None and env.record.gallery.frame_phase == "close"
     with pytest.raises(SymgraspError, match="call reset"):
         env.step(far)  # one step per episode
     env.close()
+
+
+def _angle_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    cos_angle = (np.trace(R_a.T @ R_b) - 1) / 2
+    return float(np.degrees(np.arccos(np.clip(cos_angle, -1, 1))))
+
+
+def test_camera_error_and_visual_are_keyword_arguments():
+    from sim.render import wrist_camera
+
+    env = GraspEnv(object="box", camera_error=(0.002, np.deg2rad(1.0)), visual="random")
+    assert env.config.camera_error == (0.002, np.deg2rad(1.0))
+    assert env.config.visual == "random"
+    obs, info = env.reset(seed=4)
+    assert info["failure"] is None, info["failure_reason"]
+    plain_env = GraspEnv(object="box")
+    plain, _ = plain_env.reset(seed=4)
+    # Every looking view has the same camera orientation (quill raised, one yaw): without
+    # an error the observed orientation is the camera's now; with one it is 1 degree off.
+    now = wrist_camera(plain_env._episode.scene).T_world_cam[:3, :3]
+    assert _angle_deg(plain["T_world_cam"][:3, :3], now) < 0.02
+    now = wrist_camera(env._episode.scene).T_world_cam[:3, :3]
+    assert _angle_deg(obs["T_world_cam"][:3, :3], now) == pytest.approx(1.0, abs=0.02)
+    # The random look: the image differs from the default look's under the same seed.
+    assert np.abs(obs["image"].astype(int) - plain["image"]).mean() > 5
+    env.close()
+    plain_env.close()
 
 
 @pytest.mark.slow
