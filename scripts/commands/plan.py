@@ -2,7 +2,8 @@
 expansive grasps inside their holes).
 
 Prints the ranked grasps of the largest fully visible object (every fully visible object
-with ``--all-objects``), or one JSON document with ``--json``::
+with ``--all-objects``; touching objects are cut apart first, `planner.segmentation`), or
+one JSON document with ``--json``::
 
     {"image": {"path", "width", "height"}, "method": "silhouette" | "snake",
      "mu": float | null, "gripper": {jaw_thickness, jaw_depth, max_opening, clearance} | null,
