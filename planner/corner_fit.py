@@ -104,10 +104,11 @@ def fit_with_corners(
 ) -> np.ndarray:
     """Control points (L, 2) of a contour with sharp corners at the samples ``corners``.
 
-    Pieces run from corner to corner; per corner five fixed control points, per curved
-    piece m >= 2 free ones (the total near ``n_spans``, shared by piece length), per
-    straight piece none (module doc). Each curved piece is a least-squares fit of its
-    samples, chord-length parameterised over its m + 3 spans, ends fixed.
+    Pieces run from corner to corner; per corner five control points, per curved piece
+    m >= 2 more, ``n_spans`` x its share of the length (the smooth fit's span density),
+    per straight piece none (module doc); so L = 5 corners + the curved pieces' m. Each
+    curved piece is a least-squares fit of its samples, chord-length parameterised over its
+    m + 3 spans, its two control points at each corner fixed (`_fit_piece`).
     """
     n_points = xy.shape[0]
     extent = float(np.ptp(xy, axis=0).max())
@@ -120,14 +121,15 @@ def fit_with_corners(
     straight = []
     for p in pieces:
         chord = p[-1] - p[0]
-        across = np.array([-chord[1], chord[0]]) / np.linalg.norm(chord)
-        straight.append(bool(np.abs((p - p[0]) @ across).max() <= STRAIGHT_TOLERANCE * extent))
+        size = np.linalg.norm(chord)
+        across = np.array([-chord[1], chord[0]]) / max(size, 1e-300)
+        flat = np.abs((p - p[0]) @ across).max() <= STRAIGHT_TOLERANCE * extent
+        straight.append(bool(size > 0 and flat))
     straight = np.array(straight)
-    budget = max(n_spans - 5 * len(pieces), 0)
-    curved_length = lengths[~straight].sum()
-    free = np.where(
-        straight, 0, np.maximum(2, np.round(budget * lengths / max(curved_length, 1e-300)))
-    ).astype(int)
+    # a curved piece gets the span density of the smooth fit (n_spans over the whole
+    # length): the corners' spans are spatially tiny and take nothing from it
+    free = np.where(straight, 0, np.maximum(2, np.round(n_spans * lengths / lengths.sum())))
+    free = free.astype(int)
     d_out = [end_tangent(p) for p in pieces]  # leaving each piece's first corner
     d_in = [-end_tangent(p[::-1]) for p in pieces]  # arriving at each piece's last corner
     out = []

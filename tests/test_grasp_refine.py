@@ -58,8 +58,9 @@ def test_sign_condition_rejects_the_critical_points_F_descends_from(name, kind, 
     """Minima of F along S (or A) that fail appendix A's sign condition: F falls off the set
     to first order there (the fall over radius h is the same slope at h = 1e-4 and 1e-5
     of the length, at least 0.05); those that pass have no lower F nearby at either radius.
-    Measured directly on F by 256 directions, independent of the Jacobian."""
-    contour = Contour.fit(getattr(shapes, name)(600))
+    Measured directly on F by 256 directions, independent of the Jacobian. On the smooth
+    ring fit (corner_angle=None), whose ripple gives many critical points to judge."""
+    contour = Contour.fit(getattr(shapes, name)(600), corner_angle=None)
     u = _unchecked_type2(contour, kind, monkeypatch)
     passes = grasp_refine.sign_condition(contour, u, kind)
     assert passes.any() and not passes.all()
@@ -77,8 +78,9 @@ def test_sign_condition_rejects_the_critical_points_F_descends_from(name, kind, 
 
 def test_the_bell_loses_the_type2s_grasps_with_opposite_senses(monkeypatch):
     """The issue's census, 600 samples: 7 of 19 type 2s grasps of the Gaussian bell had rows
-    of J with opposite senses; `find_grasps` now returns the other 12."""
-    contour = Contour.fit(shapes.gaussian_bell(600))
+    of J with opposite senses; `find_grasps` now returns the other 12 (on the smooth ring
+    fit of the issue, corner_angle=None)."""
+    contour = Contour.fit(shapes.gaussian_bell(600), corner_angle=None)
     now = [g for g in find_grasps(contour, include_symmetric=True) if g.kind == "2s"]
     with monkeypatch.context() as m:
         m.setattr(grasp_refine, "sign_condition", lambda c, u, k: np.ones(len(u), dtype=bool))

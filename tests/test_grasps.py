@@ -484,7 +484,8 @@ def test_type2_grasps_are_local_minima_of_friction_on_their_set(name):
     contour = Contour.fit(getattr(shapes, name)(500))
     length = contour.length
     grasps = [g for g in find_grasps(contour, include_symmetric=True) if g.kind != "1"]
-    assert {g.kind for g in grasps} == {"2a", "2s"}
+    # the bell's corner fit has no 2a grasp (the smooth ring's was ripple)
+    assert {g.kind for g in grasps} == ({"2s"} if name == "gaussian_bell" else {"2a", "2s"})
     dense = {
         "2a": antisymmetry_set(contour, 4096).branches_s,
         "2s": symmetry_set(contour, 480).branches,
@@ -621,10 +622,12 @@ def test_world_smoothing_keeps_the_bells_flat_base_from_reading_concave(seed):
     """What `SMOOTHING_WORLD` is for. A 70 mm Gaussian bell (35 mm per unit): its
     squeeze-stable grasp joins the apex and the flat base (width 1.25 units = 43.75 mm,
     less the fit's rounding of the apex). Fitted with `SMOOTHING_WORLD` it is the first
-    grasp, index > 0.9; with `SMOOTHING_DEFAULT` the corners' ripple makes the base concave
-    at the contact, the same grasp reads unstable (index < -0.5) and a wider one ranks
-    first. A box (60 x 45 mm) keeps its grasp across the 45 mm sides either way: parallel
-    flat sides are centred by `planner.flat_stretch`, whatever the ripple."""
+    grasp, index > 0.9; with `SMOOTHING_DEFAULT` on the smooth ring fit (corner_angle=None)
+    the corners' ripple makes the base concave at the contact, the same grasp reads
+    unstable (index < -0.5) and a wider one ranks first; the default corner fit reads it
+    stable (> 0.9) with either smoothing. A box (60 x 45 mm) keeps its grasp across the
+    45 mm sides either way: parallel flat sides are centred by `planner.flat_stretch`,
+    whatever the ripple."""
     from planner.bspline import SMOOTHING_DEFAULT, SMOOTHING_WORLD
 
     jaws = ParallelJawGripper(jaw_thickness=0.015, jaw_depth=0.025, max_opening=0.1,
@@ -638,7 +641,13 @@ def test_world_smoothing_keeps_the_bells_flat_base_from_reading_concave(seed):
     world = find_grasps(Contour.fit(bell, smoothing=SMOOTHING_WORLD), jaws, mu=1.0)
     (g,) = apex_to_base(world)
     assert world[0] is g and g.accessible and g.stability > 0.9
+    # the ringing comes from fitting the corners smoothly: the default corner fit keeps
+    # the base flat (stable) even with the light smoothing, the smooth ring does not
     light = find_grasps(Contour.fit(bell, smoothing=SMOOTHING_DEFAULT), jaws, mu=1.0)
+    (g,) = apex_to_base(light)
+    assert g.stability > 0.9
+    ring = Contour.fit(bell, smoothing=SMOOTHING_DEFAULT, corner_angle=None)
+    light = find_grasps(ring, jaws, mu=1.0)
     (g,) = apex_to_base(light)
     assert g.stability < -0.5 and light[0].width > g.width + 0.01
     box = _world_outline(np.array([(-0.03, -0.0225), (0.03, -0.0225), (0.03, 0.0225),
