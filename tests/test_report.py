@@ -246,3 +246,18 @@ def test_a_failed_episode_keeps_its_pictures_in_its_record():
     small = images["wrist"].astype(float)
     expected = cv2.resize(state.view_image, (240, 180), interpolation=cv2.INTER_AREA)
     assert np.median(np.abs(small - expected)) < 3  # the same picture away from the grasp
+
+
+def test_failures_link_their_recorded_videos(tmp_path):
+    records = _synthetic_records()
+    videos = tmp_path / "videos"
+    videos.mkdir()
+    failed = [r for r in records if not r["success"]]
+    (videos / f"{failed[0]['object']}_seed{failed[0]['seed']}.mp4").write_bytes(b"")
+    index = write_html_report(records, _write(tmp_path, records), tmp_path / "r", videos)
+    text = index.read_text(encoding="utf-8")
+    link = f'href="../videos/{failed[0]["object"]}_seed{failed[0]["seed"]}.mp4"'
+    linked = [
+        r for r in failed if (r["object"], r["seed"]) == (failed[0]["object"], failed[0]["seed"])
+    ]
+    assert text.count(link) == len(linked) and text.count(">video</a>") == len(linked)
