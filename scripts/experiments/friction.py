@@ -99,23 +99,29 @@ def _model_gripper(gripper: str, finger_radius: float) -> ParallelJawGripper | T
 
 
 @functools.cache
-def reference_grasp(
-    name: str, gripper: str = "jaws", finger_radius: float = FINGER_RADIUS
-) -> Grasp:
+def reference_grasp(name: str, finger_radius: float | None = None) -> Grasp:
     """The reference grasp (`best_type2`) of a built-in extrusion's exact outline [m], for
-    the gripper ("jaws" or "fingers" of ``finger_radius`` [m]) measured in the model.
+    the jaws (``finger_radius`` None) or thin fingers of that radius [m], as measured in
+    the model.
 
     Raises:
         EvaluationError: for an object without an exact outline or without such a grasp.
     """
+    gripper = "jaws" if finger_radius is None else "fingers"
     obj = load_object(name)
     if obj.outline is None:
         raise EvaluationError(f"{name}: the friction sweep needs an extrusion's exact outline")
-    grasp = best_type2(Contour.fit(obj.outline), _model_gripper(gripper, finger_radius))
+    grasp = best_type2(
+        Contour.fit(obj.outline), _model_gripper(gripper, finger_radius or FINGER_RADIUS)
+    )
     if grasp is None:
         kind = PLANNER_NAMES[gripper][4:]
         raise EvaluationError(f"{name}: no accessible type {kind} grasp for the friction sweep")
     return grasp
+
+
+def _reference(name: str, gripper: str, finger_radius: float) -> Grasp:
+    return reference_grasp(name) if gripper == "jaws" else reference_grasp(name, finger_radius)
 
 
 def _reference_planner(
@@ -124,7 +130,7 @@ def _reference_planner(
     """A planner executing the reference grasp of object ``name``, registered onto the
     seen contour (module doc); each planned grasp and its registration
     residual [m] are appended to ``planned``."""
-    reference = reference_grasp(name, gripper, finger_radius)
+    reference = _reference(name, gripper, finger_radius)
     outline = load_object(name).outline
 
     def plan(contour: Contour, gripper: ParallelJawGripper, mu: float) -> Grasp | None:
@@ -141,7 +147,7 @@ def run_friction_spec(
 ) -> dict[str, Any]:
     """One friction-sweep episode as a JSON line dict (never raises for the episode)."""
     t0 = time.perf_counter()
-    reference = reference_grasp(spec.object, gripper, finger_radius)
+    reference = _reference(spec.object, gripper, finger_radius)
     planned: list[tuple[Grasp, float]] = []
     try:
         # the configured planner is replaced by the reference one; the line says which
@@ -210,7 +216,7 @@ def sweep_specs(
         raise EvaluationError(f"every ratio must be positive and finite, got {list(ratios)}")
     specs: list[EpisodeSpec] = []
     for name in objects:
-        mu_required = reference_grasp(name, gripper, finger_radius).mu_required
+        mu_required = _reference(name, gripper, finger_radius).mu_required
         concave = bool(load_object(name).concave)
         for trial in range(trials):
             for ratio in ratios:
