@@ -1,6 +1,7 @@
 """Benchmark section `grasps`: whole planar planning, contour points -> ranked grasps.
 
-For 500-point outlines: `Contour.fit`, then `find_grasps` with a parallel-jaw gripper on A
+For 500-point outlines (smooth shapes, and polygons sampled evenly along their sides, whose
+corners the default fit keeps): `Contour.fit`, then `find_grasps` with a parallel-jaw gripper on A
 only (target <= 5 ms) and with the symmetry set S as well (target <= 50 ms). Medians of
 wall time, with the fit, the A set and the S set alone, measured side by side in one run;
 the planning columns also give the median process CPU time, which a loaded machine
@@ -22,12 +23,15 @@ from scripts.experiments.timing import median_cpu_seconds, median_seconds
 
 POINTS = 500
 GRIPPER = ParallelJawGripper(jaw_thickness=0.08, jaw_depth=0.5, max_opening=2.6, clearance=0.05)
+POLYGONS = ("l_shape", "t_shape", "u_shape", "cross")  # resampled to POINTS along the sides
 COLUMNS = ("fit", "A set", "S set", "plan A", "(cpu)", "plan A+S", "(cpu)")
 
 
 def run(quick: bool) -> None:
     names = (
-        ("egg", "smile") if quick else ("egg", "ellipse", "smile", "kidney", "cookie_cutter_bell")
+        ("egg", "smile", "l_shape")
+        if quick
+        else ("egg", "ellipse", "smile", "kidney", "cookie_cutter_bell", *POLYGONS)
     )
     repeats = 5 if quick else 21
     load = os.getloadavg()[0]
@@ -35,9 +39,20 @@ def run(quick: bool) -> None:
     print(f"(1-minute load average {load:.1f} on {os.cpu_count()} CPUs: times scale with it)")
     print(f"{'outline':20s}" + "".join(f"{c:>10s}" for c in COLUMNS) + f"{'grasps':>8s}")
     for name in names:
-        times, count = _measure(getattr(shapes, name)(POINTS), repeats)
+        times, count = _measure(_outline(name), repeats)
         print(f"{name:20s}" + "".join(f"{1e3 * t:10.2f}" for t in times) + f"{count:8d}")
     print("targets: plan A <= 5 ms (parallel jaws, A only), plan A+S <= 50 ms")
+
+
+def _outline(name: str) -> np.ndarray:
+    """POINTS samples of a smooth shape, or of a polygon evenly along its perimeter."""
+    if name not in POLYGONS:
+        return getattr(shapes, name)(POINTS)
+    ring = getattr(shapes, name)()
+    ring = np.vstack([ring, ring[:1]])
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(ring, axis=0), axis=1))]
+    t = np.linspace(0.0, s[-1], POINTS, endpoint=False)
+    return np.c_[np.interp(t, s, ring[:, 0]), np.interp(t, s, ring[:, 1])]
 
 
 def _measure(points: np.ndarray, repeats: int) -> tuple[list[float], int]:
