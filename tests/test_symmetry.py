@@ -140,3 +140,16 @@ def test_closed_branches_join_up_and_open_ones_do_not():
         end = periodic_gap(branch[0], branch[-1], contour.length).max()
         if closed:
             assert end <= 3 * step.max()
+
+
+def test_max_of_neighbours_is_the_wrapped_3x3_maximum_filter():
+    """The NumPy 3 x 3 periodic maximum of the flat-grid mask against
+    scipy.ndimage.maximum_filter(size=3, mode="wrap"), which it replaces."""
+    from scipy.ndimage import maximum_filter
+
+    from planner.symmetry import _max_of_neighbours
+
+    rng = np.random.default_rng(5)
+    for shape in ((1, 1), (2, 3), (5, 5), (7, 4), (64, 64)):
+        a = rng.standard_normal(shape)
+        np.testing.assert_array_equal(_max_of_neighbours(a), maximum_filter(a, size=3, mode="wrap"))
