@@ -180,8 +180,9 @@ def _border_mask(shape: tuple[int, int], border_px: int) -> np.ndarray:
 def _table_distance(img: np.ndarray, config: SilhouetteConfig) -> tuple[np.ndarray, float]:
     """Shadow-tolerant colour distance to the fitted table model, and its threshold.
 
-    The model is fitted on a 4-pixel grid: first to the border strip, then twice more to
-    every grid pixel classified as table; the distance is then evaluated everywhere.
+    The model is fitted on a 4-pixel grid: first the border strip's median colour, then
+    twice a quadratic to every grid pixel classified as table; the distance is then
+    evaluated everywhere.
     """
     height, width = img.shape[:2]
     x = np.linspace(-1.0, 1.0, width, dtype=np.float32)
@@ -193,12 +194,18 @@ def _table_distance(img: np.ndarray, config: SilhouetteConfig) -> tuple[np.ndarr
     values = np.ascontiguousarray(img[sub])
     grid = list(cv2.split(values))
     border = _border_mask(img.shape[:2], max(config.border_px, 4))[sub]
-    fit_mask = border
+    # First a constant model, the border's median colour: robust to objects cut by the
+    # border (a cluttered table), which pulled a least-squares quadratic off the table
+    # colour (threshold 169 grey levels: nothing found in a view of six objects).
+    model = np.zeros((features.shape[-1], values.shape[-1]))
+    model[0] = np.median(values[border], axis=0)
+    fit_mask = None
     for _ in range(3):
-        if fit_mask.sum() < 12:
-            raise PlannerError("no object found in the image: no table visible at the border")
-        a = features[fit_mask]
-        model = np.linalg.solve(a.T @ a, a.T @ values[fit_mask])  # 6 x 6 normal equations
+        if fit_mask is not None:
+            if fit_mask.sum() < 12:
+                raise PlannerError("no object found in the image: no table visible at the border")
+            a = features[fit_mask]
+            model = np.linalg.solve(a.T @ a, a.T @ values[fit_mask])  # 6 x 6 normal equations
         dist = _distance(grid, _table_model(xs, ys, model.astype(np.float32)), config.shadow_ratio)
         d_border = dist[border]
         med = np.median(d_border)
