@@ -42,7 +42,6 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from scipy import ndimage
 
 PAD_PX = 3  # margin around a region's box when it is cut out of the image [px]
 LANDSCAPE_LEVELS = 4000  # quantisation of the watershed landscape (uint16)
@@ -184,6 +183,8 @@ def _split_component(
     landscape = (peak - dist_all) / peak + EDGE_WEIGHT * np.minimum(grad / config.edge_threshold, 4)
     landscape = np.round(landscape / landscape[mask].max() * (LANDSCAPE_LEVELS - 1))
     landscape[~mask] = LANDSCAPE_LEVELS
+    from scipy import ndimage  # here: `symgrasp plan` on one object loads no scipy
+
     # Flood the mask without its rim (where one seed's flood could run around another
     # object at the level of the table), then give every rim pixel its nearest region.
     inside = cv2.erode(mask.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=RIM_PX)
