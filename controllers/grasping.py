@@ -264,6 +264,10 @@ class Grasping:
         rig = self.rig
         p, _ = rig.tcp
         rig.move_to(p + np.array([0.0, 0.0, LIFT_HEIGHT]), self.state.yaw, APPROACH_SPEED)
+        self.check_lifted()
+
+    def check_lifted(self) -> None:
+        """Raises NOT_LIFTED when the object rose less than LIFT_CHECK x LIFT_HEIGHT."""
         rise = self.lowest_point() - self.settled_low
         if rise < LIFT_CHECK * LIFT_HEIGHT:
             contacts = self.contacts()
