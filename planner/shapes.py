@@ -251,6 +251,24 @@ def ring_inner(n: int = 256) -> np.ndarray:
     return circle(n, 0.6)[::-1].copy()
 
 
+# The washer's hole radius as a fraction of its outer radius. At the catalogue's 78 mm
+# (`sim.objects`) the hole is 62.4 mm across: the closed jaws (outer faces 30 mm apart,
+# plus 10 mm clearance each side, 25 mm deep: a 50 x 25 mm rectangle, corners 27.95 mm
+# from its centre) fit into it with 3.2 mm to spare at the corners; the ring's 42 mm hole
+# takes no closed jaws.
+WASHER_INNER = 0.8
+
+
+def washer_outer(n: int = 256) -> np.ndarray:
+    """Outer boundary of the washer (radius 1); the hole is :func:`washer_inner`."""
+    return circle(n, 1.0)
+
+
+def washer_inner(n: int = 256) -> np.ndarray:
+    """The washer's hole (radius `WASHER_INNER`), clockwise: wide enough for closed jaws."""
+    return circle(n, WASHER_INNER)[::-1].copy()
+
+
 _SMOOTH: dict[str, Callable[[int], np.ndarray]] = {
     "ellipse": ellipse,
     "circle": circle,
@@ -264,7 +282,9 @@ _SMOOTH: dict[str, Callable[[int], np.ndarray]] = {
     "star": star,
     "gear": gear,
     "ring": ring_outer,
+    "washer": washer_outer,
 }
+_HOLES: dict[str, Callable[[int], np.ndarray]] = {"ring": ring_inner, "washer": washer_inner}
 _POLYGONS: dict[str, Callable[[], np.ndarray]] = {
     "l_shape": l_shape,
     "t_shape": t_shape,
@@ -284,6 +304,6 @@ def get_outline(name: str, n: int = 256) -> Outline:
     if name in _POLYGONS:
         return Outline(name, _POLYGONS[name](), polygonal=True)
     if name in _SMOOTH:
-        holes = (ring_inner(n),) if name == "ring" else ()
+        holes = (_HOLES[name](n),) if name in _HOLES else ()
         return Outline(name, _SMOOTH[name](n), polygonal=False, holes=holes)
     raise PlannerError(f"unknown outline {name!r}; known: {', '.join(OUTLINE_NAMES)}")

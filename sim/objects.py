@@ -40,6 +40,11 @@ from sim.object_geometry import (
 DEFAULT_OBJECT = "egg"  # the paper's generic egg: what `make run` grasps
 EXTRUSION_SIZE = 0.07  # default largest extent of an extrusion's outline [m]
 EXTRUSION_HEIGHT = 0.04  # default extrusion height [m]
+# Extrusions of their own size and height: name -> (largest extent, height) [m]. The
+# washer: 78 mm across (its 62.4 mm hole takes the closed jaws, `planner.shapes.WASHER_INNER`;
+# squeezed from outside it needs an opening of 98 mm of the jaws' 100), 16 mm thick (the
+# catalogue's thinnest: every built-in is over 15 mm thick, tests/test_objects).
+_EXTRUSION_SIZES: dict[str, tuple[float, float]] = {"washer": (0.078, 0.016)}
 MESH_FILE_SUFFIXES = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
 MIN_SIZE = 0.005  # smallest largest extent of an object [m]: below it nothing is seen or held
 MIN_THICKNESS = 0.0005  # thinnest extent of a mesh object [m] (a thinner plate is degenerate)
@@ -145,7 +150,12 @@ def list_objects() -> tuple[str, ...]:
 def _builtin_geometry(name: str, size: float) -> ObjectGeometry:
     if name in _SOLIDS:
         return _SOLIDS[name][1](size)
-    return extrusion_geometry(name, size, EXTRUSION_HEIGHT)
+    return extrusion_geometry(name, size, extrusion_height(name))
+
+
+def extrusion_height(name: str) -> float:
+    """Height [m] of the built-in extrusion ``name`` (`EXTRUSION_HEIGHT` unless its own)."""
+    return _EXTRUSION_SIZES.get(name, (EXTRUSION_SIZE, EXTRUSION_HEIGHT))[1]
 
 
 @functools.lru_cache(maxsize=128)
@@ -249,7 +259,10 @@ def load_object(
             raise SimError(f"{label} must be a positive number, got {value}")
     key = str(name_or_path)
     if key in list_objects():
-        default = _SOLIDS[key][0] if key in _SOLIDS else EXTRUSION_SIZE
+        if key in _SOLIDS:
+            default = _SOLIDS[key][0]
+        else:
+            default = _EXTRUSION_SIZES.get(key, (EXTRUSION_SIZE, EXTRUSION_HEIGHT))[0]
         s = size if size is not None else default * (scale or 1.0)
         _check_size(float(s), key)
         geom, name = _builtin_geometry(key, float(s)), key

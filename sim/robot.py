@@ -34,6 +34,11 @@ JAW_BODIES = ("left_jaw", "right_jaw")
 JAW_TENDON = "jaws"  # length = opening between the pad faces [m]
 GRIPPER_ACTUATOR = "gripper"  # ctrl = commanded opening [m], force limited
 PAD_GEOMS = ("left_pad", "right_pad")
+FINGER_GEOMS = ("left_finger_col", "right_finger_col")  # the jaws' boxes behind the pads
+# Every jaw geom that touches objects, all of the model's "pad" class (priority 1): their
+# sliding friction is the episode's mu (sim.scene), the pads' faces for a squeeze and the
+# finger boxes' outer faces for an internal grasp.
+JAW_CONTACT_GEOMS = PAD_GEOMS + FINGER_GEOMS
 WRIST_BODY = "wrist"
 TCP_SITE = "tcp"
 WRIST_CAMERA = "wrist_cam"
@@ -115,7 +120,7 @@ def fit_fingers(root: mjcf.RootElement, radius: float) -> float:
     for pad_name, sign in zip(PAD_GEOMS, (1.0, -1.0), strict=True):
         side = pad_name.split("_")[0]
         pad = root.find("geom", pad_name)
-        finger = root.find("geom", f"{side}_finger_col")
+        finger = root.find("geom", FINGER_GEOMS[PAD_GEOMS.index(pad_name)])
         pad_z, pad_half = float(pad.pos[2]), float(pad.size[2])
         finger_top = float(finger.pos[2] + finger.size[2])
         finger_half = 0.5 * (finger_top - (pad_z + pad_half))

@@ -367,7 +367,7 @@ def build_scene(
     torsion = PAD_TORSION_PER_MU
     if gripper == "fingers":
         torsion = robot.fit_fingers(root, finger_radius)
-    for pad in robot.PAD_GEOMS:
+    for pad in robot.JAW_CONTACT_GEOMS:
         root.find("geom", pad).friction = [mu, mu * torsion, PAD_ROLLING]
 
     names = _unique_names(objects)

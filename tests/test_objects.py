@@ -157,7 +157,7 @@ def test_extrusion_outline_mass_and_silhouette_match_the_shape(name):
     # mass from the shoelace area of the reference outline x height x density
     area = sum(shapes.signed_area(p) for p in (ref.points, *ref.holes)) * k**2
     model, _, body = _world(obj)
-    assert obj.height == objects.EXTRUSION_HEIGHT
+    assert obj.height == objects.extrusion_height(name)
     # (MuJoCo stores mesh vertices in single precision)
     assert model.body_mass[body] == pytest.approx(700.0 * area * obj.height, rel=1e-6)
     assert np.allclose(model.body_ipos[body], 0.0, atol=1e-7)  # frame at the centroid

@@ -60,7 +60,10 @@
              parameters decide every pad contact; sim/scene.py sets the sliding friction to
              the episode's mu and the torsional one to mu x 5 mm, the (2/3) a mu of a
              uniformly pressed contact disc of radius a = 7.5 mm (condim 4: sliding and
-             torsion; no rolling friction for a flat face). -->
+             torsion; no rolling friction for a flat face). The finger boxes behind the
+             pads are of this class too: their outer faces push on a hole's boundary in an
+             internal grasp, so their friction is the episode's mu as well
+             (robot.JAW_CONTACT_GEOMS). -->
         <!-- solimp width 5 mm: a slightly soft rubber face. With the stiffer default
              impedance (0.95 0.99 0.001) the damped jaws chatter against a held box at
              this timestep (pad force 30 +- 11 N); with this one it is 30.00 +- 0.00 N. -->
@@ -137,7 +140,7 @@
 
               <body name="left_jaw" gravcomp="1">
                 <joint name="left_jaw_joint" class="jaw" axis="0 1 0"/>
-                <geom name="left_finger_col" class="collision"
+                <geom name="left_finger_col" class="pad"
                     size="0.0125 0.005 0.045" pos="0 0.01 -0.085" mass="0.04"/>
                 <geom name="left_finger_visual" class="visual" size="0.0125 0.005 0.045"
                     pos="0 0.01 -0.085" material="steel"/>
@@ -148,7 +151,7 @@
               </body>
               <body name="right_jaw" gravcomp="1">
                 <joint name="right_jaw_joint" class="jaw" axis="0 -1 0"/>
-                <geom name="right_finger_col" class="collision"
+                <geom name="right_finger_col" class="pad"
                     size="0.0125 0.005 0.045" pos="0 -0.01 -0.085" mass="0.04"/>
                 <geom name="right_finger_visual" class="visual" size="0.0125 0.005 0.045"
                     pos="0 -0.01 -0.085" material="steel"/>
