@@ -429,24 +429,25 @@ def _run(
 
     A lost episode (dead worker, time limit) yields its exception. While the workers run,
     a SIGTERM that nothing else handles becomes a KeyboardInterrupt, so that the pool's
-    exit stops its workers instead of leaving them orphaned.
+    (or the Ray backend's) exit stops its workers or tasks instead of leaving them
+    orphaned.
     """
     if not specs:
         return
-    if backend == "ray":
-        from scripts.experiments.ray_backend import ray_map
-
-        yield from ray_map(fn, specs, jobs, timeout, address)
-        return
-    if not (isolate or jobs > 1):
+    if not (isolate or jobs > 1 or backend == "ray"):
         yield from map(fn, specs)
         return
     previous = signal.getsignal(signal.SIGTERM)
     if previous in (signal.SIG_DFL, None):
         signal.signal(signal.SIGTERM, _interrupt)
     try:
-        with WorkerPool(fn, min(jobs, len(specs)), timeout) as pool:
-            yield from pool.imap(specs)
+        if backend == "ray":
+            from scripts.experiments.ray_backend import ray_map
+
+            yield from ray_map(fn, specs, jobs, timeout, address)
+        else:
+            with WorkerPool(fn, min(jobs, len(specs)), timeout) as pool:
+                yield from pool.imap(specs)
     finally:
         if previous in (signal.SIG_DFL, None):
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
