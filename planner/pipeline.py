@@ -27,6 +27,13 @@ own contour and planned on by `planner.holes.find_hole_grasps`: expansive grasps
 opening inside it (``ObjectPlan.holes``, one `HolePlan` per hole, largest first). They are
 a separate list: ``ObjectPlan.grasps`` stays the compressive parallel-jaw plan of the
 outer outline. The snake path has no holes.
+
+Gripper and grasp mode: flat pads (`ParallelJawGripper`, or None: no accessibility check)
+get the grasps on A (`planner.grasps.find_grasps`); thin fingers (`ThinFingerGripper`) the
+grasps on A and S, type 2s included (`planner.fingers.find_finger_grasps`). ``grasp_mode``
+(`GRASP_MODES`) says which lists are planned: "external" the outer outline's only (no hole
+plans), "internal" the holes' only (``grasps`` empty), "any" both. Holes are planned for
+flat pads only (the hole planner models two pads back to back).
 """
 
 from __future__ import annotations
@@ -38,6 +45,7 @@ import numpy as np
 from planner.bspline import SMOOTHING_IMAGE, Contour
 from planner.camera import PinholeCamera
 from planner.errors import PlannerError
+from planner.fingers import ThinFingerGripper, find_finger_grasps
 from planner.grasps import Grasp, find_grasps
 from planner.gripper import ParallelJawGripper
 from planner.holes import find_hole_grasps
@@ -47,6 +55,7 @@ from planner.snake import implode
 BORDER_MARGIN_PX = 2.0  # a snake this close to the image edge is cut by it
 SNAKE_BOX_MARGIN = 0.15  # snake start box: silhouette box grown by this fraction ...
 SNAKE_BOX_PAD_PX = 8.0  # ... plus this many pixels
+GRASP_MODES = ("external", "internal", "any")  # outer outline, holes, both
 
 
 @dataclass(frozen=True, eq=False)
@@ -198,12 +207,13 @@ def _plan_arrays(contour_px, camera, plane_height, gripper, mu, find):
 def plan_from_image(
     image: np.ndarray,
     camera: PinholeCamera | None = None,
-    gripper: ParallelJawGripper | None = None,
+    gripper: ParallelJawGripper | ThinFingerGripper | None = None,
     mu: float | None = None,
     use_snake: bool = False,
     all_objects: bool = False,
     plane_height: float | None = None,
     depth: np.ndarray | None = None,
+    grasp_mode: str = "any",
 ) -> PlanResult:
     """Plan parallel-jaw grasps from a camera image of objects on a table, and expansive
     grasps inside their holes.
@@ -211,22 +221,31 @@ def plan_from_image(
     Args:
         image: RGB (H, W, 3) or grey (H, W) uint8 image, row 0 at the top.
         camera: the camera that took it; with ``plane_height`` the plan is metric.
-        gripper: jaws in the plan's units (pixels, or metres for a metric plan); None
-            skips the accessibility check.
+        gripper: jaws or thin fingers in the plan's units (pixels, or metres for a metric
+            plan); None: jaws without the accessibility check.
         mu: friction coefficient; only grasps in force closure at mu are kept.
         use_snake: outline by the imploding snake instead of the silhouette boundary.
         all_objects: plan on every fully visible object, not only the largest.
         plane_height: world z of the object's planar contour [m] (needs ``camera``).
         depth: the view's depth along the optical axis [m], (H, W), or None: one more cue
             for cutting touching objects apart (`planner.segmentation`).
+        grasp_mode: one of `GRASP_MODES`: the outer outline's grasps, the holes', or both.
 
     Returns:
         The plan (objects with no grasp keep an empty ``grasps``).
 
     Raises:
-        PlannerError: bad image, camera/plane mismatch, no object, or only partly visible
-            objects.
+        PlannerError: bad image, camera/plane mismatch, no object, only partly visible
+            objects, an unknown grasp mode, or internal grasps asked of thin fingers.
     """
+    if grasp_mode not in GRASP_MODES:
+        raise PlannerError(
+            f"grasp mode must be one of {', '.join(GRASP_MODES)}, got {grasp_mode!r}"
+        )
+    fingers = isinstance(gripper, ThinFingerGripper)
+    if fingers and grasp_mode == "internal":
+        raise PlannerError("internal grasps are planned for flat pads only, not thin fingers")
+    find_outer = find_finger_grasps if fingers else find_grasps
     height, width = as_rgb(image).shape[:2]
     if (camera is None) != (plane_height is None):
         raise PlannerError("a world-coordinate plan needs both a camera and a plane_height")
@@ -237,20 +256,21 @@ def plan_from_image(
     plans = []
     for index, sil, contour, partly in _outlines(image, use_snake, all_objects, depth):
         holes = ()
-        if partly:
+        if partly or grasp_mode == "internal":
             plan = ((), np.zeros((0, 2, 2)), None, None)
         else:
-            plan = _plan_one(contour, camera, plane_height, gripper, mu)
-            if sil is not None and not use_snake:
-                holes = tuple(
-                    HolePlan(
-                        hole_px,
-                        *_plan_one(hole_px, camera, plane_height, gripper, mu, find_hole_grasps),
-                    )
-                    for hole_px in (
-                        Contour.fit(points, smoothing=SMOOTHING_IMAGE) for points in sil.holes
-                    )
+            plan = _plan_one(contour, camera, plane_height, gripper, mu, find_outer)
+        plan_holes = grasp_mode != "external" and not fingers and sil is not None
+        if not partly and plan_holes and not use_snake:
+            holes = tuple(
+                HolePlan(
+                    hole_px,
+                    *_plan_one(hole_px, camera, plane_height, gripper, mu, find_hole_grasps),
                 )
+                for hole_px in (
+                    Contour.fit(points, smoothing=SMOOTHING_IMAGE) for points in sil.holes
+                )
+            )
         plans.append(ObjectPlan(index, sil, contour, partly, *plan, holes=holes))
     return PlanResult(
         width=width,

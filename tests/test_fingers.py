@@ -122,3 +122,32 @@ def test_thin_fingers_execute_a_type_2s_grasp_of_the_gaussian_bell():
     assert record.grasp.kind == "2s"
     contacts = record.measured_contacts
     assert contacts["left_force"] > 5 and contacts["right_force"] > 5
+
+
+def test_plan_command_plans_type_2s_grasps_for_fingers_only(tmp_path, capsys):
+    import json
+
+    import cv2
+
+    from scripts.cli import main
+    from sim import synthetic as syn
+
+    outline = gaussian_bell(1000) * [100.0, -100.0] + [320.0, 240.0]  # y down in the image
+    image = syn.render([outline[::-1]], [(30, 30, 200)])
+    path = tmp_path / "bell.png"
+    cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+    kinds = {}
+    for gripper in ("jaws", "fingers"):
+        assert main(["plan", str(path), "--json", "--gripper", gripper, "--mu", "1"]) == 0
+        doc = json.loads(capsys.readouterr().out)
+        (obj,) = doc["objects"]
+        kinds[gripper] = {g["kind"] for g in obj["grasps"] if g["accessible"]}
+        if gripper == "fingers":
+            assert doc["gripper"] == {
+                "type": "fingers",
+                "finger_radius": 6.6,
+                "max_opening": 640.0,
+                "clearance": 3.0,
+            }
+            assert any(g["kind"] == "2s" for g in obj["grasps"] if g["accessible"])
+    assert "2s" in kinds["fingers"] and "2s" not in kinds["jaws"]

@@ -96,3 +96,43 @@ def test_the_outward_push_holds_the_washer_exactly_at_the_coulomb_limit(ratio, h
     record = run_episode(config)
     assert record.grasp is not None and record.grasp.expansive
     assert record.success is holds, record.failure_reason
+
+
+def _ring_png(tmp_path, outer=150.0, hole=90.0):
+    import cv2
+
+    from sim import synthetic as syn
+
+    outlines = [syn.ellipse_outline((320.0, 240.0), (r, r), 0.0) for r in (outer, hole)]
+    image = syn.render(outlines, [(30, 30, 200), syn.SceneStyle().table_rgb])
+    path = tmp_path / "ring.png"
+    cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("mode", "outer", "holes"),
+    [("external", True, False), ("internal", False, True), ("any", True, True)],
+)
+def test_plan_grasp_mode_picks_the_outline_the_holes_or_both(tmp_path, capsys, mode, outer, holes):
+    import json
+
+    from scripts.cli import main
+
+    argv = ["plan", str(_ring_png(tmp_path)), "--json", "--jaw-depth", "8", "--grasp-mode", mode]
+    assert main(argv) == 0
+    (obj,) = json.loads(capsys.readouterr().out)["objects"]
+    assert bool(obj["grasps"]) is outer
+    assert all(g["compressive"] for g in obj["grasps"])
+    assert len(obj["holes"]) == (1 if holes else 0)
+    for hole in obj["holes"]:  # the 180 px hole's diameters, the jaws opening inside
+        assert hole["grasps"] and all(not g["compressive"] for g in hole["grasps"])
+        assert all(g["width"] == pytest.approx(180.0, abs=0.3) for g in hole["grasps"])
+
+
+def test_plan_internal_grasps_are_for_flat_pads_only(tmp_path, capsys):
+    from scripts.cli import main
+
+    argv = ["plan", str(_ring_png(tmp_path)), "--gripper", "fingers", "--grasp-mode", "internal"]
+    assert main(argv) == 2
+    assert "flat pads only" in capsys.readouterr().err

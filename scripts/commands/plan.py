@@ -6,7 +6,9 @@ with ``--all-objects``; touching objects are cut apart first, `planner.segmentat
 one JSON document with ``--json``::
 
     {"image": {"path", "width", "height"}, "method": "silhouette" | "snake",
-     "mu": float | null, "gripper": {jaw_thickness, jaw_depth, max_opening, clearance} | null,
+     "mu": float | null,
+     "gripper": {"type": "jaws", jaw_thickness, jaw_depth, max_opening, clearance}
+              | {"type": "fingers", finger_radius, max_opening, clearance} | null,
      "objects": [{"index", "partly_visible", "area_px", "centroid_px": [u, v],
                   "contour": {"n_spans", "control_points": [[u, v], ...],
                               "polyline": [[u, v], ...]},
@@ -24,11 +26,18 @@ along the hole's contour, width the opening of the pads' outer faces). The overl
 the best accessible squeezing grasps in yellow and the best executable expansive ones
 (accessible or bridging) in magenta.
 
+``--gripper fingers`` plans for thin fingers (`planner.fingers`: grasps on A and S, type
+2s included; each grasp's width is the gap between the fingers along their closing line);
+``--grasp-mode`` lists the outer outline's grasps (external: every ``holes`` list empty),
+the holes' (internal, flat pads only: every ``grasps`` list empty) or both (any, the
+default).
+
 Everything is in pixels (u, v) = (column, row), row 0 at the top; s1, s2 are arc lengths
-along the pixel contour. Gripper options are in pixels; giving any of them turns the
-accessibility check on (the others default to the values in their help). Exit status 2
-with a one-line message for an unreadable file, an image with no object, or when no
-planned object has an accessible grasp.
+along the pixel contour. Gripper options are in pixels; giving any of them (or ``--gripper
+fingers``) turns the accessibility check on (the others default to the values in their
+help). Exit status 2 with a one-line message for an unreadable file, an image with no
+object, or when no planned object has an accessible grasp (for internal grasps: an
+executable one, accessible or bridging).
 """
 
 from __future__ import annotations
@@ -42,14 +51,17 @@ import numpy as np
 
 from planner.antisymmetry import antisymmetry_set
 from planner.errors import PlannerError
+from planner.fingers import ThinFingerGripper
 from planner.gripper import ParallelJawGripper
-from planner.pipeline import HolePlan, ObjectPlan, PlanResult, plan_from_image
+from planner.pipeline import GRASP_MODES, HolePlan, ObjectPlan, PlanResult, plan_from_image
 from planner.shapes import polygon_centroid, signed_area
 from planner.symmetry import symmetry_set
 
 DEFAULT_JAW_THICKNESS_PX = 8.0
 DEFAULT_JAW_DEPTH_PX = 24.0
 DEFAULT_CLEARANCE_PX = 3.0
+# 3 mm fingers (the simulated default) seen by the wrist camera from 0.3 m: 2.2 px/mm
+DEFAULT_FINGER_RADIUS_PX = 6.6
 OVERLAY_GRASPS = 3  # best accessible grasps drawn per object (and per hole)
 COMPRESSIVE_RGB = (255, 210, 0)  # overlay colour of the squeezing grasps (yellow)
 EXPANSIVE_RGB = (230, 0, 230)  # overlay colour of the expansive grasps in holes (magenta)
@@ -80,6 +92,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="PX",
         help="largest jaw opening [px] (default: the image's larger side)",
     )
+    parser.add_argument(
+        "--gripper",
+        choices=("jaws", "fingers"),
+        default="jaws",
+        help="jaws: flat pads (default); fingers: thin cylindrical fingers (type 2s too)",
+    )
+    parser.add_argument(
+        "--finger-radius",
+        type=float,
+        metavar="PX",
+        default=DEFAULT_FINGER_RADIUS_PX,
+        help=f"thin fingers' radius [px] (default {DEFAULT_FINGER_RADIUS_PX:g})",
+    )
+    parser.add_argument(
+        "--grasp-mode",
+        choices=GRASP_MODES,
+        default="any",
+        help="external: the outer outline's grasps; internal: the holes' (the jaws open "
+        "inside); any: both (default)",
+    )
     parser.add_argument("--snake", action="store_true", help="outline by the imploding snake")
     parser.add_argument("--all-objects", action="store_true", help="plan on every object")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
@@ -101,7 +133,18 @@ def read_image(path: Path) -> np.ndarray:
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
 
-def _gripper(args: argparse.Namespace, width: int, height: int) -> ParallelJawGripper | None:
+def _gripper(
+    args: argparse.Namespace, width: int, height: int
+) -> ParallelJawGripper | ThinFingerGripper | None:
+    max_opening = float(max(width, height)) if args.max_opening is None else args.max_opening
+    if args.gripper == "fingers":
+        if args.jaw_thickness is not None or args.jaw_depth is not None:
+            raise PlannerError("--jaw-thickness and --jaw-depth are for --gripper jaws")
+        return ThinFingerGripper(
+            finger_radius=args.finger_radius,
+            max_opening=max_opening,
+            clearance=DEFAULT_CLEARANCE_PX,
+        )
     given = (args.jaw_thickness, args.jaw_depth, args.max_opening)
     if all(value is None for value in given):
         return None
@@ -110,7 +153,7 @@ def _gripper(args: argparse.Namespace, width: int, height: int) -> ParallelJawGr
         if args.jaw_thickness is None
         else args.jaw_thickness,
         jaw_depth=DEFAULT_JAW_DEPTH_PX if args.jaw_depth is None else args.jaw_depth,
-        max_opening=float(max(width, height)) if args.max_opening is None else args.max_opening,
+        max_opening=max_opening,
         clearance=DEFAULT_CLEARANCE_PX,
     )
 
@@ -119,14 +162,20 @@ def _check_has_grasp(result: PlanResult, mu: float | None) -> None:
     planned = [o for o in result.objects if not o.partly_visible]
     if any(g.accessible for o in planned for g in o.grasps):
         return
-    candidates = [g for o in planned for g in o.grasps]
+    if any(g.executable for o in planned for hole in o.holes for g in hole.grasps):
+        return
+    candidates = [g for o in planned for g in o.grasps] + [
+        g for o in planned for hole in o.holes for g in hole.grasps
+    ]
     if candidates:
         raise PlannerError(
             f"no grasp on the object: {len(candidates)} candidate(s), none accessible to the "
             f"gripper (best: {candidates[0].reason})"
         )
     friction = f" in force closure at mu = {mu:g}" if mu is not None else ""
-    raise PlannerError(f"no grasp on the object: its outline has no optimal grasp{friction}")
+    raise PlannerError(
+        f"no grasp on the object: its outline (and holes) have no optimal grasp{friction}"
+    )
 
 
 def _round(values) -> list:
@@ -190,22 +239,37 @@ def object_document(obj: ObjectPlan) -> dict:
 
 
 def plan_document(
-    result: PlanResult, path: Path, mu: float | None, gripper: ParallelJawGripper | None
+    result: PlanResult,
+    path: Path,
+    mu: float | None,
+    gripper: ParallelJawGripper | ThinFingerGripper | None,
 ) -> dict:
     """The JSON document printed by ``--json`` (module docstring)."""
     return {
         "image": {"path": str(path), "width": result.width, "height": result.height},
         "method": result.method,
         "mu": mu,
-        "gripper": None
-        if gripper is None
-        else {
-            "jaw_thickness": gripper.jaw_thickness,
-            "jaw_depth": gripper.jaw_depth,
+        "gripper": _gripper_document(gripper),
+        "objects": [object_document(obj) for obj in result.objects],
+    }
+
+
+def _gripper_document(gripper: ParallelJawGripper | ThinFingerGripper | None) -> dict | None:
+    if gripper is None:
+        return None
+    if isinstance(gripper, ThinFingerGripper):
+        return {
+            "type": "fingers",
+            "finger_radius": gripper.finger_radius,
             "max_opening": gripper.max_opening,
             "clearance": gripper.clearance,
-        },
-        "objects": [object_document(obj) for obj in result.objects],
+        }
+    return {
+        "type": "jaws",
+        "jaw_thickness": gripper.jaw_thickness,
+        "jaw_depth": gripper.jaw_depth,
+        "max_opening": gripper.max_opening,
+        "clearance": gripper.clearance,
     }
 
 
@@ -309,7 +373,12 @@ def run(args: argparse.Namespace) -> int:
     height, width = image.shape[:2]
     gripper = _gripper(args, width, height)
     result = plan_from_image(
-        image, gripper=gripper, mu=args.mu, use_snake=args.snake, all_objects=args.all_objects
+        image,
+        gripper=gripper,
+        mu=args.mu,
+        use_snake=args.snake,
+        all_objects=args.all_objects,
+        grasp_mode=args.grasp_mode,
     )
     _check_has_grasp(result, args.mu)
     if args.json:
