@@ -136,3 +136,64 @@ def test_plan_internal_grasps_are_for_flat_pads_only(tmp_path, capsys):
     argv = ["plan", str(_ring_png(tmp_path)), "--gripper", "fingers", "--grasp-mode", "internal"]
     assert main(argv) == 2
     assert "flat pads only" in capsys.readouterr().err
+
+
+def test_evaluation_plan_carries_the_gripper_and_grasp_mode_to_each_record(monkeypatch):
+    import types
+
+    from scripts.experiments import batch
+
+    configs = []
+
+    def run_episode(config):
+        configs.append(config)
+        return types.SimpleNamespace(to_dict=lambda: {"success": True, "failure_reason": None})
+
+    monkeypatch.setattr(batch, "run_episode", run_episode)
+    default = batch.EvaluationPlan(("washer",), (True,), 1, (1.0,), ("symmetry",))
+    kinds = {}
+    for fields in (
+        {"grasp_mode": "internal"},
+        {"grasp_mode": "any"},
+        {"gripper": "fingers", "finger_radius": 0.004},
+    ):
+        plan = batch.EvaluationPlan(("washer",), (True,), 1, (1.0,), ("symmetry",), **fields)
+        (spec,) = plan.episodes()
+        record = batch.run_spec(spec)
+        for name, value in fields.items():
+            assert getattr(configs[-1], name) == value
+        assert record["spec_key"] != batch.spec_key(default.episodes()[0])
+        kinds[record["spec_key"]] = fields
+    assert len(kinds) == 3  # each setting its own key: a results file resumes the right ones
+    # the defaults keep the keys of results files written before these options
+    seed = batch.trial_seed(0, 0)
+    assert batch.spec_key(default.episodes()[0]) == f"0|washer|0|{seed}|1.0|symmetry|None|None"
+    with pytest.raises(batch.EvaluationError, match="jaws only"):
+        batch.EvaluationPlan(
+            ("washer",), (True,), 1, (1.0,), ("symmetry",), gripper="fingers", grasp_mode="any"
+        )
+
+
+def test_evaluate_command_takes_the_gripper_options(tmp_path, capsys):
+    from scripts.cli import main
+
+    out = str(tmp_path / "r.jsonl")
+    argv = ["evaluate", "--objects", "washer", "--trials", "1", "--out", out]
+    assert main([*argv, "--gripper", "fingers", "--grasp-mode", "internal"]) == 2
+    assert "jaws only" in capsys.readouterr().err
+    assert main([*argv, "--finger-radius", "0.05", "--gripper", "fingers"]) == 2
+    assert "finger radius must be in" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_evaluate_grasps_the_washer_from_inside(tmp_path, capsys):
+    import json
+
+    from scripts.cli import main
+
+    out = tmp_path / "r.jsonl"
+    argv = ["evaluate", "--objects", "washer", "--trials", "1", "--grasp-mode", "internal"]
+    assert main([*argv, "--out", str(out)]) == 0
+    (record,) = [json.loads(line) for line in out.read_text().splitlines()]
+    assert record["grasp_mode"] == "internal" and record["gripper"] == "jaws"
+    assert record["grasp"]["expansive"] and record["success"], record["failure_reason"]

@@ -18,9 +18,15 @@ novel objects of the report range, masses 0.1, 0.3 and 0.5 kg (each episode at a
 grip force 10 N, mu drawn per trial from 0.3 to 0.8, a hand-eye error of 2 mm and 1
 degree (directions per trial) and ``--visual random``.
 
+``--gripper jaws|fingers``, ``--finger-radius M`` and ``--grasp-mode
+external|internal|any`` are every episode's (as in ``symgrasp episode``; each record
+carries them).
+
 ``--friction-sweep`` runs the friction experiment instead: type 2 grasps of known
 mu_required executed at mu = ratio x mu_required for each ``--ratios`` value (see
-`scripts.experiments.friction`); ``--objects all`` means its default objects there.
+`scripts.experiments.friction`; with ``--gripper jaws`` the type 2a grasps, with
+``--gripper fingers`` the type 2s ones; squeezed from outside only); ``--objects all``
+means its default objects there.
 """
 
 from __future__ import annotations
@@ -28,6 +34,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 from typing import NamedTuple
+
+from scripts.commands.episode import add_gripper_options, gripper_fields
 
 
 def _floats(text: str) -> tuple[float, ...]:
@@ -182,18 +190,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="run the friction experiment on type 2 grasps instead (uses --ratios)",
     )
-    parser.add_argument(
-        "--gripper",
-        choices=("jaws", "fingers"),
-        default="jaws",
-        help="friction sweep: jaws (type 2a grasps, default) or thin fingers (type 2s)",
-    )
-    parser.add_argument(
-        "--finger-radius",
-        type=float,
-        default=0.003,
-        help="thin fingers' radius [m] (default 0.003)",
-    )
+    add_gripper_options(parser)  # --gripper, --finger-radius, --grasp-mode, as an episode's
     parser.add_argument(
         "--ratios",
         type=_floats,
@@ -234,6 +231,8 @@ def run(args: argparse.Namespace) -> int:
         write = friction_report.write_report if sweep else report.write_summary
         paths = write(records, args.summary_of)
     elif args.friction_sweep:
+        if args.grasp_mode != "external":
+            raise batch.EvaluationError("--friction-sweep squeezes from outside: no --grasp-mode")
         names = None if args.objects.strip() == "all" else args.objects.split(",")
         records = friction.run_sweep(
             objects=None if names is None else [n.strip() for n in names if n.strip()],
@@ -248,8 +247,6 @@ def run(args: argparse.Namespace) -> int:
         )
         paths = friction_report.write_report(records, args.out)
     else:
-        if args.gripper != "jaws":
-            raise batch.EvaluationError("--gripper fingers is run by --friction-sweep only")
         objects = batch.resolve_objects(args.objects)
         planners = batch.PLANNERS if args.planner == ("all",) else args.planner
         plan = batch.EvaluationPlan(
@@ -264,6 +261,7 @@ def run(args: argparse.Namespace) -> int:
             mu_range=tuple(args.mu) if isinstance(args.mu, MuRange) else None,
             camera_errors=_camera_errors(args.camera_error),
             visual=args.visual,
+            **gripper_fields(args),
         )
         records = batch.run_batch(plan.episodes(), args.out, jobs=args.jobs, **_run_options(args))
         paths = report.write_summary(records, args.out)

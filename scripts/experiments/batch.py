@@ -38,6 +38,7 @@ from scripts.experiments.workers import WorkerPool
 from sim import novel
 from sim.errors import SimError
 from sim.objects import list_objects, load_object
+from sim.robot import FINGER_RADIUS
 
 MU_STREAM = 7  # third seed word of the per-trial mu draw (independent of the pose seed)
 
@@ -107,6 +108,9 @@ class EpisodeSpec:
         camera_error: (translation [m], rotation [rad]) of the wrist camera's hand-eye
             error (directions drawn from the seed), or None.
         visual: ``"default"`` or ``"random"`` (`EpisodeConfig.visual`).
+        gripper, finger_radius, grasp_mode: the gripper ``"jaws"`` or ``"fingers"``, the
+            fingers' radius [m] and ``"external"``, ``"internal"`` or ``"any"``
+            (`EpisodeConfig`).
     """
 
     index: int
@@ -120,6 +124,9 @@ class EpisodeSpec:
     grip_force: float | None = None
     camera_error: tuple[float, float] | None = None
     visual: str = "default"
+    gripper: str = "jaws"
+    finger_radius: float = FINGER_RADIUS
+    grasp_mode: str = "external"
 
 
 @dataclass(frozen=True)
@@ -140,6 +147,8 @@ class EvaluationPlan:
         camera_errors: hand-eye error sizes (translation [m], rotation [rad]), None for
             none; each trial's directions come from its seed (shared by its planners).
         visual: ``"default"`` or ``"random"`` (each trial's look from its seed).
+        gripper, finger_radius, grasp_mode: every episode's gripper, finger radius [m] and
+            grasp mode (`EpisodeConfig`; checked as it checks them).
     """
 
     objects: tuple[str, ...]
@@ -153,6 +162,9 @@ class EvaluationPlan:
     mu_range: tuple[float, float] | None = None
     camera_errors: tuple[tuple[float, float] | None, ...] = (None,)
     visual: str = "default"
+    gripper: str = "jaws"
+    finger_radius: float = FINGER_RADIUS
+    grasp_mode: str = "external"
 
     def __post_init__(self) -> None:
         if not self.objects:
@@ -190,6 +202,17 @@ class EvaluationPlan:
             raise EvaluationError(
                 f"visual must be one of {', '.join(VISUAL_MODES)}, got {self.visual!r}"
             )
+        try:
+            EpisodeConfig(object=self.objects[0], **self._gripper_fields())
+        except SimError as err:
+            raise EvaluationError(str(err)) from None
+
+    def _gripper_fields(self) -> dict[str, Any]:
+        return {
+            "gripper": self.gripper,
+            "finger_radius": self.finger_radius,
+            "grasp_mode": self.grasp_mode,
+        }
 
     def trial_mus(self, trial: int, object_name: str) -> tuple[float, ...]:
         """The mu values of one object's trial: `mus`, or one draw from `mu_range` (from
@@ -229,6 +252,7 @@ class EvaluationPlan:
                         force,
                         camera_error=error,
                         visual=self.visual,
+                        **self._gripper_fields(),
                     )
                 )
         return specs
@@ -257,6 +281,9 @@ def run_spec(spec: EpisodeSpec) -> dict[str, Any]:
             grip_force=spec.grip_force,
             camera_error=spec.camera_error,
             visual=spec.visual,
+            gripper=spec.gripper,
+            finger_radius=spec.finger_radius,
+            grasp_mode=spec.grasp_mode,
         )
         record = run_episode(config).to_dict()
     except Exception as err:  # an evaluation never loses results
@@ -275,6 +302,8 @@ def crash_record(spec: EpisodeSpec, err: BaseException) -> dict[str, Any]:
         "seed": spec.seed,
         "mu": spec.mu,
         "planner": spec.planner,
+        "gripper": spec.gripper,
+        "grasp_mode": spec.grasp_mode,
         "success": False,
         "failure": failure.to_dict(),
         "failure_reason": failure.text,
@@ -299,9 +328,13 @@ def evaluation_keys(spec: EpisodeSpec, wall_s: float) -> dict[str, Any]:
 def spec_key(spec: EpisodeSpec) -> str:
     """What identifies an episode in a results file (the ``spec_key`` of its line)."""
     return (
-        f"{spec.index}|{spec.object}|{spec.trial}|{spec.seed}|{spec.mu!r}|{spec.planner}"
-        f"|{spec.mass!r}|{spec.grip_force!r}"
-    ) + _adversity_key(spec)
+        (
+            f"{spec.index}|{spec.object}|{spec.trial}|{spec.seed}|{spec.mu!r}|{spec.planner}"
+            f"|{spec.mass!r}|{spec.grip_force!r}"
+        )
+        + _adversity_key(spec)
+        + _gripper_key(spec)
+    )
 
 
 def _adversity_key(spec: EpisodeSpec) -> str:
@@ -310,6 +343,13 @@ def _adversity_key(spec: EpisodeSpec) -> str:
     if spec.camera_error is None and spec.visual == "default":
         return ""
     return f"|{spec.camera_error!r}|{spec.visual}"
+
+
+def _gripper_key(spec: EpisodeSpec) -> str:
+    """The gripper and grasp mode in `spec_key` (nothing for the jaws squeezing from outside,
+    so a results file from before these options keeps its keys)."""
+    key = "" if spec.gripper == "jaws" else f"|fingers {spec.finger_radius!r}"
+    return key + ("" if spec.grasp_mode == "external" else f"|{spec.grasp_mode}")
 
 
 def _matches(record: dict[str, Any], spec: EpisodeSpec) -> bool:
