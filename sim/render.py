@@ -2,7 +2,12 @@
 scene camera, plus the wrist camera's pinhole model for the planner.
 
 Rendering goes through EGL: importing `sim` sets ``MUJOCO_GL`` before mujoco loads.
-Renderers are created on first use and reused; nothing renders unless asked. Images follow
+Nothing renders unless asked. A process has one GL context, made on first use and kept
+for its life, and keeps the ``MjrContext`` (a model's textures, meshes and off-screen
+buffers on the GL side) of the last `CACHED_CONTEXTS` asset sets it rendered, keyed by a
+digest of exactly what ``MjrContext`` reads from the model (`render_assets_key`): the
+episodes a worker runs one after another on the same object reuse both instead of paying
+0.2 s or more each for a new ``mujoco.Renderer``. Images follow
 the convention of `planner/__init__.py`: row 0 is the top of the picture, (H, W, 3) uint8
 RGB. Depth and segmentation are for tests and ground truth only: the planner sees RGB.
 
@@ -20,7 +25,9 @@ of an episode has the same noise on every run.
 
 from __future__ import annotations
 
+import hashlib
 import os
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import cv2
@@ -37,6 +44,10 @@ from sim.scene import Scene
 
 SCENE_RESOLUTION = (1280, 720)  # (width, height) of scene-camera frames for videos [px]
 NOISE_STREAM = 17  # second seed word of a sensor's noise generator
+CACHED_CONTEXTS = 2  # MjrContexts (asset sets) a process keeps, least recently used out
+# MjModel arrays that MjrContext uploads or sizes its buffers from
+_ASSET_PREFIXES = ("tex_", "mesh_", "hfield_", "skin_", "flex_")
+_ASSET_ARRAYS = ("geom_type", "geom_size", "geom_dataid")
 
 
 @dataclass(frozen=True)
@@ -99,6 +110,93 @@ def _gl_help() -> str:
     )
 
 
+def render_assets_key(model: mujoco.MjModel) -> bytes:
+    """A digest of what ``mujoco.MjrContext(model)`` reads: textures, meshes, height
+    fields, skins, flexes, the geoms' types and sizes (planes are uploaded by size), the
+    visual settings (``model.vis``: off-screen buffer, shadow map, quality) and the
+    model's extent and centre (shadow and fog distances). Two models with the same key
+    render identically through one context. 16 bytes."""
+    digest = hashlib.blake2b(digest_size=16)
+    for name in sorted(dir(model)):
+        if name.startswith(_ASSET_PREFIXES) or name in _ASSET_ARRAYS:
+            value = getattr(model, name)
+            if isinstance(value, np.ndarray):
+                digest.update(name.encode())
+                digest.update(np.ascontiguousarray(value).tobytes())
+    for part in ("global_", "quality", "headlight", "map", "scale", "rgba"):
+        struct = getattr(model.vis, part)
+        for name in sorted(dir(struct)):
+            value = getattr(struct, name)
+            if not name.startswith("_") and not callable(value):
+                digest.update(name.encode())
+                digest.update(np.asarray(value, dtype=float).tobytes())
+    digest.update(np.asarray([model.stat.extent, *model.stat.center]).tobytes())
+    return digest.digest()
+
+
+class _Contexts:
+    """This process's GL context and its cached MjrContexts (`CACHED_CONTEXTS`)."""
+
+    def __init__(self) -> None:
+        self.pid: int | None = None
+        self.gl: object | None = None
+        self.mjr: OrderedDict[bytes, mujoco.MjrContext] = OrderedDict()
+
+
+_CONTEXTS = _Contexts()
+
+
+def _mjr_context(model: mujoco.MjModel, key: bytes) -> mujoco.MjrContext:
+    """The MjrContext for a model whose `render_assets_key` is ``key``, with the process's
+    GL context current; made (and the least recently used one freed) when not cached."""
+    if _CONTEXTS.pid != os.getpid():  # first use, or a forked child: the parent's are not ours
+        _CONTEXTS.gl = mujoco.GLContext(*SCENE_RESOLUTION)  # the size is unused under EGL
+        _CONTEXTS.mjr = OrderedDict()
+        _CONTEXTS.pid = os.getpid()
+    _CONTEXTS.gl.make_current()
+    context = _CONTEXTS.mjr.get(key)
+    if context is None:
+        context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+        context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        _CONTEXTS.mjr[key] = context
+        while len(_CONTEXTS.mjr) > CACHED_CONTEXTS:
+            _CONTEXTS.mjr.popitem(last=False)[1].free()
+    _CONTEXTS.mjr.move_to_end(key)
+    mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, context)  # its buffer
+    return context
+
+
+class _SharedRenderer(mujoco.Renderer):
+    """``mujoco.Renderer`` (its rgb, depth and segmentation modes and read-back) drawing
+    through the process's shared GL context and the cached MjrContext of its model.
+
+    It sets the attributes ``mujoco.Renderer.__init__`` would and fetches the MjrContext
+    at every `render` (an evicted one is remade); `close` frees nothing (the contexts are
+    the process's). tests/test_render.py checks its images against a fresh
+    ``mujoco.Renderer``'s, pixel for pixel.
+    """
+
+    def __init__(self, model: mujoco.MjModel, key: bytes, width: int, height: int):
+        buffer = (model.vis.global_.offwidth, model.vis.global_.offheight)
+        if width > buffer[0] or height > buffer[1]:
+            raise ValueError(f"larger than the model's off-screen buffer {buffer[0]}x{buffer[1]}")
+        self._model, self._key = model, key
+        self._width, self._height = width, height
+        self._scene = mujoco.MjvScene(model=model, maxgeom=10000)
+        self._scene_option = mujoco.MjvOption()
+        self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._depth_rendering = self._segmentation_rendering = False
+        self._mjr_context = _mjr_context(model, key)
+        self._gl_context = _CONTEXTS.gl
+
+    def render(self, *, out: np.ndarray | None = None) -> np.ndarray:
+        self._mjr_context = _mjr_context(self._model, self._key)
+        return super().render(out=out)
+
+    def close(self) -> None:
+        self._mjr_context = None
+
+
 def wrist_resolution(model: mujoco.MjModel) -> tuple[int, int]:
     """(width, height) of the wrist camera's images [px], from the compiled model."""
     cam = name_to_id(model, "camera", WRIST_CAMERA)
@@ -121,7 +219,7 @@ def wrist_camera(scene: Scene) -> PinholeCamera:
 
 
 class SceneRenderer:
-    """Renders one scene's cameras off-screen; GL contexts are made on first use, reused.
+    """Renders one scene's cameras off-screen, through the process's shared GL context.
 
     Args:
         scene: the scene rendered (its current `data`).
@@ -138,6 +236,7 @@ class SceneRenderer:
         self.sensor = sensor
         self._noise = None if sensor is None else sensor.generator()
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._assets = render_assets_key(scene.model)
         # geom id -> object index (-1 for the robot, the table, the floor)
         self._geom_object = np.full(scene.model.ngeom, -1, dtype=np.int32)
         for k, geoms in enumerate(scene.ids.object_geoms):
@@ -147,7 +246,9 @@ class SceneRenderer:
         key = (width, height)
         if key not in self._renderers:
             try:
-                self._renderers[key] = mujoco.Renderer(self.scene.model, height, width)
+                self._renderers[key] = _SharedRenderer(
+                    self.scene.model, self._assets, width, height
+                )
             except ValueError as err:  # larger than the model's off-screen buffer
                 raise SimError(f"cannot render {width}x{height}: {err}") from None
             except Exception as err:  # no GL: ImportError, RuntimeError, mujoco.FatalError
@@ -209,7 +310,7 @@ class SceneRenderer:
         return self._render(self.scene.ids.scene_cam if view is None else view, size, "rgb")
 
     def close(self) -> None:
-        """Free the GL contexts (they are also freed when the renderer is collected)."""
+        """Drop this scene's renderers (the shared GL and MjrContexts stay for the next)."""
         for r in self._renderers.values():
             r.close()
         self._renderers.clear()

@@ -126,7 +126,9 @@ def test_missing_gl_is_a_clear_error(monkeypatch):
     def no_gl(*args, **kwargs):
         raise RuntimeError("Cannot initialize a EGL device display")
 
-    monkeypatch.setattr(mujoco, "Renderer", no_gl)
+    no_gl.__module__ = mujoco.GLContext.__module__  # the EGL backend, failing
+    monkeypatch.setattr(render, "_CONTEXTS", render._Contexts())  # no GL context yet
+    monkeypatch.setattr(mujoco, "GLContext", no_gl)
     with pytest.raises(SimError, match=r"install libegl1 libgl1-mesa-dri \(Debian\)"):
         render.SceneRenderer(scene).wrist_rgb()
 
@@ -202,3 +204,48 @@ def test_the_open_jaws_stay_out_of_the_wrist_image():
     assert R[2, 2] == pytest.approx(1.0)  # looking straight down: the table is one depth
     expected = scene.data.cam_xpos[cam][2] - TABLE_HEIGHT
     assert np.abs(depth - expected).max() < 1e-3
+
+
+def _fresh_images(scene):
+    """Wrist RGB, depth and segmentation from a new ``mujoco.Renderer`` (its own GL
+    context and MjrContext), the reference for the shared contexts."""
+    width, height = render.wrist_resolution(scene.model)
+    with mujoco.Renderer(scene.model, height, width) as r:
+        r.update_scene(scene.data, camera=scene.ids.wrist_cam)
+        rgb = r.render()
+        r.enable_depth_rendering()
+        depth = r.render()
+        r.enable_segmentation_rendering()
+        seg = r.render()
+    return rgb, depth, seg
+
+
+def test_shared_contexts_render_what_a_fresh_renderer_does(monkeypatch):
+    """Three scenes with different assets rendered in turn, twice, through the process's one
+    GL context with room for two MjrContexts (so contexts are evicted and remade): every
+    image equals a fresh mujoco.Renderer's pixel for pixel; a scene of the same object
+    with another pose seed reuses its context (the same key, no new MjrContext)."""
+    monkeypatch.setattr(render, "_CONTEXTS", render._Contexts())
+    scenes = []
+    for name in ("box", "smile", "apple"):
+        scene = build_scene([load_object(name)], mu=0.5, seed=0)
+        _pose_arm(scene, np.array([0.0, 1.2, 0.0, 0.0]))
+        scenes.append(scene)
+    keys = [render.render_assets_key(s.model) for s in scenes]
+    assert len(set(keys)) == 3
+    for scene in scenes + scenes:
+        renderer = render.SceneRenderer(scene)
+        rgb, depth, seg = _fresh_images(scene)
+        assert rgb.std() > 5  # a picture, not a blank buffer
+        np.testing.assert_array_equal(renderer.wrist_rgb(), rgb)
+        np.testing.assert_array_equal(renderer.wrist_depth(), depth)
+        np.testing.assert_array_equal(
+            renderer._render(scene.ids.wrist_cam, rgb.shape[1::-1], "segmentation"), seg
+        )
+        renderer.close()
+        assert len(render._CONTEXTS.mjr) <= render.CACHED_CONTEXTS
+    cached = dict(render._CONTEXTS.mjr)
+    again = build_scene([load_object("apple")], mu=0.5, seed=4)
+    assert render.render_assets_key(again.model) == keys[2]
+    render.SceneRenderer(again).wrist_rgb()
+    assert render._CONTEXTS.mjr == cached and render._CONTEXTS.mjr[keys[2]] is cached[keys[2]]
