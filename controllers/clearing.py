@@ -9,6 +9,9 @@ A pick is the grasp sequence's looking and grasping phases (`controllers.looking
   planner's grasps against them (the open jaws must fit between) and takes the best that
   fits. An object no grasp can reach is deferred: the next picks try the other objects
   first, and it is tried again after a neighbour has gone.
+- look again, cheaply: the next pick inspects the last survey's other regions straight
+  away (the inspection is a fresh look at each); only when none is left, or nothing is
+  where one was seen, does it survey again; a survey that sees nothing ends the clearing.
 - after the lift, instead of hold and release: ``transport`` (the object carried over the
   bin at the travelling height) and ``drop`` (the jaws opened, the object left to fall in).
 
@@ -28,7 +31,7 @@ import numpy as np
 
 from controllers.errors import ControlError
 from controllers.failures import Failure, FailureKind
-from controllers.grasping import Grasping
+from controllers.grasping import APPROACH_SPEED, Grasping
 from controllers.looking import Capture, Looking
 from controllers.rig import Rig
 from controllers.sequence import TIME_LIMITS, run_phase
@@ -55,6 +58,7 @@ DROP_WAIT = 0.25  # jaws open over the bin before the arm leaves [s]
 # The jaws come down at the free-move speed to this far above their grasp height plus the
 # pad height (the pad bottoms then clear the object's top by the margin), then slowly.
 FAST_APPROACH_MARGIN = 0.02  # [m]
+LIFT_SPEED = 0.25  # lifting to the travelling height [m/s]
 DEFER_RADIUS = 0.02  # a survey region this near a deferred object is that object [m]
 # Failures of a pick that leave the object where it was and say the jaws cannot take it
 # now: the object is deferred (tried after the others).
@@ -100,7 +104,10 @@ class Picker:
         identify: table point (2,) [m] -> body id of the object there, or None
             (bookkeeping: which object's contacts and lift to measure).
         lowest_point: body id -> its lowest point z [m].
-        drop_xy: where the arm lets go over the bin, shape (2,) [m].
+        drop_spots: where the arm lets go over the bin, in turn, shape (K, 2) [m] (spots
+            spread over the bin, so the drops do not pile up in one place).
+        drop_low: lowest the carried object's lowest point comes down to over the bin
+            before the jaws open, z [m] (just above the walls).
     """
 
     def __init__(
@@ -111,7 +118,8 @@ class Picker:
         choose: ClearPlanner,
         identify: Callable[[np.ndarray], int | None],
         lowest_point: Callable[[int], float],
-        drop_xy: np.ndarray,
+        drop_spots: np.ndarray,
+        drop_low: float,
     ):
         self.rig = rig
         self.setup = setup
@@ -119,9 +127,12 @@ class Picker:
         self.choose = choose
         self.identify = identify
         self.lowest_point = lowest_point
-        self.drop_xy = np.asarray(drop_xy, dtype=float)
+        self.drop_spots = np.asarray(drop_spots, dtype=float).reshape(-1, 2)
+        self.drops = 0
+        self.drop_low = float(drop_low)
         self.wrist = Wrist.from_model(rig.model)
         self.deferred: list[np.ndarray] = []
+        self.pending: list[np.ndarray] = []  # the last survey's regions not yet picked
         self.top_z = rig.ik.kinematics.z0 - TRAVEL_BELOW_TOP  # travelling tcp height [m]
 
     def pick(self) -> PickState:
@@ -134,13 +145,28 @@ class Picker:
         pick = PickState()
         st = pick.sequence
         looking = Looking(self.rig, self.setup_from_here(), st, self.wrist, self.capture)
-        if not self._run(st, "survey", looking.survey):
-            pick.table_clear = st.failure.kind is FailureKind.NO_OBJECT_IN_VIEW
+        pending = self._order(self.pending)
+        self.pending = []
+        if pending and not self._deferred(pending[0]):
+            # the last survey's other regions: inspect them without surveying again
+            st.candidates = pending
+        elif not self._survey(st, looking, pick):
             return pick
-        st.candidates = self._order(st.candidates)
-        for name, method in (("inspect", looking.inspect), ("parallax", looking.parallax)):
-            if not self._run(st, name, method):
+        if not self._run(st, "inspect", looking.inspect) and st.candidates is pending:
+            # nothing where the last survey saw it (moved, or gone): survey afresh
+            st.failure = None
+            if not self._survey(st, looking, pick) or not self._run(st, "inspect", looking.inspect):
+                self._defer(st)
                 return pick
+        elif st.failure is not None:
+            self._defer(st)  # what it lost there, the next picks try after the others
+            return pick
+        if not self._run(st, "parallax", looking.parallax):
+            self._defer(st)
+            return pick
+        self.pending = [
+            c for c in st.candidates if np.linalg.norm(c - st.object_xy) >= DEFER_RADIUS
+        ]
         pick.neighbours = self._neighbours(st)
         pick.body = self.identify(st.object_xy)
         if pick.body is None:
@@ -162,14 +188,14 @@ class Picker:
             ("pre_grasp", lambda: self._pre_grasp(grasping, st)),
             ("descend", grasping.descend),
             ("close", grasping.close),
-            ("lift", grasping.lift),
-            ("transport", lambda: self._transport(st)),
-            ("drop", self._drop),
+            ("lift", lambda: self._lift(grasping, st)),
+            ("transport", lambda: self._transport(st, body)),
+            ("drop", lambda: self._drop(st)),
         )
         for name, method in phases:
             if not self._run(st, name, method):
                 if st.failure.kind in DEFERRING:
-                    self.deferred.append(np.asarray(st.object_xy, dtype=float))
+                    self._defer(st)
                 self._open_and_raise(st)
                 break
         return pick
@@ -187,13 +213,26 @@ class Picker:
     def _run(self, st: SequenceState, name: str, method: Callable[[], None]) -> bool:
         return run_phase(self.rig, st, name, method, PICK_LIMITS[name]).ok
 
+    def _survey(self, st: SequenceState, looking: Looking, pick: PickState) -> bool:
+        """Run the survey; False (``table_clear`` when it saw nothing) if it failed."""
+        if not self._run(st, "survey", looking.survey):
+            pick.table_clear = st.failure.kind is FailureKind.NO_OBJECT_IN_VIEW
+            return False
+        st.candidates = self._order(st.candidates)
+        return True
+
+    def _deferred(self, xy: np.ndarray) -> bool:
+        return any(np.linalg.norm(xy - d) < DEFER_RADIUS for d in self.deferred)
+
+    def _defer(self, st: SequenceState) -> None:
+        if st.object_xy is not None:
+            self.deferred.append(np.asarray(st.object_xy, dtype=float))
+
     def _order(self, candidates: list[np.ndarray]) -> list[np.ndarray]:
         """Survey regions, those near a deferred object last (in the survey's order)."""
 
-        def deferred(xy: np.ndarray) -> bool:
-            return any(np.linalg.norm(xy - d) < DEFER_RADIUS for d in self.deferred)
-
-        return [c for c in candidates if not deferred(c)] + [c for c in candidates if deferred(c)]
+        first = [c for c in candidates if not self._deferred(c)]
+        return first + [c for c in candidates if self._deferred(c)]
 
     def _neighbours(self, st: SequenceState) -> tuple[Neighbour, ...]:
         """The inspection view's other silhouettes on the table plane (world xy [m])."""
@@ -225,15 +264,41 @@ class Picker:
         if z_fast < p[2]:
             self.rig.move_to(np.array([*p[:2], z_fast]), st.yaw)
 
-    def _transport(self, st: SequenceState) -> None:
-        """Carry the object over the bin at the travelling height (the objects already in
-        the bin may stand above its walls: lowering onto them blocked the quill)."""
-        self.rig.move_to(np.array([*self.drop_xy, self.top_z]), st.yaw)
+    def _lift(self, grasping: Grasping, st: SequenceState) -> None:
+        """Straight up to the travelling height at `LIFT_SPEED` (one move instead of the
+        single-object lift and a second move up), failing as the sequence's lift does when
+        the object rose less than LIFT_CHECK x LIFT_HEIGHT."""
+        p, _ = self.rig.tcp
+        self.rig.move_to(np.array([*p[:2], self.top_z]), st.yaw, LIFT_SPEED)
+        grasping.check_lifted()
 
-    def _drop(self) -> None:
+    def _transport(self, st: SequenceState, body: int) -> None:
+        """Carry the object over the bin at the travelling height, then lower it until its
+        lowest point is at ``drop_low`` (dropped from the travelling height, round objects
+        bounced out of the bin). The objects already in the bin may stand above its walls:
+        a descent they stop (the arm does not settle) ends here, the object on the pile."""
+        rig = self.rig
+        spot = self.drop_spots[self.drops % len(self.drop_spots)]
+        self.drops += 1
+        rig.move_to(np.array([*spot, self.top_z]), st.yaw)
+        lower = self.lowest_point(body) - self.drop_low
+        if lower <= 0:
+            return
+        try:
+            rig.move_to(np.array([*spot, self.top_z - lower]), st.yaw, APPROACH_SPEED)
+        except ControlError as err:
+            if err.failure is None or err.failure.kind is not FailureKind.ARM_NOT_SETTLED:
+                raise
+
+    def _drop(self, st: SequenceState) -> None:
+        """Open the jaws over the bin, wait, raise the quill straight up (a move across from
+        the lowered drop pose swept the pile's top object out of the bin)."""
         rig = self.rig
         rig.gripper.open_to(rig.data, self.setup.gripper.max_opening)
         rig.wait(DROP_WAIT)
+        p, _ = rig.tcp
+        if p[2] < self.top_z - 1e-3:
+            rig.move_to(np.array([*p[:2], self.top_z]), st.yaw)
 
     def _open_and_raise(self, st: SequenceState) -> None:
         """After a failed phase: open the jaws and raise the quill, so the next pick starts

@@ -23,6 +23,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "plan": ("scripts.commands.plan", "plan parallel-jaw grasps from a photo of an object"),
     "episode": ("scripts.commands.episode", "run one headless grasp episode in simulation"),
     "evaluate": ("scripts.commands.evaluate", "grasp-success evaluation over objects, poses, mu"),
+    "clear": ("scripts.commands.clear", "clear a cluttered table into the bin, pick by pick"),
     "video": ("scripts.commands.video", "record an episode (or a batch) to H.264 MP4"),
     "report": ("scripts.commands.report", "an evaluation's HTML report with a failure gallery"),
     "contact-sheet": ("scripts.commands.contact_sheet", "render every built-in object (PNG)"),

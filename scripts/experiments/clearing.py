@@ -17,6 +17,7 @@ planner would.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
@@ -51,6 +52,7 @@ from sim.render import SceneRenderer, wrist_camera
 from sim.robot import gripper_from_model, gripper_geometry
 from sim.scene import TABLE_HEIGHT, TABLE_TOP, Scene, build_scene
 
+DROP_ABOVE_WALLS = 0.02  # the carried object's lowest point over the bin's walls [m]
 IDENTIFY_RADIUS = 0.05  # an object's body this near the inspected point is the target [m]
 MAX_OBJECTS = 10
 # Built-ins too large to share the workspace with neighbours (largest extent > 8 cm) are
@@ -299,6 +301,7 @@ class ClearEpisode:
             failure = self._picks(picks)
         where = [self.where(k) for k in range(len(self.objects))]
         names = scene.names
+        picks = _rescored(picks, dict(zip(names, where, strict=True)))
         in_bin = tuple(n for n, w in zip(names, where, strict=True) if w == "bin")
         sim_time = float(scene.data.time - t0)
         good = sum(p.success for p in picks)
@@ -336,7 +339,8 @@ class ClearEpisode:
             self.choose,
             self.identify,
             self.lowest,
-            DEFAULT_BIN.drop_xy,
+            DEFAULT_BIN.drop_spots,
+            TABLE_HEIGHT + DEFAULT_BIN.wall_height + DROP_ABOVE_WALLS,
         )
         try:
             for _ in range(self.config.pick_budget):
@@ -368,6 +372,23 @@ class ClearEpisode:
             neighbours=len(pick.neighbours),
             sim_time=sim_time,
         )
+
+
+def _rescored(picks: list[PickRecord], where: dict[str, str]) -> list[PickRecord]:
+    """A pick succeeded when its object is in the bin at the end and no later pick went for
+    it: one that reached the bin and came out again (bounced, or knocked out by a later
+    drop) is a MISSED_BIN failure."""
+    out = []
+    for i, p in enumerate(picks):
+        again = any(q.object == p.object for q in picks[i + 1 :])
+        if p.success and (again or where.get(p.object) != "bin"):
+            p = dataclasses.replace(
+                p,
+                success=False,
+                failure=Failure(FailureKind.MISSED_BIN, "it reached the bin and came out again"),
+            )
+        out.append(p)
+    return out
 
 
 def run_clear(config: ClearConfig, on_frame: ClearFrameCallback | None = None) -> ClearRecord:
