@@ -284,11 +284,8 @@ class Scene:
 
     def warnings(self) -> dict[str, int]:
         """MuJoCo warnings raised so far, by name (empty when there were none)."""
-        return {
-            mujoco.mjtWarning(i).name: int(w.number)
-            for i, w in enumerate(self.data.warning)
-            if w.number
-        }
+        numbers = self.data.warning.number  # one array read: the episode asks every step
+        return {mujoco.mjtWarning(i).name: int(n) for i, n in enumerate(numbers) if n}
 
 
 def _horizontal_radius(model: mujoco.MjModel, body: int, geoms: np.ndarray) -> float:
