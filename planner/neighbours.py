@@ -28,8 +28,8 @@ from planner.grasps import Grasp
 from planner.gripper import ParallelJawGripper
 from planner.shapes import point_in_polygon
 
-# Nearest a jaw may pass a neighbour's outline, as a fraction of the jaw thickness (2 mm for
-# the simulated 10 mm pads): above the wrist camera's outline error (about 0.5 mm) and the
+# Nearest a jaw may pass a neighbour's outline, as a fraction of the jaw thickness (3 mm for
+# the simulated 15 mm pads): above the wrist camera's outline error (about 0.5 mm) and the
 # arm's 1 mm settling tolerance.
 CLEARANCE_OF_THICKNESS = 0.2
 # Grasps whose jaws pass a neighbour closer than this fraction of the jaw depth (6 mm for

@@ -1,0 +1,99 @@
+"""Clearing a table (controllers.clearing, scripts.experiments.clearing, symgrasp clear)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from scripts.cli import main
+from scripts.experiments.clearing import (
+    ClearConfig,
+    ClearEpisode,
+    PickRecord,
+    _rescored,
+    random_objects,
+    run_clear,
+)
+from sim.drop_bin import DEFAULT_BIN
+from sim.errors import SimError
+from sim.scene import TABLE_HEIGHT
+
+
+def test_a_clear_episode_on_three_objects_empties_the_table():
+    record = run_clear(ClearConfig(("egg", "box", "ellipse"), seed=0))
+    assert record.success, record.to_dict()
+    assert sorted(record.in_bin) == ["box", "egg", "ellipse"]
+    assert record.left == () and record.knocked_off == ()
+    done, tried = record.pick_success
+    assert done == 3 and tried == 3
+    assert record.picks_per_hour == pytest.approx(3600 * 3 / record.sim_time)
+    # each object was picked once, and its grasp recorded
+    assert sorted(p.object for p in record.picks) == ["box", "egg", "ellipse"]
+    assert all(p.grasp is not None for p in record.picks)
+
+
+def test_the_bin_holds_what_is_inside_its_walls_only():
+    cx, cy = DEFAULT_BIN.centre
+    hx, hy = DEFAULT_BIN.inner_half
+    z = TABLE_HEIGHT + 0.02
+    assert DEFAULT_BIN.contains(np.array([cx, cy, z]), TABLE_HEIGHT)
+    assert DEFAULT_BIN.contains(np.array([cx + 0.99 * hx, cy - 0.99 * hy, z]), TABLE_HEIGHT)
+    assert not DEFAULT_BIN.contains(np.array([cx + 1.01 * hx, cy, z]), TABLE_HEIGHT)
+    assert not DEFAULT_BIN.contains(np.array([cx, cy, TABLE_HEIGHT - 0.1]), TABLE_HEIGHT)
+    spots = DEFAULT_BIN.drop_spots
+    assert len(spots) == 4 and all(DEFAULT_BIN.contains(np.r_[s, z], TABLE_HEIGHT) for s in spots)
+
+
+def test_scene_objects_are_placed_and_scored_where_they_are():
+    episode = ClearEpisode(ClearConfig(("egg", "box"), seed=1))
+    scene = episode.scene
+    assert [episode.where(k) for k in range(2)] == ["table", "table"]
+    scene.place(1, np.r_[DEFAULT_BIN.centre, TABLE_HEIGHT + 0.03], np.array([1.0, 0, 0, 0]))
+    assert episode.where(1) == "bin"
+    egg_xy = scene.object_position(0)[:2]
+    assert episode.identify(egg_xy + 0.01) == int(scene.ids.object_bodies[0])
+    assert episode.identify(np.array(DEFAULT_BIN.centre)) is None  # in the bin: not a target
+
+
+def test_a_pick_whose_object_left_the_bin_is_rescored_a_failure():
+    picks = [
+        PickRecord("apple", True, None, None, 2, 8.0),
+        PickRecord("box", True, None, None, 1, 8.0),
+        PickRecord("apple", True, None, None, 0, 8.0),
+        PickRecord("egg", True, None, None, 0, 8.0),
+    ]
+    out = _rescored(picks, {"apple": "bin", "box": "bin", "egg": "table"})
+    assert [p.success for p in out] == [False, True, True, False]
+    assert out[0].failure.kind == "dropped outside the bin"
+
+
+def test_random_tables_are_reproducible_and_mixed():
+    a, b = random_objects(8, 11), random_objects(8, 11)
+    assert a == b and len(a) == 8
+    assert random_objects(8, 12) != a
+    many = random_objects(10, 5) + random_objects(10, 6)
+    novel = [n for n in many if n.startswith("novel:")]
+    assert 0 < len(novel) < len(many)
+    assert all(1000 <= int(n.split(":")[1]) < 2000 for n in novel)  # the report range
+
+
+def test_bad_tables_are_one_line_errors(capsys):
+    with pytest.raises(SimError, match="1 to 10 objects"):
+        ClearConfig(())
+    with pytest.raises(SimError, match="unknown planner"):
+        ClearConfig(("egg",), planner="nope")
+    assert main(["clear", "--random", "0"]) == 2
+    assert "1 to 10 objects" in capsys.readouterr().err
+    assert main(["clear", "--objects", "egg,no_such_object"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no_such_object" in err
+
+
+def test_clear_command_writes_its_record(tmp_path, capsys):
+    out = tmp_path / "clear.json"
+    assert main(["clear", "--objects", "box", "--seed", "2", "--record", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "pick 1: box: in the bin" in text and "cleared: 1/1 in the bin" in text
+    record = json.loads(out.read_text())
+    assert record["task"] == "clear" and record["success"] is True
+    assert record["in_bin"] == ["box"] and len(record["picks"]) == 1
