@@ -128,6 +128,14 @@ class EpisodeSpec:
     finger_radius: float = FINGER_RADIUS
     grasp_mode: str = "external"
 
+    def key(self) -> str:
+        """What identifies it in a results file (`spec_key`)."""
+        return spec_key(self)
+
+    def lost(self, err: BaseException, wall_s: float) -> dict[str, Any]:
+        """The record of this episode when it raised or its worker was lost."""
+        return {**crash_record(self, err), **evaluation_keys(self, wall_s)}
+
 
 @dataclass(frozen=True)
 class EvaluationPlan:
@@ -355,7 +363,7 @@ def _gripper_key(spec: EpisodeSpec) -> str:
 def _matches(record: dict[str, Any], spec: EpisodeSpec) -> bool:
     """Whether a line already in the results file is the result of ``spec``."""
     if "spec_key" in record:
-        return record["spec_key"] == spec_key(spec)
+        return record["spec_key"] == spec.key()
     fields = ("object", "trial", "seed", "planner")  # a line from before spec_key
     return all(record.get(f) == getattr(spec, f) for f in fields) and record.get("mu") == spec.mu
 
@@ -403,7 +411,10 @@ def run_batch(
     on.
 
     Args:
-        specs: the episodes, e.g. `EvaluationPlan.episodes()`.
+        specs: the episodes, e.g. `EvaluationPlan.episodes()`: anything with an ``index``,
+            a ``key()`` naming it in the results file and ``lost(err, wall_s)`` giving
+            its record when it raised or its worker was lost (`EpisodeSpec`, the clear
+            task's `scripts.experiments.clear_batch.ClearSpec`).
         out_path: JSON lines file; created when missing, appended and flushed line by line.
         jobs: worker processes; output order is batch order whatever the number.
         progress: stream for the progress bar and notices; None for sys.stderr.
@@ -446,9 +457,8 @@ def run_batch(
         with contextlib.closing(lines):  # an interrupt stops the workers here and now
             for spec, record in zip(todo, lines, strict=True):
                 if isinstance(record, BaseException):
-                    wall_s = getattr(record, "seconds", 0.0)  # a lost worker's
-                    record = {**crash_record(spec, record), **evaluation_keys(spec, wall_s)}
-                record.setdefault("spec_key", spec_key(spec))
+                    record = spec.lost(record, getattr(record, "seconds", 0.0))  # a lost worker's
+                record.setdefault("spec_key", spec.key())
                 results.append(record)
                 done[spec.index] = record
                 bar.update(record)
