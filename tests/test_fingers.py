@@ -2,6 +2,8 @@
 of a symmetric grasp against its closed form, and a type 2s grasp of the Gaussian bell
 that the fingers take and flat pads cannot."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -151,3 +153,51 @@ def test_plan_command_plans_type_2s_grasps_for_fingers_only(tmp_path, capsys):
             }
             assert any(g["kind"] == "2s" for g in obj["grasps"] if g["accessible"])
     assert "2s" in kinds["fingers"] and "2s" not in kinds["jaws"]
+
+
+def test_friction_reference_for_fingers_is_the_2s_grasp_nearest_the_centre_of_mass():
+    from planner.quality import centre_of_mass
+    from scripts.experiments.friction import best_type2
+    from sim.objects import load_object
+
+    contour = Contour.fit(load_object("gaussian_bell").outline)  # the simulated one, 256 points
+    chosen = best_type2(contour, FINGERS)
+    grasps = [g for g in find_finger_grasps(contour, FINGERS) if g.kind == "2s" and g.accessible]
+    com = centre_of_mass(contour)
+    chords, offsets = [g.p2 - g.p1 for g in grasps], [com - g.p1 for g in grasps]
+    arms = [
+        abs(c[0] * o[1] - c[1] * o[0]) / np.linalg.norm(c)
+        for c, o in zip(chords, offsets, strict=True)
+    ]
+    assert chosen.kind == "2s" and chosen.s1 == grasps[int(np.argmin(arms))].s1
+    # the bell's bump, squeezed across its mirror axis (mu_required 0.57), not the tail's 2s
+    # grasp 1 mm from a corner and 34 mm from the centre of mass (0.09)
+    np.testing.assert_allclose(chosen.p1 * [-1, 1], chosen.p2, atol=1e-4)
+    assert chosen.mu_required == pytest.approx(0.57, abs=0.01)
+    assert min(arms) < 0.015 < 0.03 < max(arms)  # measured 12.8 mm and 34.6 mm
+
+
+def test_the_bells_exact_outline_registers_onto_its_seen_copy_within_0_1_mm():
+    """The friction sweep's registration failed at 2.16 mm rms on the bell (over its 2 mm
+    limit): the corner fit of the exact outline cut the bump's apex by 1.25 mm (24 spans);
+    with the curved pieces at the smooth fit's span density (33 spans) it follows the
+    outline within 0.07 mm and the seen contours register at 0.23 to 0.32 mm."""
+    from planner.bspline import SMOOTHING_WORLD
+    from planner.registration import register_outline
+    from sim.objects import load_object
+
+    outline = load_object("gaussian_bell").outline
+    theta, t = 0.7, np.array([0.4, 0.2])
+    R = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+    edges = np.vstack([outline, outline[:1]])
+    dense = np.vstack(
+        [
+            a + np.linspace(0, 1, 20, endpoint=False)[:, None] * (b - a)
+            for a, b in itertools.pairwise(edges)
+        ]
+    )
+    seen = Contour.fit(dense @ R.T + t, smoothing=SMOOTHING_WORLD)
+    R_found, t_found, rms = register_outline(outline, seen)
+    assert rms < 1e-4
+    np.testing.assert_allclose(R_found, R, atol=2e-3)
+    np.testing.assert_allclose(t_found, t, atol=2e-4)

@@ -53,7 +53,7 @@ from planner.bspline import Contour
 from planner.fingers import ThinFingerGripper, find_finger_grasps
 from planner.grasps import Grasp, find_grasps
 from planner.gripper import ParallelJawGripper
-from planner.quality import rank_by_weight
+from planner.quality import centre_of_mass
 from planner.registration import moved_grasp, register_outline
 from scripts.experiments.batch import (
     EpisodeSpec,
@@ -78,16 +78,26 @@ REGISTRATION_MAX_RMS = 0.002  # a worse fit of the exact outline is a failed reg
 
 def best_type2(contour: Contour, gripper: ParallelJawGripper | ThinFingerGripper) -> Grasp | None:
     """The reference grasp, planned without a mu filter: for flat pads the accessible type
-    2a grasp of least mu_required; for thin fingers the accessible type 2s grasp the
-    fingers would lift by (least `planner.quality` grip per weight: a point contact has
-    almost no torsional friction, so the grasp nearest the centre of mass; the 2s grasps
-    of least mu_required lie across the bell's thin tails or the smile's tips)."""
+    2a grasp of least mu_required; for thin fingers the accessible type 2s grasp whose
+    contact line passes nearest the centre of mass (a point contact has almost no
+    torsional friction, so the weight's moment about the grasp axis is what the fingers
+    cannot carry; the 2s grasps of least mu_required lie across the bell's thin tails, 1
+    mm from its corners, 34 mm from the centre of mass, where the fingers squeeze the
+    piece out at any mu, or across the smile's tips). Not the grip per weight of
+    `planner.quality`: without a mu it rates every grasp above its `MU_UNKNOWN` infinite."""
     if isinstance(gripper, ThinFingerGripper):
         grasps = [
             g for g in find_finger_grasps(contour, gripper) if g.kind == "2s" and g.accessible
         ]
-        ranked = rank_by_weight(contour, grasps, gripper)
-        return ranked[0] if ranked else None
+        com = centre_of_mass(contour)
+
+        def arm(g: Grasp) -> float:
+            chord = g.p2 - g.p1
+            offset = com - g.p1
+            cross = chord[0] * offset[1] - chord[1] * offset[0]
+            return abs(float(cross)) / float(np.linalg.norm(chord))
+
+        return min(grasps, key=arm, default=None)
     grasps = [g for g in find_grasps(contour, gripper) if g.kind == "2a" and g.accessible]
     return min(grasps, key=lambda g: g.mu_required, default=None)
 
