@@ -110,7 +110,35 @@ def _camera_errors(text: str | None) -> tuple[tuple[float, float] | None, ...]:
     return tuple(parse_camera_error(item.strip()) for item in text.split(";"))
 
 
+def _sizes(text: str) -> tuple[int, int]:
+    """``--objects-per-table N`` or ``LOW:HIGH``."""
+    try:
+        parts = [int(x) for x in text.split(":")]
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"not N or LOW:HIGH: {text!r}") from err
+    if len(parts) not in (1, 2):
+        raise argparse.ArgumentTypeError(f"not N or LOW:HIGH: {text!r}")
+    return (parts[0], parts[-1])
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--task",
+        choices=("grasp", "clear"),
+        default="grasp",
+        help="grasp: one object per episode (default); clear: clear cluttered tables into "
+        "the bin (uses --scenes, --objects-per-table, --objects, --planner, --mu, --seed)",
+    )
+    parser.add_argument(
+        "--scenes", type=int, default=20, help="clear: number of tables (default 20)"
+    )
+    parser.add_argument(
+        "--objects-per-table",
+        type=_sizes,
+        default=(5, 8),
+        metavar="LOW:HIGH",
+        help="clear: objects on a random table, drawn per scene (default 5:8)",
+    )
     parser.add_argument(
         "--suite",
         choices=tuple(SUITES),
@@ -221,9 +249,50 @@ def _run_options(args: argparse.Namespace) -> dict:
     }
 
 
+def run_clear(args: argparse.Namespace) -> int:
+    """``--task clear``: clear tables over scenes and planners; the summary beside --out."""
+    from scripts.experiments import batch
+    from scripts.experiments.clear_batch import (
+        ClearPlan,
+        load_clear_records,
+        run_clear_spec,
+        write_clear_summary,
+    )
+
+    if args.summary_of is not None:
+        records = load_clear_records(args.summary_of)
+        paths = write_clear_summary(records, args.summary_of)
+    else:
+        planners = batch.PLANNERS if args.planner == ("all",) else args.planner
+        mus = (1.0,) if args.mu is None else args.mu
+        if isinstance(mus, MuRange) or len(mus) != 1:
+            raise batch.EvaluationError("--task clear takes one --mu value")
+        objects = None if args.objects in (None, "random") else _names(args.objects)
+        plan = ClearPlan(
+            scenes=args.scenes,
+            sizes=args.objects_per_table,
+            planners=tuple(planners),
+            mu=mus[0],
+            seed=args.seed,
+            objects=objects,
+        )
+        records = batch.run_batch(
+            plan.specs(), args.out, jobs=args.jobs, runner=run_clear_spec, **_run_options(args)
+        )
+        paths = write_clear_summary(records, args.out)
+    print(paths["summary"].read_text(encoding="utf-8"), end="")
+    print(f"results: {args.summary_of or args.out}")
+    for path in paths.values():
+        print(f"wrote {path}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     from scripts.experiments import batch, friction, friction_report, report
+    from scripts.experiments.clear_batch import is_clear_results
 
+    if args.task == "clear" or (args.summary_of is not None and is_clear_results(args.summary_of)):
+        return run_clear(args)
     _apply_suite(args)
     if args.summary_of is not None:
         records = batch.load_records(args.summary_of)

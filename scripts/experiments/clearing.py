@@ -177,6 +177,18 @@ class ClearRecord:
     wall_time: float
 
     @property
+    def failure_reason(self) -> str | None:
+        """Why the table was not cleared, as text: the episode's failure, else what is
+        left and knocked off; None when cleared."""
+        if self.failure is not None:
+            return self.failure.text
+        if self.success:
+            return None
+        parts = [f"left {', '.join(self.left)}" if self.left else ""]
+        parts.append(f"knocked off {', '.join(self.knocked_off)}" if self.knocked_off else "")
+        return "; ".join(p for p in parts if p) or "not cleared"
+
+    @property
     def pick_success(self) -> tuple[int, int]:
         """(successful picks, picks that went for an object)."""
         tried = [p for p in self.picks if p.object is not None]
@@ -188,6 +200,7 @@ class ClearRecord:
             "config": {**asdict(self.config), "objects": list(self.config.objects)},
             "success": self.success,
             "failure": None if self.failure is None else self.failure.to_dict(),
+            "failure_reason": self.failure_reason,
             "picks": [p.to_dict() for p in self.picks],
             "in_bin": list(self.in_bin),
             "left": list(self.left),

@@ -172,23 +172,23 @@ def write_summary(records: Sequence[dict[str, Any]], out_path: str | Path) -> di
     text = summary_text(records)
     head, _, rest = text.partition("\n")
     text = f"{head}\n\n{results_provenance(out_path, len(records))}\n{rest}"
-    with _replacing(paths["summary"]) as tmp:
+    with replacing(paths["summary"]) as tmp:
         tmp.write_text(text, encoding="utf-8")
-    with _replacing(paths["mu_plot"]) as tmp:
+    with replacing(paths["mu_plot"]) as tmp:
         plot_success_vs_mu(records, tmp)
-    with _replacing(paths["object_plot"]) as tmp:
+    with replacing(paths["object_plot"]) as tmp:
         plot_per_object(records, tmp)
     stem = Path(out_path).with_suffix("")
     for name in VARIED:
         if len(condition_values(records, name)) > 1:
             paths[f"{name}_plot"] = stem.with_name(f"{stem.name}.success_vs_{name}.png")
-            with _replacing(paths[f"{name}_plot"]) as tmp:
+            with replacing(paths[f"{name}_plot"]) as tmp:
                 plot_success_vs(records, name, tmp)
     return paths
 
 
 @contextlib.contextmanager
-def _replacing(path: Path) -> Iterator[Path]:
+def replacing(path: Path) -> Iterator[Path]:
     """A temporary path beside ``path`` (same suffix) moved onto it when the block ends."""
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
     try:
