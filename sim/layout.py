@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from sim.drop_bin import DropBin
 from sim.errors import SimError
 from sim.frames import rotation_matrix
 from sim.objects import SimObject
@@ -149,6 +150,7 @@ def layout_scene(
     mu: float = 0.5,
     region: Workspace = WORKSPACE,
     visual: VisualSpec | None = None,
+    drop_bin: DropBin | None = None,
 ) -> Layout:
     """Build a scene of ``objects`` and lay them out, some pairs touching.
 
@@ -160,6 +162,7 @@ def layout_scene(
         mu: pad-object friction (`build_scene`).
         region: rectangle on the table holding every object's whole footprint [m].
         visual: the scene's look (`build_scene`).
+        drop_bin: a bin beside the workspace (`build_scene`), or None.
 
     Returns:
         The layout: the scene reset to the new poses (call ``scene.settle()``), and the
@@ -171,7 +174,7 @@ def layout_scene(
     """
     if not 0.0 <= touching <= 1.0:
         raise SimError(f"touching must be a probability in [0, 1], got {touching}")
-    scene = build_scene(objects, mu=mu, seed=seed, visual=visual)
+    scene = build_scene(objects, mu=mu, seed=seed, visual=visual, drop_bin=drop_bin)
     rng = np.random.default_rng([int(seed), LAYOUT_STREAM])
     geo = _Geometry(scene)
     radii = [_radius(obj) for obj in objects]
