@@ -65,17 +65,18 @@ class SegmentationConfig:
             [m].
         flat_slope: largest depth slope of a flat surface [m / px].
         min_area_px: smallest area of a region that is split at all, and of a part [px^2].
+        min_part_px: smallest area of a piece between edges that seeds a region [px^2].
+        depth_jump_m: depth difference between neighbouring pixels that is an edge [m].
     """
 
     min_radius_px: float = 5.0
     seed_height_px: float = 2.0
     edge_threshold: float = 15.0
-    neck_ratio: float = 0.4
-    hue_angle_deg: float = 8.0
-    edge_support: float = 0.3
-    depth_step_m: float = 0.004
-    flat_slope: float = 0.001
     min_area_px: float = 60.0
+    min_part_px: float = 20.0
+    depth_jump_m: float = 0.004
+    weights_rgb: tuple[float, ...] = (-3.61, -4.56, 2.77, -0.96, 0.0, -0.39, 1.11, 0.54)
+    weights_depth: tuple[float, ...] = (-3.67, -5.11, 2.3, -0.55, 3.52, -0.23, 1.13, 0.41)
 
 
 def colour_gradient(image: np.ndarray) -> np.ndarray:
@@ -109,78 +110,65 @@ def _seeds(interior: np.ndarray, config: SegmentationConfig) -> tuple[np.ndarray
     return labels, count - 1
 
 
-@dataclass
-class _Region:
-    """Statistics of one region of the watershed (mutable while merging)."""
+def _depth_edges(mask: np.ndarray, depth: np.ndarray, jump_m: float) -> np.ndarray:
+    """Pixels of the mask with a 4-neighbour in the mask more than ``jump_m`` [m] nearer or
+    further, bool (h, w)."""
+    out = np.zeros(mask.shape, bool)
+    for axis in (0, 1):
+        d = np.abs(np.diff(depth, axis=axis)) > jump_m
+        both = np.logical_and(
+            mask[:-1] if axis == 0 else mask[:, :-1], mask[1:] if axis == 0 else mask[:, 1:]
+        )
+        d &= both
+        if axis == 0:
+            out[:-1] |= d
+            out[1:] |= d
+        else:
+            out[:, :-1] |= d
+            out[:, 1:] |= d
+    return out
+
+
+@dataclass(frozen=True)
+class _Context:
+    """Per-pixel maps of one component shared by the over-segmentation and the merging."""
 
     mask: np.ndarray  # bool (h, w)
-    radius: float  # largest distance transform of the whole component inside it [px]
-    colour: np.ndarray  # mean RGB of its pixels away from edges, shape (3,)
+    image: np.ndarray  # float RGB (h, w, 3)
+    dist: np.ndarray  # distance transform of the core [px]
+    edges: np.ndarray  # bool: colour gradient over the edge threshold
+    quiet: np.ndarray  # bool: pixels away from edges (their colour is the region's)
+    steps: np.ndarray | None  # bool: depth steps (None without depth)
 
 
-def _region(mask, dist_all, image, quiet) -> _Region:
-    inner = mask & quiet
-    if inner.sum() < 10:
-        inner = mask
-    return _Region(mask, float(dist_all[mask].max()), image[inner].mean(axis=0))
-
-
-def _cut(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Pixels of either mask with a 4-neighbour in the other, bool (h, w)."""
-    cross = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], np.uint8)
-    near_a = cv2.dilate(a.astype(np.uint8), cross).astype(bool)
-    near_b = cv2.dilate(b.astype(np.uint8), cross).astype(bool)
-    return (a & near_b) | (b & near_a)
-
-
-def _angle_deg(c1: np.ndarray, c2: np.ndarray) -> float:
-    cos = float(c1 @ c2) / max(float(np.linalg.norm(c1) * np.linalg.norm(c2)), 1e-9)
-    return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
-
-
-def _depth_step(a, b, cut, depth, config) -> bool:
-    """Whether flat surfaces on the two sides of the cut differ in depth by a step."""
-    band = cv2.dilate(cut.astype(np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
-    gy, gx = np.gradient(depth)
-    flat = np.hypot(gx, gy) < config.flat_slope
-    side_a, side_b = band & a & flat & ~cut, band & b & flat & ~cut
-    if side_a.sum() < 5 or side_b.sum() < 5:
-        return False
-    return abs(float(np.median(depth[side_a]) - np.median(depth[side_b]))) > config.depth_step_m
-
-
-def _apart(r1: _Region, r2: _Region, cut, dist_all, edges, depth, config) -> tuple[bool, float]:
-    """(keep the two regions apart, neck ratio of the cut between them)."""
-    ratio = float(dist_all[cut].max()) / max(min(r1.radius, r2.radius), 1e-9)
-    if ratio < config.neck_ratio:
-        return True, ratio
-    on_edge = float(edges[cut].mean())
-    if _angle_deg(r1.colour, r2.colour) > config.hue_angle_deg and on_edge >= config.edge_support:
-        return True, ratio
-    if depth is not None and _depth_step(r1.mask, r2.mask, cut, depth, config):
-        return True, ratio
-    return False, ratio
-
-
-def _split_component(
-    mask: np.ndarray,
-    core: np.ndarray,
-    image: np.ndarray,
-    depth: np.ndarray | None,
-    config: SegmentationConfig,
-) -> np.ndarray:
-    """Labels (int32 (h, w), 0 outside, 1..n) of one connected region ``mask`` (bool),
-    its necks measured on ``core`` (bool, within the mask)."""
+def _oversegment(mask, core, image, depth, config) -> tuple[np.ndarray, int, _Context]:
+    """Labels (int32 (h, w), 0 outside, 1..n) of the component cut into parts that are
+    each one colour and one dome of the distance transform, their count, and the maps."""
     grad = colour_gradient(image)
     edges = grad > config.edge_threshold
-    thin_edges = edges & mask
-    interior = mask & ~thin_edges
+    steps = None if depth is None else _depth_edges(mask, depth, config.depth_jump_m)
+    interior = mask & ~edges if steps is None else mask & ~edges & ~steps
     seeds, count = _seeds(interior, config)
-    if count < 2:
-        return mask.astype(np.int32)
+    # Every part of the interior between edges big enough and without a dome of its own
+    # (a thin object, a curved, shaded one) is a seed as a whole.
+    n_parts, parts, stats, _ = cv2.connectedComponentsWithStats(
+        interior.astype(np.uint8), connectivity=4
+    )
+    has_seed = np.zeros(n_parts, bool)
+    has_seed[np.unique(parts[seeds > 0])] = True
+    for p in range(1, n_parts):
+        if not has_seed[p] and stats[p, cv2.CC_STAT_AREA] >= config.min_part_px:
+            count += 1
+            seeds[parts == p] = count
     dist_all = cv2.distanceTransform(core.astype(np.uint8), cv2.DIST_L2, 5)
-    peak = float(dist_all.max())
+    quiet = ~cv2.dilate(edges.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    context = _Context(mask, image, dist_all, edges, quiet, steps)
+    if count < 2:
+        return mask.astype(np.int32), 1, context
+    peak = max(float(dist_all.max()), 1e-6)
     landscape = (peak - dist_all) / peak + EDGE_WEIGHT * np.minimum(grad / config.edge_threshold, 4)
+    if steps is not None:
+        landscape += 2 * EDGE_WEIGHT * steps
     landscape = np.round(landscape / landscape[mask].max() * (LANDSCAPE_LEVELS - 1))
     landscape[~mask] = LANDSCAPE_LEVELS
     from scipy import ndimage  # here: `symgrasp plan` on one object loads no scipy
@@ -194,34 +182,167 @@ def _split_component(
     assigned = (labels >= 1) & (labels <= count)
     _, (iv, iu) = ndimage.distance_transform_edt(~assigned, return_indices=True)
     labels = np.where(mask, labels[iv, iu], 0)
-    quiet = ~cv2.dilate(edges.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
-    regions = {
-        k: _region(labels == k, dist_all, image, quiet)
-        for k in range(1, count + 1)
-        if (labels == k).any()
-    }
-    while len(regions) > 1:
-        best = None  # (neck ratio, k1, k2) of the pair most alike that must merge
-        for k1 in regions:
-            for k2 in regions:
-                if k2 <= k1:
-                    continue
-                cut = _cut(regions[k1].mask, regions[k2].mask)
-                if not cut.any():
-                    continue
-                apart, ratio = _apart(regions[k1], regions[k2], cut, dist_all, edges, depth, config)
-                too_small = min(regions[k1].mask.sum(), regions[k2].mask.sum()) < config.min_area_px
-                if (not apart or too_small) and (best is None or ratio > best[0]):
-                    best = (ratio, k1, k2)
-        if best is None:
+    return labels, count, context
+
+
+@dataclass(frozen=True)
+class PairFeatures:
+    """What separates two neighbouring regions, arrays (P,) over the P neighbouring pairs.
+
+    Attributes:
+        a, b: the two labels, a < b.
+        neck: half-width of the cut (largest distance transform of the core on it) over
+            the smaller region's inscribed radius.
+        angle: angle between the regions' mean colours (RGB vectors) [deg].
+        brightness: the darker region's mean colour length over the brighter one's.
+        on_edge: fraction of the cut's pixel pairs with a colour edge on either side.
+        jump: fraction of the cut's pixel pairs with a depth step on either side (0
+            without depth).
+        cut_share: pixel pairs of the cut over the smaller region's boundary pixel pairs.
+        small_area: area of the smaller region [px^2].
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    neck: np.ndarray
+    angle: np.ndarray
+    brightness: np.ndarray
+    on_edge: np.ndarray
+    jump: np.ndarray
+    cut_share: np.ndarray
+    small_area: np.ndarray
+
+
+def _neighbour_pairs(labels: np.ndarray):
+    """(label p, label q, flat index p, flat index q) of 4-neighbouring pixels, arrays."""
+    flat = np.arange(labels.size).reshape(labels.shape)
+    out = []
+    for sl_p, sl_q in (
+        ((slice(None), slice(None, -1)), (slice(None), slice(1, None))),
+        ((slice(None, -1), slice(None)), (slice(1, None), slice(None))),
+    ):
+        out.append(
+            (labels[sl_p].ravel(), labels[sl_q].ravel(), flat[sl_p].ravel(), flat[sl_q].ravel())
+        )
+    return [np.concatenate(x) for x in zip(*out, strict=True)]
+
+
+def pair_features(labels: np.ndarray, context: _Context) -> PairFeatures:
+    """Features of every pair of neighbouring regions of ``labels`` (int (h, w), 0 outside)."""
+    n = int(labels.max()) + 1
+    area = np.bincount(labels.ravel(), minlength=n)
+    radius = np.zeros(n)
+    np.maximum.at(radius, labels.ravel(), context.dist.ravel())
+    quiet = context.quiet & (labels > 0)
+    weights = np.bincount(labels[quiet], minlength=n).astype(float)
+    colour = np.stack(
+        [
+            np.bincount(labels[quiet], weights=context.image[..., c][quiet], minlength=n)
+            for c in range(3)
+        ],
+        axis=1,
+    )
+    loud = weights < 10  # too few pixels off the edges: all of them
+    if loud.any():
+        every = np.stack(
+            [
+                np.bincount(labels.ravel(), weights=context.image[..., c].ravel(), minlength=n)
+                for c in range(3)
+            ],
+            axis=1,
+        )
+        colour[loud], weights[loud] = every[loud], area[loud]
+    colour /= np.maximum(weights, 1)[:, None]
+    lp, lq, ip, iq = _neighbour_pairs(labels)
+    differ = lp != lq
+    lp, lq, ip, iq = lp[differ], lq[differ], ip[differ], iq[differ]
+    boundary = np.bincount(lp, minlength=n) + np.bincount(lq, minlength=n)
+    inner = (lp > 0) & (lq > 0)
+    lp, lq, ip, iq = lp[inner], lq[inner], ip[inner], iq[inner]
+    a, b = np.minimum(lp, lq), np.maximum(lp, lq)
+    key = a * n + b
+    keys, inverse = np.unique(key, return_inverse=True)
+    count = np.bincount(inverse)
+    pa, pb = keys // n, keys % n
+    dist = context.dist.ravel()
+    neck_half = np.zeros(len(keys))
+    np.maximum.at(neck_half, inverse, np.maximum(dist[ip], dist[iq]))
+    edges = context.edges.ravel()
+    on_edge = np.bincount(inverse, weights=(edges[ip] | edges[iq]).astype(float)) / count
+    if context.steps is not None:
+        steps = context.steps.ravel()
+        jump = np.bincount(inverse, weights=(steps[ip] | steps[iq]).astype(float)) / count
+    else:
+        jump = np.zeros(len(keys))
+    ca, cb = colour[pa], colour[pb]
+    na, nb = np.linalg.norm(ca, axis=1), np.linalg.norm(cb, axis=1)
+    cos = np.sum(ca * cb, axis=1) / np.maximum(na * nb, 1e-9)
+    small = np.where(area[pa] <= area[pb], pa, pb)
+    return PairFeatures(
+        a=pa,
+        b=pb,
+        neck=neck_half / np.maximum(np.minimum(radius[pa], radius[pb]), 1e-9),
+        angle=np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))),
+        brightness=np.minimum(na, nb) / np.maximum(np.maximum(na, nb), 1e-9),
+        on_edge=on_edge,
+        jump=jump,
+        cut_share=count / np.maximum(boundary[small], 1),
+        small_area=np.minimum(area[pa], area[pb]).astype(float),
+    )
+
+
+def apart_score(f: PairFeatures, with_depth: bool, config: SegmentationConfig) -> np.ndarray:
+    """Log-odds that each pair of regions is two objects, (P,): a logistic model of the
+    pair's features (`SegmentationConfig.weights_rgb`, ``weights_depth``); a region under
+    ``min_area_px`` always joins a neighbour (-inf)."""
+    x = np.stack(
+        [
+            np.ones_like(f.neck),
+            np.minimum(f.neck, 1.5),
+            np.minimum(f.angle, 30.0) / 10.0,
+            f.on_edge,
+            f.jump,
+            np.log(np.maximum(f.cut_share, 1e-3)),
+            f.brightness,
+            np.log(np.maximum(f.small_area, 1.0)),
+        ],
+        axis=1,
+    )
+    w = np.asarray(config.weights_depth if with_depth else config.weights_rgb)
+    return np.where(f.small_area >= config.min_area_px, x @ w, -np.inf)
+
+
+def _merge(labels: np.ndarray, context: _Context, config: SegmentationConfig) -> np.ndarray:
+    """Neighbouring regions merged, the pair most alike (lowest `apart_score`) first,
+    until every neighbouring pair scores over 0; labels renumbered 1..n."""
+    while True:
+        f = pair_features(labels, context)
+        if not len(f.a):
             break
-        _, k1, k2 = best
-        merged = regions[k1].mask | regions.pop(k2).mask
-        regions[k1] = _region(merged, dist_all, image, quiet)
-    out = np.zeros(mask.shape, np.int32)
-    for label, region in enumerate(regions.values(), start=1):
-        out[region.mask] = label
-    return out
+        score = apart_score(f, context.steps is not None, config)
+        k = int(np.argmin(score))
+        if score[k] > 0:
+            break
+        labels[labels == f.b[k]] = f.a[k]
+    values = np.unique(labels)
+    lut = np.zeros(int(values.max()) + 1, np.int32)
+    lut[values[values > 0]] = np.arange(1, int((values > 0).sum()) + 1)
+    return lut[labels]
+
+
+def _split_component(
+    mask: np.ndarray,
+    core: np.ndarray,
+    image: np.ndarray,
+    depth: np.ndarray | None,
+    config: SegmentationConfig,
+) -> np.ndarray:
+    """Labels (int32 (h, w), 0 outside, 1..n) of one connected region ``mask`` (bool),
+    its necks measured on ``core`` (bool, within the mask)."""
+    labels, count, context = _oversegment(mask, core, image, depth, config)
+    if count < 2:
+        return labels
+    return _merge(labels, context, config)
 
 
 def split_regions(

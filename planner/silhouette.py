@@ -130,6 +130,15 @@ class Silhouette:
         full[v0:v1, u0:u1] = self.box_mask
         return full
 
+    @property
+    def material_mask(self) -> np.ndarray:
+        """The object's own pixels at full image size, bool (H, W): ``mask`` with its
+        holes cleared (a new array each call)."""
+        full = self.mask.astype(np.uint8)
+        for hole in self.holes:
+            cv2.fillPoly(full, [np.round(hole * 16).astype(np.int32)], 0, cv2.LINE_8, 4)
+        return full.astype(bool)
+
 
 def as_rgb(image: np.ndarray) -> np.ndarray:
     """Validate an image (H, W) or (H, W, 3) uint8 and return it as RGB (H, W, 3) uint8."""

@@ -11,7 +11,8 @@ the whole of `VIEW_REGION` with a margin for the objects' tops).
 
 Scored against the renderer's segmentation (`SceneRenderer.wrist_segmentation`), per
 object in view (not cut by the image border):
-    recovered  some silhouette of `find_silhouettes(rgb)` has IoU >= 0.9 with it;
+    recovered  some silhouette of `find_silhouettes(rgb)` (its pixels: the mask minus its
+               holes) has IoU >= 0.9 with it;
     split      two or more silhouettes each hold >= 20 % of its pixels;
 and per pair touching after settling (`sim.layout.touching_pairs`, geom distance < 1 mm):
     merged     one silhouette holds most of both objects' pixels.
@@ -122,7 +123,7 @@ class SceneScore:
 def score(silhouettes: list[Silhouette], truth: np.ndarray, pairs) -> SceneScore:
     """Score silhouettes against a segmentation (object index per pixel, -1 elsewhere)."""
     height, width = truth.shape
-    masks = [s.mask for s in silhouettes]
+    masks = [s.material_mask for s in silhouettes]
     owner = {}  # object -> silhouette holding most of it
     objects = recovered = split = 0
     for k in np.unique(truth[truth >= 0]):
