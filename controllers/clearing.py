@@ -7,8 +7,8 @@ A pick is the grasp sequence's looking and grasping phases (`controllers.looking
   the table plane (a tall neighbour's top edge lands outside its footprint: the outline
   errs on the safe side), is a `planner.neighbours.Neighbour`; the chooser judges the
   planner's grasps against them (the open jaws must fit between) and takes the best that
-  fits. An object no grasp can reach is deferred: the next picks try the other objects
-  first, and it is tried again after a neighbour has gone.
+  fits. An object no grasp can reach (or any failed pick) is deferred: the next picks try
+  the other objects first, and it is tried again after a neighbour has gone.
 - look again, cheaply: the next pick inspects the last survey's other regions straight
   away (the inspection is a fresh look at each); only when none is left, or nothing is
   where one was seen, does it survey again; a survey that sees nothing ends the clearing.
@@ -35,7 +35,7 @@ from controllers.grasping import APPROACH_SPEED, Grasping
 from controllers.looking import Capture, Looking
 from controllers.rig import Rig
 from controllers.sequence import TIME_LIMITS, run_phase
-from controllers.state import SequenceSetup, SequenceState
+from controllers.state import SequenceSetup, SequenceState, WorldGrasp
 from controllers.wrist import Wrist
 from planner.bspline import Contour
 from planner.errors import PlannerError
@@ -59,10 +59,8 @@ DROP_WAIT = 0.25  # jaws open over the bin before the arm leaves [s]
 # pad height (the pad bottoms then clear the object's top by the margin), then slowly.
 FAST_APPROACH_MARGIN = 0.02  # [m]
 LIFT_SPEED = 0.25  # lifting to the travelling height [m/s]
+GRASP_BAND = 0.002  # half width of the band along a grasp that identifies its object [m]
 DEFER_RADIUS = 0.02  # a survey region this near a deferred object is that object [m]
-# Failures of a pick that leave the object where it was and say the jaws cannot take it
-# now: the object is deferred (tried after the others).
-DEFERRING = (FailureKind.NO_ACCESSIBLE_GRASP, FailureKind.TOO_WIDE, FailureKind.BLOCKED)
 
 # (contour [m], gripper, mu, neighbours) -> the grasp to execute, or None.
 ClearPlanner = Callable[
@@ -93,6 +91,17 @@ class PickState:
         return self.sequence.failure
 
 
+def _grasp_band(grasp: WorldGrasp) -> np.ndarray:
+    """A thin quadrilateral along the inner 70 % of the grasp's chord, world (4, 3) [m]:
+    inside the object the jaws close on."""
+    p1, p2 = np.asarray(grasp.p1_world, dtype=float), np.asarray(grasp.p2_world, dtype=float)
+    centre, half = 0.5 * (p1 + p2), 0.35 * (p2 - p1)
+    across = np.array([-half[1], half[0], 0.0])
+    across *= GRASP_BAND / max(float(np.linalg.norm(across)), 1e-9)
+    return np.array([centre - half - across, centre + half - across,
+                     centre + half + across, centre - half + across])  # fmt: skip
+
+
 class Picker:
     """Picks one object after another off the table into the bin.
 
@@ -101,7 +110,8 @@ class Picker:
         setup: workspace, table, friction and gripper.
         capture: takes a wrist-camera image with its (believed) camera model.
         choose: the grasp among neighbours (`ClearPlanner`).
-        identify: table point (2,) [m] -> body id of the object there, or None
+        identify: a closed world polygon (N, 3) [m] -> body id of the object seen inside
+            it (the inspected contour; then a band along the planned grasp), or None
             (bookkeeping: which object's contacts and lift to measure).
         lowest_point: body id -> its lowest point z [m].
         drop_spots: where the arm lets go over the bin, in turn, shape (K, 2) [m] (spots
@@ -140,11 +150,12 @@ class Picker:
 
         Returns:
             The pick's state; ``table_clear`` when the survey saw nothing, a failure
-            otherwise when a phase failed (a deferring one defers the object).
+            otherwise when a phase failed (the object is then deferred).
         """
         pick = PickState()
         st = pick.sequence
         looking = Looking(self.rig, self.setup_from_here(), st, self.wrist, self.capture)
+        looking.deferred = self._deferred
         pending = self._order(self.pending)
         self.pending = []
         if pending and not self._deferred(pending[0]):
@@ -164,27 +175,37 @@ class Picker:
         if not self._run(st, "parallax", looking.parallax):
             self._defer(st)
             return pick
-        self.pending = [
-            c for c in st.candidates if np.linalg.norm(c - st.object_xy) >= DEFER_RADIUS
-        ]
+        chosen = self._inspected_region(st)
+        self.pending = [c for c in st.candidates if c is not chosen]
         pick.neighbours = self._neighbours(st)
-        pick.body = self.identify(st.object_xy)
+        pick.body = self.identify(looking.world_contour())
         if pick.body is None:
             self._run(st, "plan", self._nothing_there)
             return pick
+
+        def grasping_of(body: int) -> Grasping:
+            return Grasping(
+                self.rig,
+                self.setup,
+                st,
+                self.wrist,
+                lambda contour, gripper, mu: self.choose(contour, gripper, mu, pick.neighbours),
+                looking.world_contour,
+                body,
+                lambda: self.lowest_point(body),
+            )
+
+        grasping = grasping_of(pick.body)
+        if not self._run(st, "plan", grasping.plan):
+            self._defer(st)
+            return pick
+        # the object the jaws close on: where the grasp is (a silhouette of two touching
+        # objects outlines both; the grasp is on one of them)
+        pick.body = self.identify(_grasp_band(st.grasp)) or pick.body
+        if pick.body != grasping.object_body:
+            grasping = grasping_of(pick.body)
         body = pick.body
-        grasping = Grasping(
-            self.rig,
-            self.setup,
-            st,
-            self.wrist,
-            lambda contour, gripper, mu: self.choose(contour, gripper, mu, pick.neighbours),
-            looking.world_contour,
-            body,
-            lambda: self.lowest_point(body),
-        )
         phases = (
-            ("plan", grasping.plan),
             ("pre_grasp", lambda: self._pre_grasp(grasping, st)),
             ("descend", grasping.descend),
             ("close", grasping.close),
@@ -194,8 +215,7 @@ class Picker:
         )
         for name, method in phases:
             if not self._run(st, name, method):
-                if st.failure.kind in DEFERRING:
-                    self._defer(st)
+                self._defer(st)  # tried after the others: no same grasp again at once
                 self._open_and_raise(st)
                 break
         return pick
@@ -225,8 +245,20 @@ class Picker:
         return any(np.linalg.norm(xy - d) < DEFER_RADIUS for d in self.deferred)
 
     def _defer(self, st: SequenceState) -> None:
+        """Put off the object this pick went for: where inspection found it and the survey
+        region it was inspected from."""
         if st.object_xy is not None:
             self.deferred.append(np.asarray(st.object_xy, dtype=float))
+            chosen = self._inspected_region(st)
+            if chosen is not None:
+                self.deferred.append(chosen)
+
+    @staticmethod
+    def _inspected_region(st: SequenceState) -> np.ndarray | None:
+        """The survey region the inspection went to: the candidate nearest the object."""
+        if not st.candidates or st.object_xy is None:
+            return None
+        return min(st.candidates, key=lambda c: float(np.linalg.norm(c - st.object_xy)))
 
     def _order(self, candidates: list[np.ndarray]) -> list[np.ndarray]:
         """Survey regions, those near a deferred object last (in the survey's order)."""

@@ -59,6 +59,9 @@ class Looking:
         self.wrist = wrist
         self.capture = capture
         self.image: np.ndarray | None = None
+        # table point [m] -> whether the caller put it off (clearing: a failed pick's
+        # object); a view showing only such regions does not end the survey
+        self.deferred: Callable[[np.ndarray], bool] = lambda xy: False
 
     def look_from(self, cam_xy: np.ndarray) -> tuple[list[Silhouette], PinholeCamera]:
         """Move the camera over `cam_xy` [m] (quill raised, `VISION_YAW`), take an image."""
@@ -81,16 +84,16 @@ class Looking:
         return min(silhouettes, key=lambda sil: float(np.linalg.norm(sil.centroid - target[0])))
 
     def survey(self) -> None:
-        """View after view until one shows a region wholly inside it; the candidates for
-        inspect are every region seen, those wholly inside a view first (a region cut by
-        the border is more often the arm's shadow than an object)."""
+        """View after view until one shows a region wholly inside it (and not `deferred`);
+        the candidates for inspect are every region seen, those wholly inside a view first
+        (a region cut by the border is more often the arm's shadow than an object)."""
         inside: list[np.ndarray] = []
         cut: list[np.ndarray] = []
         for cam_xy in self.setup.survey_xy:
             silhouettes, camera = self.look_from(np.asarray(cam_xy, dtype=float))
             for sil in silhouettes:
                 (cut if sil.touches_border else inside).append(self.table_xy(camera, sil.centroid))
-            if inside:
+            if any(not self.deferred(xy) for xy in inside):
                 break
         if inside or cut:
             self.state.candidates = inside + cut

@@ -44,15 +44,14 @@ def test_the_bin_holds_what_is_inside_its_walls_only():
     assert len(spots) == 4 and all(DEFAULT_BIN.contains(np.r_[s, z], TABLE_HEIGHT) for s in spots)
 
 
-def test_scene_objects_are_placed_and_scored_where_they_are():
+def test_objects_are_scored_where_they_are():
     episode = ClearEpisode(ClearConfig(("egg", "box"), seed=1))
     scene = episode.scene
     assert [episode.where(k) for k in range(2)] == ["table", "table"]
     scene.place(1, np.r_[DEFAULT_BIN.centre, TABLE_HEIGHT + 0.03], np.array([1.0, 0, 0, 0]))
     assert episode.where(1) == "bin"
-    egg_xy = scene.object_position(0)[:2]
-    assert episode.identify(egg_xy + 0.01) == int(scene.ids.object_bodies[0])
-    assert episode.identify(np.array(DEFAULT_BIN.centre)) is None  # in the bin: not a target
+    scene.place(0, np.array([0.5, 0.0, TABLE_HEIGHT - 0.2]), np.array([1.0, 0, 0, 0]))
+    assert episode.where(0) == "off"
 
 
 def test_a_pick_whose_object_left_the_bin_is_rescored_a_failure():

@@ -32,6 +32,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="layout seed (default 0)")
     parser.add_argument("--mu", type=float, default=1.0, help="pad friction (default 1.0)")
     add_planner_option(parser)
+    parser.add_argument(
+        "--touching",
+        type=float,
+        default=0.0,
+        help="probability that an object is laid against an earlier one (default 0: apart)",
+    )
     parser.add_argument("--max-picks", type=int, help="most picks tried (default 2 N + 2)")
     parser.add_argument("--video", metavar="OUT.mp4", help="also record an H.264 video")
     parser.add_argument("--json", action="store_true", help="print the record as JSON")
@@ -51,6 +57,7 @@ def config_of(args: argparse.Namespace) -> ClearConfig:
         mu=args.mu,
         planner=args.planner,
         max_picks=args.max_picks,
+        touching=args.touching,
     )
 
 

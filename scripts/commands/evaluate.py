@@ -140,6 +140,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="clear: objects on a random table, drawn per scene (default 5:8)",
     )
     parser.add_argument(
+        "--touching",
+        type=float,
+        default=0.0,
+        help="clear: probability that an object is laid against an earlier one (default 0)",
+    )
+    parser.add_argument(
         "--suite",
         choices=tuple(SUITES),
         default="default",
@@ -275,6 +281,7 @@ def run_clear(args: argparse.Namespace) -> int:
             mu=mus[0],
             seed=args.seed,
             objects=objects,
+            touching=args.touching,
         )
         records = batch.run_batch(
             plan.specs(), args.out, jobs=args.jobs, runner=run_clear_spec, **_run_options(args)

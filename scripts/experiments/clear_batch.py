@@ -40,6 +40,7 @@ class ClearSpec:
         objects: the objects on its table.
         planner: the planner clearing it.
         mu: pad friction.
+        touching: `ClearConfig.touching`.
     """
 
     index: int
@@ -48,12 +49,13 @@ class ClearSpec:
     objects: tuple[str, ...]
     planner: str
     mu: float
+    touching: float = 0.0
 
     def key(self) -> str:
         """What identifies it in a results file."""
         return (
             f"clear|{self.index}|{self.scene}|{self.seed}|{','.join(self.objects)}"
-            f"|{self.planner}|{self.mu!r}"
+            f"|{self.planner}|{self.mu!r}|{self.touching!r}"
         )
 
     def keys(self, wall_s: float) -> dict[str, Any]:
@@ -99,6 +101,7 @@ class ClearPlan:
         mu: pad friction.
         seed: base seed of the layouts (and the random tables).
         objects: the same objects on every table, or None for random tables.
+        touching: `ClearConfig.touching` of every table.
     """
 
     scenes: int
@@ -107,6 +110,7 @@ class ClearPlan:
     mu: float = 1.0
     seed: int = 0
     objects: tuple[str, ...] | None = None
+    touching: float = 0.0
 
     def __post_init__(self) -> None:
         if self.scenes < 1:
@@ -129,7 +133,9 @@ class ClearPlan:
                 n = int(np.random.default_rng([seed, 8]).integers(self.sizes[0], self.sizes[1] + 1))
                 objects = random_objects(n, seed)
             for planner in self.planners:
-                specs.append(ClearSpec(len(specs), scene, seed, objects, planner, self.mu))
+                specs.append(
+                    ClearSpec(len(specs), scene, seed, objects, planner, self.mu, self.touching)
+                )
         return specs
 
 
@@ -156,7 +162,9 @@ def run_clear_spec(spec: ClearSpec) -> dict[str, Any]:
     """Runs one clear episode and returns its JSON line; never raises for the episode."""
     t0 = time.perf_counter()
     try:
-        config = ClearConfig(spec.objects, seed=spec.seed, mu=spec.mu, planner=spec.planner)
+        config = ClearConfig(
+            spec.objects, seed=spec.seed, mu=spec.mu, planner=spec.planner, touching=spec.touching
+        )
         record = {**run_clear(config).to_dict(), **spec.keys(time.perf_counter() - t0)}
     except Exception as err:  # an evaluation never loses results
         record = spec.lost(err, time.perf_counter() - t0)

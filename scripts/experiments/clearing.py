@@ -23,6 +23,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
+import cv2
 import numpy as np
 
 from controllers.clearing import ClearPlanner, Picker, PickState
@@ -46,6 +47,7 @@ from scripts.experiments.planners import (
 from sim.drop_bin import DEFAULT_BIN
 from sim.errors import SimError
 from sim.frames import lowest_point
+from sim.layout import layout_scene
 from sim.novel import REPORT_SEEDS
 from sim.objects import list_objects, load_object
 from sim.render import SceneRenderer, wrist_camera
@@ -53,7 +55,6 @@ from sim.robot import gripper_from_model, gripper_geometry
 from sim.scene import TABLE_HEIGHT, TABLE_TOP, Scene, build_scene
 
 DROP_ABOVE_WALLS = 0.02  # the carried object's lowest point over the bin's walls [m]
-IDENTIFY_RADIUS = 0.05  # an object's body this near the inspected point is the target [m]
 MAX_OBJECTS = 10
 # Built-ins too large to share the workspace with neighbours (largest extent > 8 cm) are
 # left out of random tables.
@@ -89,6 +90,9 @@ class ClearConfig:
         mu: pad-object sliding friction (the planner assumes the same value).
         planner: a built-in planner or a contour-level plug-in ``module:attr``.
         max_picks: most picks tried; None: twice the number of objects, plus two.
+        touching: 0 for objects apart (`build_scene`'s non-overlapping bounding
+            cylinders), else the probability that an object is laid against an earlier
+            one (`sim.layout.layout_scene`: touching pairs, the rest 6 mm or more apart).
     """
 
     objects: tuple[str, ...]
@@ -97,6 +101,7 @@ class ClearConfig:
     mu: float = 1.0
     planner: str = "symmetry"
     max_picks: int | None = None
+    touching: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "objects", tuple(str(o) for o in self.objects))
@@ -107,6 +112,8 @@ class ClearConfig:
             raise SimError(f"mu must be a positive number, got {self.mu}")
         if int(self.seed) != self.seed or self.seed < 0:
             raise SimError(f"seed must be a non-negative integer, got {self.seed}")
+        if not 0.0 <= self.touching <= 1.0:
+            raise SimError(f"touching must be a probability in [0, 1], got {self.touching}")
         if self.max_picks is not None and self.max_picks < 1:
             raise SimError(f"max picks must be at least 1, got {self.max_picks}")
 
@@ -260,8 +267,14 @@ class ClearEpisode:
         self.choose = clear_planner(config.planner, config.seed)
         c = config
         self.objects = [load_object(name, size=c.size) for name in c.objects]
-        self.scene = build_scene(self.objects, c.mu, c.seed, drop_bin=DEFAULT_BIN)
+        if c.touching > 0:
+            self.scene = layout_scene(
+                self.objects, c.seed, c.touching, c.mu, drop_bin=DEFAULT_BIN
+            ).scene
+        else:
+            self.scene = build_scene(self.objects, c.mu, c.seed, drop_bin=DEFAULT_BIN)
         self._vertices = [np.asarray(o.vertices) for o in self.objects]
+        self.renderer: SceneRenderer | None = None  # while the picks run
 
     def monitor(self) -> None:
         """Raises ControlError on a physics blow-up."""
@@ -279,17 +292,27 @@ class ClearEpisode:
             return "table"
         return "off"
 
-    def identify(self, xy: np.ndarray) -> int | None:
-        """Body id of the object on the table nearest `xy` [m], within IDENTIFY_RADIUS."""
-        scene = self.scene
-        best, best_d = None, IDENTIFY_RADIUS
-        for k, body in enumerate(scene.ids.object_bodies):
-            if self.where(k) != "table":
-                continue
-            d = float(np.linalg.norm(scene.object_position(k)[:2] - xy))
-            if d < best_d:
-                best, best_d = int(body), d
-        return best
+    def identify(self, contour_world: np.ndarray) -> int | None:
+        """Body id of the object on the table that the inspected contour outlines, or None.
+
+        Bookkeeping, from the renderer's segmentation: the object seen at most of the
+        pixels inside the contour, projected into the wrist camera where it is now (after
+        parallax, 2 cm from the inspection view).
+
+        Args:
+            contour_world: the world contour (N, 3) [m].
+        """
+        camera = wrist_camera(self.scene)
+        uv = camera.project(np.asarray(contour_world, dtype=float))
+        seg = self.renderer.wrist_segmentation()
+        mask = np.zeros(seg.shape, np.uint8)
+        cv2.fillPoly(mask, [np.round(uv).astype(np.int32)], 1)
+        seen = seg[(mask > 0) & (seg >= 0)]
+        on_table = [k for k in range(len(self.objects)) if self.where(k) == "table"]
+        counts = np.bincount(seen, minlength=len(self.objects))[on_table] if seen.size else []
+        if not len(counts) or counts.max() == 0:
+            return None
+        return int(self.scene.ids.object_bodies[on_table[int(np.argmax(counts))]])
 
     def lowest(self, body: int) -> float:
         """The lowest point of the object with body id `body` [m]."""
@@ -344,7 +367,7 @@ class ClearEpisode:
         if self.on_frame is not None:
             on_frame = self.on_frame
             rig.on_frame = lambda: on_frame(scene, rig.phase)
-        renderer = SceneRenderer(scene, None)
+        self.renderer = renderer = SceneRenderer(scene, None)
         picker = Picker(
             rig,
             setup,
