@@ -345,6 +345,33 @@ def _split_component(
     return _merge(labels, context, config)
 
 
+def _splits(mask, image, depth, config, core):
+    """(components (int32 (H, W), 8-connected regions of the mask in raster order), the
+    splits: ((v0, v1, u0, u1) box, labels (int32 over the box) of the component's objects)
+    of every component that holds two or more objects)."""
+    fg = np.asarray(mask).astype(bool)
+    inner = fg if core is None else fg & np.asarray(core).astype(bool)
+    img = np.asarray(image, np.float32)
+    count, components, stats, _ = cv2.connectedComponentsWithStats(
+        fg.astype(np.uint8), connectivity=8, ltype=cv2.CV_32S
+    )
+    height, width = fg.shape
+    splits = []
+    for c in range(1, count):
+        x, y, w, h, area = stats[c]
+        if area < 2 * config.min_area_px:
+            continue
+        x0, y0 = max(x - PAD_PX, 0), max(y - PAD_PX, 0)
+        x1, y1 = min(x + w + PAD_PX, width), min(y + h + PAD_PX, height)
+        crop = components[y0:y1, x0:x1] == c
+        d = None if depth is None else np.asarray(depth, np.float32)[y0:y1, x0:x1]
+        core_crop = crop & inner[y0:y1, x0:x1]
+        parts = _split_component(crop, core_crop, img[y0:y1, x0:x1], d, config)
+        if parts.max() > 1:
+            splits.append(((y0, y1, x0, x1), parts))
+    return components, splits
+
+
 def split_regions(
     mask: np.ndarray,
     image: np.ndarray,
@@ -368,31 +395,32 @@ def split_regions(
         Labels, int32 (H, W): 0 for the table, 1..n for the objects (connected regions of
         the mask, each split into its objects), in raster order of their first pixel.
     """
-    fg = np.asarray(mask).astype(bool)
-    inner = fg if core is None else fg & np.asarray(core).astype(bool)
-    img = np.asarray(image, np.float32)
-    count, components, stats, _ = cv2.connectedComponentsWithStats(
-        fg.astype(np.uint8), connectivity=8
-    )
-    out = np.zeros(fg.shape, np.int32)
-    height, width = fg.shape
-    next_label = 1
-    for c in range(1, count):
-        x, y, w, h, area = stats[c]
-        x0, y0 = max(x - PAD_PX, 0), max(y - PAD_PX, 0)
-        x1, y1 = min(x + w + PAD_PX, width), min(y + h + PAD_PX, height)
-        crop = components[y0:y1, x0:x1] == c
-        if area >= 2 * config.min_area_px:
-            d = None if depth is None else np.asarray(depth, np.float32)[y0:y1, x0:x1]
-            core_crop = crop & inner[y0:y1, x0:x1]
-            parts = _split_component(crop, core_crop, img[y0:y1, x0:x1], d, config)
-        else:
-            parts = crop.astype(np.int32)
-        n = int(parts.max())
-        view = out[y0:y1, x0:x1]
-        view[parts > 0] = parts[parts > 0] + next_label - 1
-        next_label += n
+    components, splits = _splits(mask, image, depth, config, core)
+    out = components.copy()
+    next_label = int(components.max()) + 1
+    for (v0, v1, u0, u1), parts in splits:
+        view = out[v0:v1, u0:u1]
+        extra = parts > 1
+        view[extra] = parts[extra] + next_label - 2
+        next_label += int(parts.max()) - 1
     return _raster_order(out)
+
+
+def separated_mask(
+    mask: np.ndarray,
+    image: np.ndarray,
+    depth: np.ndarray | None = None,
+    config: SegmentationConfig = SegmentationConfig(),
+    core: np.ndarray | None = None,
+) -> np.ndarray:
+    """The foreground mask with touching objects cut apart (`cut_apart` of
+    `split_regions`, arguments as there), uint8 (H, W), 1 = object; only the components
+    that hold several objects are touched (one object alone costs its test, no more)."""
+    out = np.asarray(mask).astype(np.uint8)
+    for (v0, v1, u0, u1), parts in _splits(mask, image, depth, config, core)[1]:
+        view = out[v0:v1, u0:u1]
+        view[(parts > 0) & (cut_apart(parts) == 0)] = 0
+    return out
 
 
 def _raster_order(labels: np.ndarray) -> np.ndarray:

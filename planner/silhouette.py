@@ -54,7 +54,7 @@ import cv2
 import numpy as np
 
 from planner.errors import PlannerError
-from planner.segmentation import SegmentationConfig, cut_apart, split_regions
+from planner.segmentation import SegmentationConfig, separated_mask
 from planner.shapes import polygon_centroid, signed_area
 
 DEFAULT_SEGMENTATION = SegmentationConfig()
@@ -292,8 +292,7 @@ def _detect(img: np.ndarray, config: SilhouetteConfig, scale: int, depth) -> _De
         work_depth = (
             None if depth is None else depth[::scale, ::scale][: mask.shape[0], : mask.shape[1]]
         )
-        labels = split_regions(mask, work, work_depth, config.segmentation, core=opened)
-        mask = cut_apart(labels)
+        mask = separated_mask(mask, work, work_depth, config.segmentation, core=opened)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(raw, connectivity=8)
     big = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] * scale * scale >= config.min_area_px)
     big = big[big > 0]
