@@ -214,3 +214,17 @@ def test_ctrl_c_exits_130_and_sigkill_loses_only_the_running_episodes(tmp_path):
     proc = _start(out, trials=40)
     proc.communicate(timeout=60)
     assert proc.returncode == 0 and _indices(out) == list(range(40))
+
+
+def test_a_second_imap_on_a_pool_runs_on_its_warm_workers():
+    """The pool's workers stay for the next `imap` (the benchmark warms them first): the
+    second call's items run on the same two processes, in order."""
+    from scripts.experiments.workers import WorkerPool
+
+    specs = _plan(6).episodes()
+    with WorkerPool(misbehaving_runner, 2, timeout=30) as pool:
+        first = list(pool.imap(specs[:2]))
+        second = list(pool.imap(specs[2:]))
+    assert [r["index"] for r in first + second] == list(range(6))
+    assert {r["pid"] for r in second} <= {r["pid"] for r in first}
+    assert len({r["pid"] for r in first}) == 2

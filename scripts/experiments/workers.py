@@ -151,7 +151,10 @@ class WorkerPool:
         self._workers.remove(worker)
 
     def imap(self, items: Iterable[Any]) -> Iterator[Any]:
-        """Results of ``fn`` on each item in order; a lost item yields its exception."""
+        """Results of ``fn`` on each item in order; a lost item yields its exception.
+
+        Called again on the same pool, the workers of the earlier call (warm: imports, GL
+        context) take the new items."""
         pending = deque(enumerate(items))
         total = len(pending)
         done: dict[int, Any] = {}
@@ -170,6 +173,8 @@ class WorkerPool:
                 worker.conn.send((number, item))
             worker.task = (number, None)
 
+        for idle in [w for w in self._workers if w.task is None]:  # from an earlier imap
+            assign(idle)
         while len(self._workers) < min(self.jobs, total):
             assign(self._start())
         while next_out < total:
