@@ -53,6 +53,11 @@ if TYPE_CHECKING:
 
 MU_UNKNOWN = 0.5  # the friction assumed when the planner is not told mu
 POSE_ERROR = 0.02  # pose error for the robust grip, as a fraction of the contour's size
+# The ranking key grows by this fraction per contour size of grasp width: of two grasps
+# needing nearly the same grip the narrower ranks first (a smaller opening to fit between
+# neighbours); on a box the two full-face grasps differ by the contour's noise alone, and
+# the choice between them flipped with a 4 mm camera shift.
+WIDTH_PREFERENCE = 0.05
 
 
 @dataclass(frozen=True)
@@ -152,8 +157,9 @@ def rank_by_weight(
     with a pad on the bridge of a concavity: under the weight a bridged pad, resting on two
     points across the pad, often holds better than an accessible type 2a grasp far from
     the centre of mass), squeeze-stable before squeeze-unstable type 1 grasps, then by
-    `GraspQuality.robust_grip_per_weight` ascending (ties, e.g. all infinite, by
-    ``grip_per_weight``); each grasp carries its ``quality``.
+    `GraspQuality.robust_grip_per_weight` x (1 + `WIDTH_PREFERENCE` width / size)
+    ascending (ties, e.g. all infinite, by ``grip_per_weight``); each grasp carries its
+    ``quality``.
 
     Args:
         contour: the contour the grasps were planned on.
@@ -162,7 +168,8 @@ def rank_by_weight(
         mu: the pad friction, or None for `MU_UNKNOWN`.
     """
     com = centre_of_mass(contour)
-    error = POSE_ERROR * contour_size(contour)
+    size = contour_size(contour)
+    error = POSE_ERROR * size
     rated = []
     for g in grasps:
         kappa = contour.curvature(np.array([g.u1, g.u2]))
@@ -173,7 +180,7 @@ def rank_by_weight(
 
     def key(g: Grasp) -> tuple[bool, float, float]:
         q = g.quality
-        scale = instability_factor(g)
+        scale = instability_factor(g) * (1.0 + WIDTH_PREFERENCE * g.width / size)
         return (not g.executable, scale * q.robust_grip_per_weight, scale * q.grip_per_weight)
 
     return sorted(rated, key=key)

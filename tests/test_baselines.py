@@ -214,9 +214,10 @@ def test_random_antipodal_grasp_is_seeded_within_the_cone_and_accessible():
 
 
 def test_random_antipodal_grasp_without_any_passing_sample_is_none():
-    # A square has no pair of points with opposed normals inside a tiny cone except across
-    # its sides; sampling 3 lines at mu = 1e-6 almost surely finds none.
-    contour = _polygon_contour("l_shape")
+    # An ellipse's only chords with opposed normals are its two axes: 3 random lines at
+    # mu = 1e-9 (a cone of 1e-9 rad) almost surely find none. (Not a polygon: the corner fit
+    # keeps its sides exactly straight, and every line across two parallel sides passes.)
+    contour = _ellipse_contour(1.0, 0.6, 0.3, (0.0, 0.0))
     assert random_antipodal_grasp(contour, None, 1e-9, np.random.default_rng(0), 3) is None
     with pytest.raises(PlannerError, match="mu"):
         random_antipodal_grasp(contour, None, 0.0, np.random.default_rng(0))

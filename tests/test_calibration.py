@@ -112,19 +112,20 @@ def test_every_planner_of_a_trial_sees_the_same_error_and_the_errors_are_a_facto
 
 
 @pytest.fixture(scope="module")
-def box_runs():
-    """A box (pose seed 2) under random visuals, without and with a 4 mm hand-eye
-    translation error (no rotation): the episodes and their records."""
+def ellipse_runs():
+    """An ellipse (pose seed 2) under random visuals, without and with a 4 mm hand-eye
+    translation error (no rotation): the episodes and their records. (Not the box: its
+    two full-face grasps need the same grip, and sub-millimetre noise picks either.)"""
     runs = {}
     for label, error in (("clean", None), ("shifted", (0.004, 0.0))):
         episode = GraspEpisode(
-            EpisodeConfig(object="box", seed=2, camera_error=error, visual="random")
+            EpisodeConfig(object="ellipse", seed=2, camera_error=error, visual="random")
         )
         runs[label] = (episode, episode.run())
     return runs
 
 
-def test_a_translation_error_moves_the_planned_grasp_by_it(box_runs):
+def test_a_translation_error_moves_the_planned_grasp_by_it(ellipse_runs):
     """Every view is taken at the same camera yaw looking straight down, so the believed
     world is the true one shifted by d = R t: the planned grasp should move by d. In the
     horizontal plane this holds to what differs between the two runs: the inspection views
@@ -136,7 +137,7 @@ def test_a_translation_error_moves_the_planned_grasp_by_it(box_runs):
     are not compared (the clipping acts on them directly). The grasp is the same one (same
     width).
     """
-    (_, clean), (episode, shifted) = box_runs["clean"], box_runs["shifted"]
+    (_, clean), (episode, shifted) = ellipse_runs["clean"], ellipse_runs["shifted"]
     R = episode.sequence.state.view[1].R_world_cam
     d = R @ np.array(episode.camera_error.translation)
     assert np.linalg.norm(d[:2]) > 0.003  # the test sees a real horizontal shift
@@ -155,8 +156,8 @@ def _without_wall_times(record: dict) -> dict:
     return out
 
 
-def test_an_episode_with_camera_error_and_random_visuals_is_deterministic(box_runs):
-    episode, record = box_runs["shifted"]
+def test_an_episode_with_camera_error_and_random_visuals_is_deterministic(ellipse_runs):
+    episode, record = ellipse_runs["shifted"]
     again = GraspEpisode(episode.config).run()
     assert _without_wall_times(again.to_dict()) == _without_wall_times(record.to_dict())
     d = record.to_dict()

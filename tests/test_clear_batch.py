@@ -43,12 +43,18 @@ def fake_clear(spec: ClearSpec) -> dict:
     its first pick fails once on every table (a retried object)."""
     objects = list(spec.objects)
     left = objects[-1:] if spec.scene % 2 else []
-    picks = [{"object": objects[0], "success": False,
-              "failure": {"kind": "missed", "detail": "", "values": {}, "phase": "close"}}]
+    picks = [
+        {
+            "object": objects[0],
+            "success": False,
+            "failure": {"kind": "missed", "detail": "", "values": {}, "phase": "close"},
+        }
+    ]
     picks += [{"object": o, "success": True, "failure": None} for o in objects if o not in left]
+    in_bin = [o for o in objects if o not in left]
     return {"config": {"objects": objects}, "success": not left, "failure": None,
-            "picks": picks, "in_bin": [o for o in objects if o not in left], "left": left,
-            "knocked_off": [], "picks_per_hour": 400.0 + 10 * spec.scene, **spec.keys(0.0)}  # fmt: skip
+            "picks": picks, "in_bin": in_bin, "left": left, "knocked_off": [],
+            "picks_per_hour": 400.0 + 10 * spec.scene, **spec.keys(0.0)}  # fmt: skip
 
 
 def test_summary_counts_tables_picks_and_rates(tmp_path):

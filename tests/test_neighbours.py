@@ -24,8 +24,9 @@ JAWS = ParallelJawGripper(jaw_thickness=0.015, jaw_depth=0.025, max_opening=0.1,
 def rectangle(cx, cy, hx, hy, n_side=40):
     """A rectangle's outline, counter-clockwise, densely sampled [m], shape (4 n_side, 2)."""
     t = np.linspace(0.0, 1.0, n_side, endpoint=False)[:, None]
-    corners = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]]) + [cx, cy]
-    return np.concatenate([a + t * (b - a) for a, b in zip(corners, np.roll(corners, -1, 0))])
+    corners = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]]) + np.array([cx, cy])
+    pairs = zip(corners, np.roll(corners, -1, 0), strict=True)
+    return np.concatenate([a + t * (b - a) for a, b in pairs])
 
 
 def disc(cx, cy, r, n=64):
@@ -36,6 +37,7 @@ def disc(cx, cy, r, n=64):
 def brute_distance(a, b, n=1500):
     """Distance between two polygons' regions from dense samples of both boundaries and
     the even-odd test (0 when they overlap)."""
+
     def dense(p):
         q = np.roll(p, -1, axis=0)
         t = np.linspace(0, 1, n // len(p) + 2)[:, None, None]
@@ -104,7 +106,7 @@ def test_a_neighbour_beside_the_box_blocks_the_grasp_across_it_and_is_named():
 
 
 def test_grasps_passing_close_rank_after_those_passing_wide():
-    grasps, across, along = box_grasps()
+    _, across, along = box_grasps()
     # 4 mm beyond the x-closing jaws' backs (past clearance 3 mm, within preferred 6.25 mm)
     back = 0.5 * JAWS.opening(along.width) + JAWS.jaw_thickness
     near = Neighbour("near", rectangle(back + 0.004 + 0.005, 0.0, 0.005, 0.005))

@@ -12,7 +12,9 @@ from planner.grasps import find_grasps
 from planner.gripper import ParallelJawGripper
 from planner.quality import (
     MU_UNKNOWN,
+    WIDTH_PREFERENCE,
     centre_of_mass,
+    contour_size,
     grasp_quality,
     instability_factor,
     rank_by_weight,
@@ -104,7 +106,12 @@ def test_rank_by_weight_puts_the_least_grip_first_among_executable_grasps():
     ranked = rank_by_weight(contour, find_grasps(contour, gripper, 0.3), gripper, 0.3)
     assert ranked and all(g.quality is not None for g in ranked)
     executable = [g for g in ranked if g.executable]
-    keys = [instability_factor(g) * g.quality.robust_grip_per_weight for g in executable]
+    size = contour_size(contour)
+    keys = [
+        instability_factor(g) * (1 + WIDTH_PREFERENCE * g.width / size)
+        * g.quality.robust_grip_per_weight
+        for g in executable
+    ]  # fmt: skip
     assert len(executable) >= 2 and keys == sorted(keys)
     assert ranked[: len(executable)] == executable  # the blocked ones last
     stable = [g for g in executable if instability_factor(g) == 1.0]
@@ -115,6 +122,26 @@ def test_rank_by_weight_puts_the_least_grip_first_among_executable_grasps():
     assert ranked[0].quality.moment_arm < 1e-3
     best_2a = min(g.quality.grip_per_weight for g in stable if g.kind == "2a")
     assert ranked[0].quality.grip_per_weight < 0.6 * best_2a
+
+
+def test_of_a_boxs_two_full_face_grasps_the_narrower_ranks_first_whatever_the_noise():
+    """A 60 x 35 mm box: both full-face grasps pass through the centre of mass on flat
+    sides and need the same grip; with noise on the outline either could come out ahead by
+    a hair, so the width preference decides: the 35 mm grasp, on every noisy outline."""
+    rng = np.random.default_rng(4)
+    gripper = ParallelJawGripper(0.015, 0.025, 0.1, 0.01)
+    t = np.linspace(0, 1, 60, endpoint=False)[:, None]
+    corners = np.array([[-0.03, -0.0175], [0.03, -0.0175], [0.03, 0.0175], [-0.03, 0.0175]])
+    box = np.concatenate(
+        [a + t * (b - a) for a, b in zip(corners, np.roll(corners, -1, 0), strict=True)]
+    )
+    for _ in range(5):
+        contour = Contour.fit(box + rng.normal(0, 5e-5, box.shape), smoothing=1e-2)
+        ranked = rank_by_weight(contour, find_grasps(contour, gripper, 1.0), gripper, 1.0)
+        full = [g for g in ranked if g.executable and g.quality.moment_arm < 1e-3]
+        widths = sorted(round(g.width * 1e3) for g in full)
+        assert 35 in widths and 60 in widths  # both are there, through the centre
+        assert ranked[0].width == pytest.approx(0.035, abs=1e-3)
 
 
 def test_instability_factor_is_one_minus_the_stability_of_unstable_type_1_grasps():
