@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from planner.errors import PlannerError
 from planner.spline_basis import BSPLINE_BASIS, second_difference
 
 CORNER_ANGLE = np.radians(30.0)  # turn at one sample above which `fit` may keep a corner
@@ -176,4 +177,9 @@ def _fit_piece(
     lhs += weight2 * penalty[:, free_cols].T @ penalty[:, free_cols]
     rhs = design[:, free_cols].T @ (inner - design[:, columns] @ fixed)
     rhs -= weight2 * penalty[:, free_cols].T @ (penalty[:, columns] @ fixed)
-    return np.linalg.lstsq(lhs, rhs, rcond=None)[0]
+    if not (np.all(np.isfinite(lhs)) and np.all(np.isfinite(rhs))):
+        raise PlannerError("cannot fit the outline: a piece between corners has no length")
+    try:
+        return np.linalg.lstsq(lhs, rhs, rcond=None)[0]
+    except np.linalg.LinAlgError as err:  # SVD did not converge: a degenerate piece
+        raise PlannerError(f"cannot fit the outline between its corners: {err}") from None
