@@ -17,6 +17,8 @@ SECTIONS: dict[str, str] = {
     "friction": "scripts.experiments.bench_friction",
     "episode": "scripts.experiments.bench_episode",
     "segmentation": "scripts.experiments.bench_segmentation",
+    "ranking": "scripts.experiments.bench_ranking",
+    "scale": "scripts.experiments.bench_scale",
 }
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import statistics
+import subprocess
 import time
 from collections.abc import Callable
 
@@ -31,3 +32,32 @@ def median_cpu_seconds(fn: Callable[[], object], repeats: int = 7, warmup: int =
     """Median process CPU time of ``fn()`` [s]: less sensitive than wall time to other work
     on a shared machine (it still counts time spent in this process's extra threads)."""
     return median_seconds(fn, repeats, warmup, clock=time.process_time)
+
+
+def interleaved_medians(
+    fns: dict[str, Callable[[], object]], repeats: int = 7, warmup: int = 1
+) -> dict[str, float]:
+    """Median wall time of each ``fn()`` [s], the functions called in turn in every round:
+    on a shared machine a change of load then touches all of them alike, so their ratios
+    hold better than those of medians taken one after the other."""
+    for _ in range(warmup):
+        for fn in fns.values():
+            fn()
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - t0)
+    return {name: statistics.median(t) for name, t in times.items()}
+
+
+def process_seconds(argv: list[str], repeats: int = 7) -> float:
+    """Median wall time of running the command ``argv`` to its end [s] (output discarded;
+    a failing command raises `subprocess.CalledProcessError`)."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
