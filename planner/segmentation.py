@@ -5,33 +5,36 @@ module cuts each connected foreground region along the lines where two objects m
 from what one image (and, optionally, its depth) offers:
 
 1. Seeds. Strong colour edges inside the region (gradient magnitude of the smoothed RGB
-   image over ``edge_threshold`` grey levels per pixel) are removed from it; the distance
-   transform of what is left has one dome per convex body (a body of one colour, or
-   the part of one object between its edges). Domes at least ``seed_height_px`` high (the
-   h-maxima: `_reconstruct` by dilation) whose peak is an inscribed radius of at least
-   ``min_radius_px`` are the seeds.
+   image over ``edge_threshold`` grey levels per pixel) and, with depth, depth steps
+   (neighbouring pixels more than ``depth_jump_m`` apart) are removed from it. The
+   distance transform of what is left has one dome per convex body; domes at least
+   ``seed_height_px`` high (the h-maxima: `_reconstruct` by dilation) whose peak is an
+   inscribed radius of at least ``min_radius_px`` are seeds, and so is every piece
+   between the edges of at least ``min_part_px`` that holds no such dome (a thin object,
+   a curved and shaded one: without it a neighbour absorbed them).
 2. Regions. A seeded watershed (`scipy.ndimage.watershed_ift`) floods the region on a
-   landscape that is high at necks (low distance transform of the whole region) and on
-   colour edges, so two seeds meet where the outline pinches (the paired concavities
-   where two convex bodies touch) or along the colour edge between two objects.
-3. Merging. Seeds over-segment on purpose (an object's side wall, a star's arm); every
-   pair of neighbouring regions is merged unless one cue says "two objects":
-   - neck: the cut between them is narrow, its half-width (largest distance transform of
-     the whole region along the cut) under ``neck_ratio`` times the smaller region's
-     inscribed radius: the outline pinches to a point there, as where two discs touch;
-   - colour: their mean colours point in directions more than ``hue_angle_deg`` apart
-     (the angle between the mean RGB vectors: a shading change, the darker side wall of
-     the same object, scales the vector and keeps the angle) and the cut runs along an
-     edge (at least ``edge_support`` of its pixels over ``edge_threshold``);
-   - depth (when given): the surfaces on the two sides of the cut are flat (depth slope
-     under ``flat_slope`` metres per pixel) and differ by more than ``depth_step_m``.
-   The pair most alike (largest neck ratio) is merged first, and the statistics of the
-   merged region recomputed, until every neighbouring pair is kept apart.
+   landscape that is high at necks (low distance transform of the whole region), on
+   colour edges and on depth steps, so two seeds meet where the outline pinches (the
+   paired concavities where two convex bodies touch) or along the edge between two
+   objects.
+3. Merging. Seeds over-segment on purpose (an object's side wall, a star's arm). Every
+   pair of neighbouring regions has features (`PairFeatures`: the neck ratio of the cut,
+   the angle between the mean colours, the share of the cut on a colour edge and on a
+   depth step, the cut's share of the smaller region's boundary, their brightness ratio,
+   the smaller area), and `apart_score` is a logistic model of them: the log-odds that
+   the two are different objects. Its weights were fitted (Newton's method, a small ridge)
+   to the neighbouring pairs of the first over-segmentation of the tuning scenes
+   (`scripts/experiments/bench_segmentation` seeds 1000-1079; 784 pairs without depth,
+   672 with, each region at least 20 px^2 and 70 % one object of the renderer's
+   segmentation, which labels the pair), and the intercept then raised where
+   the whole bench scored best on those scenes (+1.0 without depth, +1.5 with). The pair
+   with the lowest score is merged first and the features recomputed, until every pair
+   scores over 0. The bench reports on seeds 0-199, which the fit never saw.
 
 A single non-convex object (a star, a smile, an L) has no narrow neck and one colour, so
 its seeds merge back: it stays whole (measured in ``scripts/experiments/bench_segmentation``).
 Two touching objects of one colour whose outline does not pinch (two squares side by
-side: their union is a rectangle) cannot be told apart by these cues.
+side: their union is a rectangle) cannot be told apart without depth.
 
 Pure NumPy/SciPy/OpenCV on image arrays; pixels throughout.
 """
@@ -57,16 +60,13 @@ class SegmentationConfig:
         min_radius_px: smallest inscribed radius of a seed [px].
         seed_height_px: smallest height of a seed's dome of the distance transform [px].
         edge_threshold: colour gradient magnitude counted as an edge [grey levels / px].
-        neck_ratio: a cut narrower than this times the smaller inscribed radius separates.
-        hue_angle_deg: mean colours further apart than this (angle between RGB vectors)
-            separate, when the cut runs along an edge [deg].
-        edge_support: fraction of the cut's pixels on an edge for the colour cue.
-        depth_step_m: depth difference across a cut between flat surfaces that separates
-            [m].
-        flat_slope: largest depth slope of a flat surface [m / px].
         min_area_px: smallest area of a region that is split at all, and of a part [px^2].
         min_part_px: smallest area of a piece between edges that seeds a region [px^2].
         depth_jump_m: depth difference between neighbouring pixels that is an edge [m].
+        weights_rgb: `apart_score` weights without depth, of (1, neck ratio (at most 1.5),
+            colour angle / 10 deg (at most 3), edge share, depth-step share, log cut share,
+            brightness ratio, log smaller area [px^2]).
+        weights_depth: the same with depth.
     """
 
     min_radius_px: float = 5.0
@@ -75,8 +75,8 @@ class SegmentationConfig:
     min_area_px: float = 60.0
     min_part_px: float = 20.0
     depth_jump_m: float = 0.004
-    weights_rgb: tuple[float, ...] = (-3.61, -4.56, 2.77, -0.96, 0.0, -0.39, 1.11, 0.54)
-    weights_depth: tuple[float, ...] = (-3.67, -5.11, 2.3, -0.55, 3.52, -0.23, 1.13, 0.41)
+    weights_rgb: tuple[float, ...] = (-2.61, -4.56, 2.77, -0.96, 0.0, -0.39, 1.11, 0.54)
+    weights_depth: tuple[float, ...] = (-2.17, -5.11, 2.3, -0.55, 3.52, -0.23, 1.13, 0.41)
 
 
 def colour_gradient(image: np.ndarray) -> np.ndarray:
@@ -130,7 +130,7 @@ def _depth_edges(mask: np.ndarray, depth: np.ndarray, jump_m: float) -> np.ndarr
 
 
 @dataclass(frozen=True)
-class _Context:
+class PixelMaps:
     """Per-pixel maps of one component shared by the over-segmentation and the merging."""
 
     mask: np.ndarray  # bool (h, w)
@@ -141,7 +141,7 @@ class _Context:
     steps: np.ndarray | None  # bool: depth steps (None without depth)
 
 
-def _oversegment(mask, core, image, depth, config) -> tuple[np.ndarray, int, _Context]:
+def _oversegment(mask, core, image, depth, config) -> tuple[np.ndarray, int, PixelMaps]:
     """Labels (int32 (h, w), 0 outside, 1..n) of the component cut into parts that are
     each one colour and one dome of the distance transform, their count, and the maps."""
     grad = colour_gradient(image)
@@ -162,7 +162,7 @@ def _oversegment(mask, core, image, depth, config) -> tuple[np.ndarray, int, _Co
             seeds[parts == p] = count
     dist_all = cv2.distanceTransform(core.astype(np.uint8), cv2.DIST_L2, 5)
     quiet = ~cv2.dilate(edges.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
-    context = _Context(mask, image, dist_all, edges, quiet, steps)
+    context = PixelMaps(mask, image, dist_all, edges, quiet, steps)
     if count < 2:
         return mask.astype(np.int32), 1, context
     peak = max(float(dist_all.max()), 1e-6)
@@ -227,7 +227,7 @@ def _neighbour_pairs(labels: np.ndarray):
     return [np.concatenate(x) for x in zip(*out, strict=True)]
 
 
-def pair_features(labels: np.ndarray, context: _Context) -> PairFeatures:
+def pair_features(labels: np.ndarray, context: PixelMaps) -> PairFeatures:
     """Features of every pair of neighbouring regions of ``labels`` (int (h, w), 0 outside)."""
     n = int(labels.max()) + 1
     area = np.bincount(labels.ravel(), minlength=n)
@@ -312,7 +312,7 @@ def apart_score(f: PairFeatures, with_depth: bool, config: SegmentationConfig) -
     return np.where(f.small_area >= config.min_area_px, x @ w, -np.inf)
 
 
-def _merge(labels: np.ndarray, context: _Context, config: SegmentationConfig) -> np.ndarray:
+def _merge(labels: np.ndarray, context: PixelMaps, config: SegmentationConfig) -> np.ndarray:
     """Neighbouring regions merged, the pair most alike (lowest `apart_score`) first,
     until every neighbouring pair scores over 0; labels renumbered 1..n."""
     while True:

@@ -132,12 +132,28 @@ class Silhouette:
 
     @property
     def material_mask(self) -> np.ndarray:
-        """The object's own pixels at full image size, bool (H, W): ``mask`` with its
-        holes cleared (a new array each call)."""
-        full = self.mask.astype(np.uint8)
+        """The object's own pixels at full image size, bool (H, W): those more than half
+        inside the outer boundary and not more than half inside a hole (area fractions
+        from a 4 x 4 supersampled fill of the box; as a renderer's segmentation samples
+        pixel centres, where ``mask`` also holds every pixel the boundary crosses). A new
+        array each call."""
+        sub = 4
+        u0, v0, u1, v1 = self.box
+        fine = np.zeros(((v1 - v0) * sub, (u1 - u0) * sub), np.uint8)
+        origin = np.array([u0, v0], float)
+
+        def fill(points: np.ndarray, value: int) -> None:
+            fixed = ((points - origin + 0.5) * sub - 0.5) * 16
+            cv2.fillPoly(fine, [np.round(fixed).astype(np.int32)], value, cv2.LINE_8, 4)
+
+        fill(self.boundary, 255)
         for hole in self.holes:
-            cv2.fillPoly(full, [np.round(hole * 16).astype(np.int32)], 0, cv2.LINE_8, 4)
-        return full.astype(bool)
+            fill(hole, 0)
+        box = cv2.resize(fine, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA) > 127
+        width, height = self.image_size
+        full = np.zeros((height, width), bool)
+        full[v0:v1, u0:u1] = box
+        return full
 
 
 def as_rgb(image: np.ndarray) -> np.ndarray:

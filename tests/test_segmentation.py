@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 
 from planner import shapes
-from planner.segmentation import cut_apart, split_regions
+from planner.segmentation import (
+    PixelMaps,
+    cut_apart,
+    pair_features,
+    separated_mask,
+    split_regions,
+)
 from planner.silhouette import SilhouetteConfig, find_silhouettes
 from sim import synthetic as syn
 
@@ -36,7 +42,7 @@ def _best_ious(outlines, colours):
     image = syn.render(outlines, colours, STYLE)
     silhouettes = find_silhouettes(image)
     truths = [syn.coverage(o, 640, 480) > 0.5 for o in outlines]
-    return [max(_iou(s.mask, t) for s in silhouettes) for t in truths], silhouettes
+    return [max(_iou(s.material_mask, t) for s in silhouettes) for t in truths], silhouettes
 
 
 # Touching: the discs' and squares' outlines 0.3-0.5 px apart.
@@ -104,6 +110,108 @@ def test_split_regions_labels_and_cut_apart_disconnects_them():
     assert np.array_equal(labels > 0, mask > 0)  # every foreground pixel is labelled
     count, _ = cv2.connectedComponents(cut_apart(labels), connectivity=8)
     assert count - 1 == 2
+
+
+def _rectangle(u0, v0, u1, v1):
+    """Closed polygon of the pixel-area rectangle [u0, u1] x [v0, v1] [px]."""
+    return np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]], float)
+
+
+def test_a_thin_bar_of_its_own_colour_against_a_disc_is_its_own_silhouette():
+    """A bar 16 px wide (8 px at the working half resolution, about 5 px between its
+    edges: no dome of the distance transform reaches the seeds' 5 px radius) touching a
+    disc of another colour: the piece of the bar between the colour edges seeds its own
+    region, so the disc does not absorb it."""
+    disc = _placed(shapes.circle(600), 60, (300, 240))
+    bar = _rectangle(360.4, 150, 376.4, 330)
+    ious, silhouettes = _best_ious([disc, bar], [RED, BLUE])
+    assert len(silhouettes) == 2
+    assert min(ious) >= 0.9, ious
+
+
+def test_touching_pair_of_one_colour_split_at_its_concavities():
+    """Two discs of one colour 0.3 px apart (a pinched outline, no colour edge between
+    them): cut where the outline's two concavities meet, at the contact point, each IoU
+    >= 0.95."""
+    direction = np.array([np.cos(-0.2), np.sin(-0.2)])
+    c1 = np.array([260.0, 250.0])
+    c2 = c1 + 100.3 * direction
+    outlines = [_placed(shapes.circle(600), 55, c1), _placed(shapes.circle(600), 45, c2)]
+    image = syn.render(outlines, [GREEN, GREEN], STYLE)
+    truths = [syn.coverage(o, 640, 480) > 0.5 for o in outlines]
+    mask = (truths[0] | truths[1]).astype(np.uint8)
+    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
+    assert cv2.connectedComponents(mask.astype(np.uint8))[0] == 2  # one region
+    labels = split_regions(mask, cv2.GaussianBlur(image.astype(np.float32), (0, 0), 1.0))
+    assert labels.max() == 2
+    for t in truths:
+        assert max(_iou(labels == k, t) for k in (1, 2)) >= 0.95
+    # every pixel of the cut (one label beside the other) within 12 px of the contact (the
+    # closed crevice, 2 px wide there)
+    contact = c1 + 55.15 * direction
+    cut_h = (labels[:, :-1] != labels[:, 1:]) & (labels[:, :-1] > 0) & (labels[:, 1:] > 0)
+    cut_v = (labels[:-1] != labels[1:]) & (labels[:-1] > 0) & (labels[1:] > 0)
+    v, u = np.concatenate([np.nonzero(cut_h), np.nonzero(cut_v)], axis=1)
+    assert len(u) and np.hypot(u - contact[0], v - contact[1]).max() < 12.0
+
+
+def test_flush_squares_of_one_colour_are_separated_by_their_depth_step_only():
+    """Two squares side by side in one colour (their union a rectangle: no neck, no colour
+    edge) at 0.25 m and 0.27 m: one region from the image alone, two with the depth."""
+    outlines = [_rectangle(200, 180, 300, 280), _rectangle(300, 180, 400, 280)]
+    image = syn.render(outlines, [RED, RED], STYLE)
+    truths = [syn.coverage(o, 640, 480) > 0.5 for o in outlines]
+    depth = np.full((480, 640), 0.3, np.float32)
+    depth[truths[0]], depth[truths[1]] = 0.25, 0.27
+    assert len(find_silhouettes(image)) == 1
+    silhouettes = find_silhouettes(image, depth=depth)
+    assert len(silhouettes) == 2
+    for t in truths:
+        assert max(_iou(s.mask, t) for s in silhouettes) >= 0.95
+
+
+def test_pair_features_of_two_rectangles_against_direct_counts():
+    """Two labelled rectangles side by side (20 x 10 and 20 x 30 px): the cut, the
+    colours' angle and brightness and the depth steps against values counted by hand."""
+    labels = np.zeros((40, 60), np.int32)
+    labels[5:25, 10:20] = 1  # 20 rows x 10 columns
+    labels[5:25, 20:50] = 2  # 20 rows x 30 columns
+    image = np.zeros((40, 60, 3), np.float32)
+    image[labels == 1] = (100.0, 0.0, 0.0)
+    image[labels == 2] = (100.0, 100.0, 0.0)
+    steps = np.zeros((40, 60), bool)
+    steps[5:15, 19:21] = True  # the upper half of the cut is a depth step
+    mask = labels > 0
+    context = PixelMaps(
+        mask=mask,
+        image=image,
+        dist=cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 5),
+        edges=np.zeros((40, 60), bool),
+        quiet=np.ones((40, 60), bool),
+        steps=steps,
+    )
+    f = pair_features(labels, context)
+    assert list(f.a) == [1] and list(f.b) == [2]
+    assert f.angle[0] == pytest.approx(45.0, abs=1e-4)
+    assert f.brightness[0] == pytest.approx(1 / np.sqrt(2), abs=1e-6)
+    # the smaller region's boundary: 20 + 20 rows of its two sides, 10 + 10 columns
+    assert f.cut_share[0] == pytest.approx(20 / 60)
+    assert f.jump[0] == pytest.approx(0.5)
+    assert f.small_area[0] == 200
+
+
+def test_separated_mask_is_cut_apart_of_the_labels():
+    """The silhouettes' mask (only the split components cut) is `cut_apart` of
+    `split_regions`, pixel for pixel, on a scene of a touching pair and a lone object."""
+    outlines = [*TOUCHING["discs, two colours"][0], _placed(shapes.star(600), 50, (520, 100))]
+    image = syn.render(outlines, [RED, BLUE, GREEN], STYLE)
+    mask = np.zeros((480, 640), bool)
+    for o in outlines:
+        mask |= syn.coverage(o, 640, 480) > 0.5
+    smooth = cv2.GaussianBlur(image.astype(np.float32), (0, 0), 1.0)
+    labels = split_regions(mask, smooth)
+    assert labels.max() == 3
+    assert np.array_equal(separated_mask(mask, smooth), cut_apart(labels))
 
 
 def test_cut_apart_clears_only_contacts():

@@ -63,6 +63,31 @@ def test_orientation_area_centroid_and_mask():
     assert sil.mask[inside[:, 1], inside[:, 0]].all()
 
 
+def test_material_mask_is_the_pixels_inside_the_object_without_its_holes():
+    """A 16 px wide bar and a ring (hole radius 40 px): ``material_mask`` against the
+    pixels more than half inside the true outline (8 x 8 supersampled coverage), where
+    ``mask`` (boundary pixels in, holes filled) is far off for both."""
+    bar = np.array([[360.4, 150.0], [376.4, 150.0], [376.4, 330.0], [360.4, 330.0]])
+    (sil,) = find_silhouettes(syn.render([bar], [(30, 30, 200)], syn.SceneStyle(noise_sigma=3.0)))
+    truth = syn.coverage(bar, 640, 480) > 0.5
+    material = sil.material_mask
+    assert (material & truth).sum() / (material | truth).sum() >= 0.98
+    assert (sil.mask & truth).sum() / (sil.mask | truth).sum() < 0.92
+    outer = syn.ellipse_outline((320.0, 240.0), (80.0, 80.0), 0.0)
+    inner = syn.ellipse_outline((320.0, 240.0), (40.0, 40.0), 0.0)
+    style = syn.SceneStyle(noise_sigma=3.0)
+    image = syn.render([outer], [(200, 60, 40)], style)
+    table = syn.render([], [], style)
+    hole = syn.coverage(inner, 640, 480) > 0.5
+    image[hole] = table[hole]
+    (sil,) = find_silhouettes(image)
+    assert len(sil.holes) == 1
+    truth = (syn.coverage(outer, 640, 480) > 0.5) & ~hole
+    material = sil.material_mask
+    assert (material & truth).sum() / (material | truth).sum() >= 0.98
+    assert (sil.mask & truth).sum() / (sil.mask | truth).sum() < 0.8
+
+
 def test_several_objects_largest_first_and_border_flag():
     outlines = [
         syn.ellipse_outline((150.0, 150.0), (50.0, 35.0), 0.2),
