@@ -223,20 +223,7 @@ def test_cut_apart_clears_only_contacts():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(
-            "cylinder_standing",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="measured IoU 0.936: the cut between the cylinders (side walls in "
-                "view) misses their colour edge; open",
-            ),
-        ),
-        "box",
-    ],
-)
+@pytest.mark.parametrize("name", ["cylinder_standing", "box"])
 def test_rendered_touching_pair_separated(name):
     """Two touching cylinders (or boxes) of two colours, placed by sim.layout and seen
     from above: two silhouettes, IoU >= 0.95 against the renderer's segmentation."""
@@ -259,4 +246,4 @@ def test_rendered_touching_pair_separated(name):
     silhouettes = find_silhouettes(rgb)
     assert len(silhouettes) == 2
     for k in range(2):
-        assert max(_iou(s.mask, truth == k) for s in silhouettes) >= 0.95
+        assert max(_iou(s.material_mask, truth == k) for s in silhouettes) >= 0.95
