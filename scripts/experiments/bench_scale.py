@@ -182,9 +182,9 @@ def plan_startup(repeats: int) -> None:
     with tempfile.TemporaryDirectory() as scratch:
         path = Path(scratch) / "ellipse.png"
         cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
-        bare = process_seconds([sys.executable, "-c", "pass"], repeats)
-        plan = process_seconds([*command, "plan", str(path)], repeats)
+        bare, _ = process_seconds([sys.executable, "-c", "pass"], repeats)
+        plan, plan_cpu = process_seconds([*command, "plan", str(path)], repeats)
     print(
-        f"symgrasp plan on a 640x480 image: {plan:.2f} s process wall time, median of "
-        f"{repeats} (python -c pass: {bare:.2f} s; target <= 0.4 s)"
+        f"symgrasp plan on a 640x480 image: {plan:.2f} s process wall time ({plan_cpu:.2f} s "
+        f"CPU), median of {repeats} (python -c pass: {bare:.2f} s; target <= 0.4 s)"
     )

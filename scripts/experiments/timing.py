@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import resource
 import statistics
 import subprocess
 import time
@@ -52,12 +53,16 @@ def interleaved_medians(
     return {name: statistics.median(t) for name, t in times.items()}
 
 
-def process_seconds(argv: list[str], repeats: int = 7) -> float:
-    """Median wall time of running the command ``argv`` to its end [s] (output discarded;
-    a failing command raises `subprocess.CalledProcessError`)."""
-    times = []
+def process_seconds(argv: list[str], repeats: int = 7) -> tuple[float, float]:
+    """Median wall time and median CPU time (user + system) of running the command ``argv``
+    to its end [s] (output discarded; a failing command raises
+    `subprocess.CalledProcessError`). The CPU time is what a loaded machine inflates less."""
+    walls, cpus = [], []
     for _ in range(repeats):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        walls.append(time.perf_counter() - t0)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+    return statistics.median(walls), statistics.median(cpus)
