@@ -29,10 +29,23 @@ are polylines on the torus [0, length)^2: coordinates are wrapped, so a branch t
 across s = 0 jumps by `length` between neighbouring points. Branches that reach the
 diagonal (at inflections, where A touches s1 = s2) stop `DIAGONAL_GAP` short of it.
 
-Limitation: two exactly straight, parallel pieces (a polygon's parallel edges given as
-collinear control points) make a 2-D patch of A; it is not represented (such a box has
-no isolated solutions of (12) and yields no arc). Fitted contours are never exactly
-straight, so their near-straight stretches give dense bundles of arcs instead.
+Exactly straight pieces (spans of curvature exactly 0, collinear control points: the
+straight sides of a corner fit, `planner.corner_fit`) have one tangent direction d, and
+(12) vanishes identically on them for a direction parallel to d. They are handled in
+closed form, never by solving (12) on them:
+  - two straight pieces: not parallel, the box is empty (the null test says so: their
+    direction arcs are two distinct points); parallel or antiparallel, every pair of their
+    points is in A, a 2-D patch (`box_patch`), which is not traced as arcs: its content for
+    grasping is the interval of double normals across two facing sides, represented by its
+    middle line (`planner.flat_stretch.straight_side_pairs`);
+  - a straight piece against a curved one: A is the segment {u_straight in the piece,
+    u_curved = the one point of the curved piece whose tangent is parallel to d}, traced
+    like any arc (sampled along the straight coordinate, the other solved on the curved
+    piece). When that point is the curved piece's end where it joins a straight piece
+    (a corner's span meeting its side, whose tangent it shares), the segment is an edge
+    of that side's patch with the first: not traced either (`box_patch_edge`).
+Fitted contours of noisy outlines are never exactly straight; their near-straight
+stretches give dense bundles of arcs instead.
 """
 
 from __future__ import annotations
@@ -67,6 +80,11 @@ class AntiSymmetrySet:
         box_empty: (M, M) bool, True where the fast null test proved a box empty
             (figure 12); diagonal boxes are True (they hold only s1 = s2).
         box_has_arc: (M, M) bool, True where a box holds an arc of A.
+        box_patch: (M, M) bool, True where both pieces are exactly straight and parallel
+            (or antiparallel): the whole box is in A, a 2-D patch not traced as arcs
+            (module doc); diagonal boxes are False.
+        box_patch_edge: (M, M) bool, True where a straight and a curved piece meet in an
+            edge of a patch (module doc): A points, not traced.
         length: the contour length [units].
     """
 
@@ -79,6 +97,8 @@ class AntiSymmetrySet:
     piece_signs: np.ndarray
     box_empty: np.ndarray
     box_has_arc: np.ndarray
+    box_patch: np.ndarray
+    box_patch_edge: np.ndarray
     length: float
 
     def points_s(self) -> np.ndarray:
@@ -146,6 +166,7 @@ class _Pieces:
 
     u: np.ndarray  # (M, 2) u-intervals
     signs: np.ndarray  # (M,)
+    straight: np.ndarray  # (M,) bool: curvature exactly 0 (one tangent direction)
     span: np.ndarray  # (M,) span index
     t_lo: np.ndarray  # (M,) local parameter of the start
     t_hi: np.ndarray  # (M,) local parameter of the end
@@ -166,16 +187,39 @@ class _Pieces:
         def slope(t: np.ndarray) -> np.ndarray:
             return (terms[0] + t * (terms[1] + t * terms[2])).T
 
-        return cls(u, signs, span, t_lo, t_hi, terms, slope(t_lo), slope(t_hi))
+        return cls(u, signs, signs == 0, span, t_lo, t_hi, terms, slope(t_lo), slope(t_hi))
 
     def solve(self, index: np.ndarray, direction: np.ndarray) -> np.ndarray:
         """u on piece ``index`` with r'(u) parallel to ``direction`` (P, 2), else NaN.
 
-        Solves direction x r'(t) = 0, the paper's quadratic (12) in t; vectorised.
+        Solves direction x r'(t) = 0, the paper's quadratic (12) in t; vectorised. On a
+        straight piece there is no isolated solution (none, or the whole piece when
+        ``direction`` is parallel to it; module doc): NaN.
         """
         dx, dy = direction[:, 0], direction[:, 1]
         q = [dx * term[1][index] - dy * term[0][index] for term in self.slope_terms]
-        return self.span[index] + _root_in(*q, self.t_lo[index], self.t_hi[index])
+        root = self.span[index] + _root_in(*q, self.t_lo[index], self.t_hi[index])
+        return np.where(self.straight[index], np.nan, root)
+
+    def patch_edges(self, ii: np.ndarray, jj: np.ndarray) -> np.ndarray:
+        """(K,) bool: True where box (ii[k], jj[k]) of a straight and a curved piece holds
+        an edge of a patch (module doc): the curved piece joins a straight piece at an end
+        with a tangent parallel to the straight one (then that end is its one point of A:
+        its tangent turns monotonically by < pi / 2). Decided from the end tangents: the
+        root of (12) there is a double one (the curvature is 0 at the junction), found
+        only to ~1e-7."""
+        is_straight = self.straight[ii]
+        straight, curved = np.where(is_straight, ii, jj), np.where(is_straight, jj, ii)
+        m = len(self.u)
+
+        def parallel(end: np.ndarray) -> np.ndarray:
+            d = self.d_lo[straight]
+            cross = end[:, 0] * d[:, 1] - end[:, 1] * d[:, 0]
+            return np.abs(cross) <= 1e-9 * np.hypot(*end.T) * np.hypot(*d.T)
+
+        at_end = self.straight[(curved + 1) % m] & parallel(self.d_hi[curved])
+        at_start = self.straight[curved - 1] & parallel(self.d_lo[curved])
+        return (is_straight != self.straight[jj]) & (at_end | at_start)
 
     def box_empty(self) -> np.ndarray:
         """The fast null test for every box, (M, M) bool (diagonal boxes True)."""
@@ -407,7 +451,14 @@ def antisymmetry_set(contour: Contour, n_samples: int = 1024) -> AntiSymmetrySet
     n_spans = contour.n_spans
     pieces = _Pieces.of(contour)
     box_empty = pieces.box_empty()
-    ii, jj = np.nonzero(np.triu(~box_empty, 1))  # boxes (j, i) are the mirrors
+    box_patch = ~box_empty & pieces.straight[:, None] & pieces.straight[None, :]
+    ii, jj = np.nonzero(np.triu(~box_empty & ~box_patch, 1))  # boxes (j, i) are the mirrors
+    box_patch_edge = np.zeros_like(box_empty)
+    if pieces.straight.any():
+        edge = pieces.patch_edges(ii, jj)
+        box_patch_edge[ii[edge], jj[edge]] = True
+        box_patch_edge |= box_patch_edge.T
+        ii, jj = ii[~edge], jj[~edge]
     rows, starts, box = _box_arcs(contour, pieces, ii, jj, int(n_samples))
     box_has_arc = np.zeros_like(box_empty)
     box_has_arc[ii[box], jj[box]] = True
@@ -420,7 +471,15 @@ def antisymmetry_set(contour: Contour, n_samples: int = 1024) -> AntiSymmetrySet
     ends = np.stack([table[first, :2], table[last, :2]], axis=1).reshape(-1, 2)
     chains = _chains(ends, n_spans) if len(first) else []
     branches = [table[index] for index in _branch_rows(chains, first, last)]
-    for array in (*branches, pieces.u, pieces.signs, box_empty, box_has_arc):
+    for array in (
+        *branches,
+        pieces.u,
+        pieces.signs,
+        box_empty,
+        box_has_arc,
+        box_patch,
+        box_patch_edge,
+    ):
         array.setflags(write=False)
     closed = [bool(is_closed) for _, is_closed in chains]
     starts_s = contour.arclength(pieces.u[:, 0])
@@ -434,6 +493,8 @@ def antisymmetry_set(contour: Contour, n_samples: int = 1024) -> AntiSymmetrySet
         piece_signs=pieces.signs,
         box_empty=box_empty,
         box_has_arc=box_has_arc,
+        box_patch=box_patch,
+        box_patch_edge=box_patch_edge,
         length=contour.length,
     )
 

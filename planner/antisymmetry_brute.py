@@ -257,6 +257,8 @@ def antisymmetry_set_brute(contour: Contour, n_samples: int | None = None) -> An
         piece_signs=np.zeros(0),
         box_empty=np.zeros((0, 0), dtype=bool),
         box_has_arc=np.zeros((0, 0), dtype=bool),
+        box_patch=np.zeros((0, 0), dtype=bool),
+        box_patch_edge=np.zeros((0, 0), dtype=bool),
         length=contour.length,
     )
 

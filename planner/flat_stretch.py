@@ -101,6 +101,31 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
     return moved, flat_pair
 
 
+def on_straight_side_pairs(contour: Contour, u: np.ndarray) -> np.ndarray:
+    """(K,) bool: True where both contacts of a pair (K, 2) of parameters lie on exactly
+    straight spans (curvature exactly 0) with antiparallel tangents, facing each other
+    (p2 in front of p1 along p1's inward normal).
+
+    Such a double normal is inside the interval of double normals across two facing
+    straight sides, which `straight_side_pairs` represents by its middle line: a refined
+    type 1 grasp there is one of the interval's continuum (where Newton stopped), not
+    another grasp. Back-to-back sides (an expansive interval, across a notch) are not
+    represented there and do not count.
+    """
+    if len(u) == 0:
+        return np.zeros(0, dtype=bool)
+    intervals, signs = contour.subspans()
+    whole = (signs == 0) & (intervals[:, 1] - intervals[:, 0] > 1 - 1e-12)
+    straight = np.zeros(contour.n_spans, dtype=bool)
+    straight[np.floor(intervals[whole, 0]).astype(int)] = True
+    span = np.floor(np.mod(u, contour.n_spans)).astype(int) % contour.n_spans
+    t1, t2 = contour.tangent(u[:, 0]), contour.tangent(u[:, 1])
+    antiparallel = np.sum(t1 * t2, axis=1) < -1 + 1e-12
+    chord = contour.position(u[:, 1]) - contour.position(u[:, 0])
+    facing = chord[:, 1] * t1[:, 0] - chord[:, 0] * t1[:, 1] > 0  # chord . n1, n1 = (-t2, t1)
+    return straight[span].all(axis=1) & antiparallel & facing
+
+
 def straight_side_pairs(contour: Contour) -> np.ndarray:
     """The centred grasp of every two exactly straight, antiparallel, facing sides.
 

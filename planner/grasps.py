@@ -57,7 +57,11 @@ import numpy as np
 from planner.antisymmetry import AntiSymmetrySet, antisymmetry_set
 from planner.bspline import Contour
 from planner.errors import PlannerError
-from planner.flat_stretch import centre_on_flat_stretches, straight_side_pairs
+from planner.flat_stretch import (
+    centre_on_flat_stretches,
+    on_straight_side_pairs,
+    straight_side_pairs,
+)
 from planner.grasp_map import GraspGeometry, frame_pair
 from planner.grasp_refine import refine_type1, refine_type2, seeds
 from planner.gripper import Access, ParallelJawGripper
@@ -182,7 +186,9 @@ def find_grasps(
         type1_s, type2s = seeds(contour, sym.params, sym.closed)
         type1 = np.vstack([type1, type1_s])
         found.append(("2s", refine_type2(contour, type2s, "2s")))
-    type1, flat = centre_on_flat_stretches(contour, refine_type1(contour, type1))
+    type1 = refine_type1(contour, type1)
+    type1 = type1[~on_straight_side_pairs(contour, type1)]  # in an interval: its middle
+    type1, flat = centre_on_flat_stretches(contour, type1)
     sides = straight_side_pairs(contour)  # exactly straight facing sides: middle grasps
     type1, flat = np.vstack([sides, type1]), np.r_[np.ones(len(sides), dtype=bool), flat]
     found.insert(0, ("1", type1))

@@ -245,3 +245,63 @@ def test_polygons_and_noisy_curves_raise_only_planner_errors(
     for u in aset.branches_u:
         parallel = cross(contour.tangent(u[:, 0]), contour.tangent(u[:, 1]))
         assert np.abs(parallel).max() < 1e-6
+
+
+def _polygon_contour(vertices: np.ndarray, per_side: int = 60) -> Contour:
+    """A polygon sampled along its sides (its vertices among the samples), fitted with
+    its corners: every side exactly straight (three spans of curvature exactly 0)."""
+    step = np.linspace(0.0, 1.0, per_side, endpoint=False)[:, None, None]
+    sides = vertices + step * (np.roll(vertices, -1, axis=0) - vertices)
+    return Contour.fit(sides.transpose(1, 0, 2).reshape(-1, 2))
+
+
+def test_straight_sides_are_patches_and_a_corner_against_a_side_is_a_segment() -> None:
+    """An acute triangle fitted with sharp corners. Analytically: two points of one side
+    have parallel tangents (a 2-D patch of A: each side's three straight pieces pair up,
+    3 x 2 ordered pairs per side, and no two pieces of different sides are parallel); the
+    corner at a vertex sweeps its normal through the cone that holds the opposite side's
+    normal, so A holds the segment {one corner point} x {the whole opposite side}. The
+    fast set: patches marked and never traced, every traced point has parallel tangents,
+    and for each vertex the segment is there, at one corner point whose tangent is the
+    opposite side's, covering the side's straight spans end to end at the sample
+    spacing."""
+    vertices = np.array([(0.0, 0.0), (2.0, 0.0), (0.8, 1.5)])
+    contour = _polygon_contour(vertices)
+    n = 256
+    aset = antisymmetry_set(contour, n)
+    straight = aset.piece_signs == 0
+    assert straight.sum() == 9
+    direction = contour.tangent(aset.pieces_u.mean(axis=1))
+    same_side = np.abs(cross(direction[:, None], direction[None, :])) < 1e-9
+    expected = straight[:, None] & straight[None, :] & same_side
+    np.fill_diagonal(expected, False)
+    np.testing.assert_array_equal(aset.box_patch, expected)
+    assert aset.box_patch.sum() == 18
+    points = np.concatenate(aset.branches_u)
+    parallel = cross(contour.tangent(points[:, 0]), contour.tangent(points[:, 1]))
+    assert np.abs(parallel).max() < 1e-9
+    piece = np.searchsorted(aset.pieces_u[:, 0], points, side="right") - 1
+    assert not (straight[piece[:, 0]] & straight[piece[:, 1]]).any()
+    eps = 1e-3 * 2.0  # CORNER_ROUNDING x extent: a corner's spans lie within 2 eps of it
+    for k, vertex in enumerate(vertices):
+        a, b = vertices[(k + 1) % 3], vertices[(k + 2) % 3]  # the opposite side
+        side = (b - a) / np.linalg.norm(b - a)
+        p1, p2 = contour.position(points[:, 0]), contour.position(points[:, 1])
+        on_side = np.abs(cross(p2 - a, side)) < 1e-12
+        at_corner = np.linalg.norm(p1 - vertex, axis=1) < 2 * eps
+        segment = points[on_side & at_corner]
+        assert np.ptp(segment[:, 0]) < 1e-9  # one corner point
+        assert abs(cross(contour.tangent(segment[:1, 0])[0], side)) < 1e-9
+        along = np.sort((contour.position(segment[:, 1]) - a) @ side)
+        length = float(np.linalg.norm(b - a))
+        # end to end: the straight spans run from eps past one corner to eps before the next
+        assert along[0] < eps + 1e-9 and along[-1] > length - eps - 1e-9
+        # a point at every grid sample u = k L / N along the side
+        assert np.diff(np.sort(segment[:, 1])).max() <= contour.n_spans / n + 1e-12
+
+
+def test_a_smooth_curve_has_no_patch() -> None:
+    contour = wobbly_contour()
+    aset = antisymmetry_set(contour, 512)
+    assert not (aset.piece_signs == 0).any()
+    assert not aset.box_patch.any() and not aset.box_patch_edge.any()

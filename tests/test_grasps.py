@@ -678,3 +678,65 @@ def test_square_fitted_with_corners_has_its_two_side_intervals_centred():
         assert g.stability == 1.0
     for g in diagonals:
         assert g.width == pytest.approx(np.sqrt(2), abs=1e-3) and g.stability < 0
+
+
+def _facing_side_middles(vertices: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """From a polygon's vertices alone: for every two antiparallel sides facing each other
+    whose projections overlap, the middle double normal (its two contacts)."""
+    ends = np.roll(vertices, -1, 0)
+    edges = ends - vertices
+    found = []
+    for i in range(len(vertices)):
+        t = edges[i] / np.linalg.norm(edges[i])
+        inward = np.array([-t[1], t[0]])
+        for j in range(i + 1, len(vertices)):
+            if edges[j] @ t > -np.linalg.norm(edges[j]) * (1 - 1e-12):
+                continue  # not antiparallel
+            if (vertices[j] - vertices[i]) @ inward <= 0:
+                continue  # back to back
+            a = np.sort([vertices[i] @ t, ends[i] @ t])
+            b = np.sort([vertices[j] @ t, ends[j] @ t])
+            low, high = max(a[0], b[0]), min(a[1], b[1])
+            if high > low + 1e-12:  # sides meeting in one point do not count
+                x = 0.5 * (low + high)
+                on = [v + (x - v @ t) * t for v in (vertices[i], vertices[j])]
+                found.append((on[0], on[1]))
+    return found
+
+
+@pytest.mark.parametrize("name", ["l_shape", "t_shape", "u_shape", "cross", "square"])
+def test_two_facing_straight_sides_give_one_grasp_their_middle(name):
+    """A polygon sampled along its sides, fitted with its corners (exactly straight sides):
+    the squeezing type 1 grasps with both contacts on sides (away from the corners'
+    rounding) are exactly the middle double normals of the facing antiparallel side pairs,
+    computed from the vertices alone; no other member of those intervals is returned
+    (an expansive one across the U's notch, between back-to-back sides, is another
+    matter). No gripper."""
+    if name == "square":
+        vertices = np.array([(0, 0), (1, 0), (1, 1), (0, 1)], dtype=float)
+    else:
+        vertices = getattr(shapes, name)()
+    step = np.linspace(0.0, 1.0, 60, endpoint=False)[:, None, None]
+    points = (vertices + step * (np.roll(vertices, -1, 0) - vertices)).transpose(1, 0, 2)
+    contour = Contour.fit(points.reshape(-1, 2))
+    eps = 1e-3 * float(np.ptp(vertices, axis=0).max())  # corner_fit.CORNER_ROUNDING
+    edges = np.roll(vertices, -1, 0) - vertices
+
+    def on_a_side(p: np.ndarray) -> bool:
+        if np.linalg.norm(vertices - p, axis=1).min() < 2 * eps:
+            return False  # a corner's rounding
+        t = np.clip(np.sum((p - vertices) * edges, axis=1) / np.sum(edges**2, axis=1), 0, 1)
+        return bool(np.linalg.norm(vertices + t[:, None] * edges - p, axis=1).min() < 1e-9)
+
+    grasps = [g for g in find_grasps(contour) if g.kind == "1"]
+    across = [g for g in grasps if g.compressive and on_a_side(g.p1) and on_a_side(g.p2)]
+    expected = _facing_side_middles(vertices)
+    assert len(across) == len(expected) > 0
+    for a, b in expected:
+        gap = [
+            min(np.abs(np.r_[g.p1 - a, g.p2 - b]).max(), np.abs(np.r_[g.p1 - b, g.p2 - a]).max())
+            for g in across
+        ]
+        assert min(gap) < 1e-9
+        g = across[int(np.argmin(gap))]
+        assert g.mu_required < 1e-12 and g.stability == 1.0
