@@ -18,13 +18,13 @@ import mujoco
 import numpy as np
 
 from scripts.experiments.clearing import ClearConfig, ClearEpisode, ClearRecord
+from scripts.experiments.video import record_film
 from sim.drop_bin import DEFAULT_BIN
-from sim.mp4 import Mp4Writer, VideoError, thumbnail_path, write_thumbnail
+from sim.mp4 import Mp4Writer
 from sim.overlay import FrameLayout, compose_frame
 from sim.render import SceneRenderer
 from sim.scene import TABLE_HEIGHT, WORKSPACE, Scene
 
-MIN_SIZE = (320, 240)  # smallest video (width, height) [px]
 # The table view: the middle between the workspace and the bin, from the front right and
 # low enough that the parked arm is behind the table, not over it.
 VIEW_DISTANCE = 1.05  # [m]
@@ -96,6 +96,18 @@ class _ClearFilm:
         if self.renderer is not None:
             self.renderer.close()
 
+    def run(self) -> ClearRecord:
+        return self.episode.run()
+
+    def outcome(self, record: ClearRecord) -> str:
+        return outcome_caption(record)
+
+    def final_frame(self, record: ClearRecord) -> np.ndarray:
+        return self.compose(*self.last, outcome_caption(record))
+
+    def thumbnail_frame(self, record: ClearRecord) -> np.ndarray:
+        return self.final_frame(record)
+
 
 def record_clear(
     config: ClearConfig,
@@ -103,29 +115,17 @@ def record_clear(
     fps: float = 30.0,
     size: tuple[int, int] = (960, 540),
 ) -> ClearRecord:
-    """Runs one clear episode and records it as an H.264 MP4 plus a PNG thumbnail.
+    """Runs one clear episode and records it as an H.264 MP4 plus a PNG thumbnail (the
+    last frame) beside it (`scripts.experiments.video.record_film`).
 
     Raises:
         VideoError: ``out_path`` does not end in .mp4, a size out of range, or no frames.
         SymgraspError: from the episode. On any error no video or thumbnail is left.
     """
-    if size[0] < MIN_SIZE[0] or size[1] < MIN_SIZE[1]:
-        raise VideoError(f"video size must be at least {MIN_SIZE[0]}x{MIN_SIZE[1]}, got {size}")
-    with Mp4Writer(out_path, size, fps) as writer:
-        film = _ClearFilm(config, writer, FrameLayout.of(size))
+
+    def start(writer: Mp4Writer, layout: FrameLayout) -> _ClearFilm:
+        film = _ClearFilm(config, writer, layout)
         film.episode = ClearEpisode(config, on_frame=film)
-        try:
-            record = film.episode.run()
-        finally:
-            film.close()
-        if film.last is None:
-            raise VideoError("the clear episode produced no frames (the table did not settle)")
-        final = film.compose(*film.last, outcome_caption(record))
-        for _ in range(max(1, round(fps))):
-            writer.write(final)
-    try:
-        write_thumbnail(thumbnail_path(out_path), final)
-    except BaseException:
-        Path(out_path).unlink(missing_ok=True)
-        raise
-    return record
+        return film
+
+    return record_film(out_path, size, fps, start)

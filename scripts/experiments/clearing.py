@@ -30,11 +30,10 @@ from controllers.clearing import ClearPlanner, Picker, PickState
 from controllers.errors import ControlError
 from controllers.failures import Failure, FailureKind
 from controllers.rig import Rig
-from controllers.state import SequenceSetup
 from planner.bspline import Contour
 from planner.gripper import ParallelJawGripper
 from planner.neighbours import Neighbour, among_neighbours
-from scripts.experiments.episode import BLOW_UP_WARNINGS, SETTLE_MAX_TIME, SURVEY_XY
+from scripts.experiments.episode import BLOW_UP_WARNINGS, SETTLE_MAX_TIME, sequence_setup
 from scripts.experiments.planners import (
     PLANNERS,
     SELECTIVE,
@@ -51,7 +50,6 @@ from sim.layout import layout_scene
 from sim.novel import REPORT_SEEDS
 from sim.objects import list_objects, load_object
 from sim.render import SceneRenderer, wrist_camera
-from sim.robot import gripper_from_model, gripper_geometry
 from sim.scene import TABLE_HEIGHT, TABLE_TOP, Scene, build_scene
 
 DROP_ABOVE_WALLS = 0.02  # the carried object's lowest point over the bin's walls [m]
@@ -356,13 +354,7 @@ class ClearEpisode:
 
     def _picks(self, picks: list[PickRecord]) -> Failure | None:
         scene = self.scene
-        setup = SequenceSetup(
-            survey_xy=SURVEY_XY,
-            table_height=TABLE_HEIGHT,
-            mu=self.config.mu,
-            gripper=gripper_from_model(scene.model),
-            pad_height=gripper_geometry(scene.model).pad_height,
-        )
+        setup = sequence_setup(scene, self.config.mu)
         rig = Rig(scene.model, scene.data, self.monitor)
         if self.on_frame is not None:
             on_frame = self.on_frame

@@ -97,6 +97,19 @@ SURVEY_XY = np.array(
 FrameCallback = Callable[[Scene, str, WorldGrasp | None], None]
 
 
+def sequence_setup(scene: Scene, mu: float, grasp_mode: str = "external") -> SequenceSetup:
+    """What the robot's sequence knows of this world before it starts: the survey views,
+    the table, mu and the gripper measured in the compiled model."""
+    return SequenceSetup(
+        survey_xy=SURVEY_XY,
+        table_height=TABLE_HEIGHT,
+        mu=mu,
+        gripper=gripper_from_model(scene.model),
+        pad_height=gripper_geometry(scene.model).pad_height,
+        grasp_mode=grasp_mode,
+    )
+
+
 class GraspEpisode:
     """One episode: the scene, the robot's sequence on it, its monitors and its success.
 
@@ -221,14 +234,7 @@ class GraspEpisode:
         self._t_wall = time.perf_counter()
         self.initialize_episode()
         scene = self.scene
-        setup = SequenceSetup(
-            survey_xy=SURVEY_XY,
-            table_height=TABLE_HEIGHT,
-            mu=self.config.mu,
-            gripper=gripper_from_model(scene.model),
-            pad_height=gripper_geometry(scene.model).pad_height,
-            grasp_mode=self.config.grasp_mode,
-        )
+        setup = sequence_setup(scene, self.config.mu, self.config.grasp_mode)
         rig = Rig(scene.model, scene.data, self.monitor)
         v = self.visual
         sensor = None if v is None else Sensor(v.noise_sigma, v.blur_sigma, v.seed)

@@ -26,8 +26,10 @@ episode without a video.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -94,6 +96,18 @@ class _EpisodeFilm:
         if self.renderer is not None:
             self.renderer.close()
 
+    def run(self) -> EpisodeRecord:
+        return self.episode.run()
+
+    def outcome(self, record: EpisodeRecord) -> str:
+        return outcome_caption(record)
+
+    def final_frame(self, record: EpisodeRecord) -> np.ndarray:
+        return self.compose(self.last, outcome_caption(record))
+
+    def thumbnail_frame(self, record: EpisodeRecord) -> np.ndarray:
+        return self.compose(self.pre_grasp or self.last, outcome_caption(record))
+
 
 def grasp_lines(grasp: WorldGrasp | None) -> tuple[str, ...]:
     """The wrist panel's lines on the planned grasp (none before planning)."""
@@ -155,22 +169,72 @@ def record_episode(
         SymgraspError: from the episode (a bad object, ...). On any error no video or
             thumbnail is left behind (`Mp4Writer` deletes its partial file).
     """
+
+    def start(writer: Mp4Writer, layout: FrameLayout) -> _EpisodeFilm:
+        film = _EpisodeFilm(config, writer, layout)
+        film.episode = GraspEpisode(config, on_frame=film)
+        return film
+
+    return record_film(out_path, size, fps, start)
+
+
+class Film(Protocol):
+    """What `record_film` needs of a film: its frame callback writes the frames."""
+
+    last: Any  # the last frame's shot, None before the first frame
+
+    def run(self) -> Any:
+        """Runs the filmed episode; returns its record."""
+
+    def close(self) -> None:
+        """Frees the film's renderer."""
+
+    def outcome(self, record: Any) -> str:
+        """The final caption line."""
+
+    def final_frame(self, record: Any) -> np.ndarray:
+        """The last frame, held for one second, with the outcome."""
+
+    def thumbnail_frame(self, record: Any) -> np.ndarray:
+        """The thumbnail's frame."""
+
+
+def record_film(
+    out_path: str | Path,
+    size: tuple[int, int],
+    fps: float,
+    start: Callable[[Mp4Writer, FrameLayout], Film],
+) -> Any:
+    """Films an episode into an MP4 with a PNG thumbnail beside it (episodes and clears).
+
+    Args:
+        out_path: the ``.mp4`` file; the thumbnail is `thumbnail_path(out_path)`.
+        size: (width, height) of the video [px].
+        fps: playback rate.
+        start: (writer, layout) -> the film, its episode built with the film as its frame
+            callback.
+
+    Returns:
+        The episode's record.
+
+    Raises:
+        VideoError: a size out of range, a path not ending in .mp4, or no frames. On any
+            error no video or thumbnail is left behind.
+    """
     if size[0] < MIN_SIZE[0] or size[1] < MIN_SIZE[1]:
         raise VideoError(f"video size must be at least {MIN_SIZE[0]}x{MIN_SIZE[1]}, got {size}")
     with Mp4Writer(out_path, size, fps) as writer:
-        film = _EpisodeFilm(config, writer, FrameLayout.of(size))
-        film.episode = GraspEpisode(config, on_frame=film)
+        film = start(writer, FrameLayout.of(size))
         try:
-            record = film.episode.run()
+            record = film.run()
         finally:
             film.close()
-        outcome = outcome_caption(record)
         if film.last is None:
-            raise VideoError(f"the episode produced no frames ({outcome})")
-        final = film.compose(film.last, outcome)
+            raise VideoError(f"the episode produced no frames ({film.outcome(record)})")
+        final = film.final_frame(record)
         for _ in range(max(1, round(fps))):
             writer.write(final)
-    thumb = film.compose(film.pre_grasp or film.last, outcome)
+    thumb = film.thumbnail_frame(record)
     try:
         write_thumbnail(thumbnail_path(out_path), thumb)
     except BaseException:
