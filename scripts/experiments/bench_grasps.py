@@ -1,7 +1,9 @@
 """Benchmark section `grasps`: whole planar planning, contour points -> ranked grasps.
 
 For 500-point outlines (smooth shapes, and polygons sampled evenly along their sides, whose
-corners the default fit keeps): `Contour.fit`, then `find_grasps` with a parallel-jaw gripper on A
+corners the default fit keeps; ``NAME:vertices`` rows sample the same polygon with its
+vertices among the samples, where the corner fit makes every side exactly straight):
+`Contour.fit`, then `find_grasps` with a parallel-jaw gripper on A
 only (target <= 5 ms) and with the symmetry set S as well (target <= 50 ms). Medians of
 wall time, with the fit, the A set and the S set alone, measured side by side in one run;
 the planning columns also give the median process CPU time, which a loaded machine
@@ -31,7 +33,10 @@ def run(quick: bool) -> None:
     names = (
         ("egg", "smile", "l_shape")
         if quick
-        else ("egg", "ellipse", "smile", "kidney", "cookie_cutter_bell", *POLYGONS)
+        else (
+            *("egg", "ellipse", "smile", "kidney", "cookie_cutter_bell", *POLYGONS),
+            *(f"{name}:vertices" for name in POLYGONS),
+        )
     )
     repeats = 5 if quick else 21
     load = os.getloadavg()[0]
@@ -45,13 +50,18 @@ def run(quick: bool) -> None:
 
 
 def _outline(name: str) -> np.ndarray:
-    """POINTS samples of a smooth shape, or of a polygon evenly along its perimeter."""
-    if name not in POLYGONS:
+    """POINTS samples of a smooth shape, or of a polygon evenly along its perimeter (with
+    its vertices among them for ``NAME:vertices``)."""
+    polygon, _, vertices = name.partition(":")
+    if polygon not in POLYGONS:
         return getattr(shapes, name)(POINTS)
-    ring = getattr(shapes, name)()
+    ring = getattr(shapes, polygon)()
     ring = np.vstack([ring, ring[:1]])
     s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(ring, axis=0), axis=1))]
     t = np.linspace(0.0, s[-1], POINTS, endpoint=False)
+    if vertices:
+        between = (np.arange(POINTS - len(s) + 1) + 0.5) * s[-1] / (POINTS - len(s) + 1)
+        t = np.sort(np.r_[s[:-1], between])
     return np.c_[np.interp(t, s, ring[:, 0]), np.interp(t, s, ring[:, 1])]
 
 
