@@ -3,7 +3,8 @@
 Timing (medians of wall time, side by side in one run; for the two paths also of process
 CPU time, which a loaded machine inflates less):
     silhouette path  `plan_from_image(image, gripper)`: silhouette, fit, grasps (target
-                     <= 10 ms), with its stages alone;
+                     <= 10 ms), with its stages alone, and the silhouette without
+                     the segmentation of touching objects (its cost on one object);
     snake path       `plan_from_image(image, gripper, use_snake=True)` (target <= 100 ms),
                      with the snake alone;
     parallax         `height_from_parallax` from two and from three views.
@@ -24,7 +25,7 @@ from planner.grasps import find_grasps
 from planner.gripper import ParallelJawGripper
 from planner.parallax import height_from_parallax
 from planner.pipeline import plan_from_image
-from planner.silhouette import find_silhouettes
+from planner.silhouette import SilhouetteConfig, find_silhouettes
 from planner.snake import implode
 from scripts.experiments.timing import median_cpu_seconds, median_seconds
 from sim import synthetic as syn
@@ -38,6 +39,7 @@ STYLES = {
     ),
 }
 EYE = np.array([0.0, 0.0, 0.3])
+UNSPLIT = SilhouetteConfig(segmentation=None)  # touching objects not cut apart
 MOTIONS = [(0.0, 0.0, 0.0), (0.02, 0.0, 0.0), (0.0, 0.02, 0.0)]
 
 
@@ -54,6 +56,7 @@ def _timing(repeats: int) -> None:
     contour = Contour.fit(sil.boundary, smoothing=SMOOTHING_IMAGE)
     jobs = {
         "silhouette": lambda: find_silhouettes(image),
+        "no segmentation": lambda: find_silhouettes(image, UNSPLIT),
         "fit": lambda: Contour.fit(sil.boundary, smoothing=SMOOTHING_IMAGE),
         "grasps": lambda: find_grasps(contour, GRIPPER_PX),
         "silhouette path": lambda: plan_from_image(image, gripper=GRIPPER_PX),
@@ -65,6 +68,10 @@ def _timing(repeats: int) -> None:
     print(f"(1-minute load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs)")
     print("".join(f"{name:>17s}" for name in times))
     print("".join(f"{1e3 * t:17.2f}" for t in times.values()))
+    print(
+        f"  segmentation (touching objects cut apart) on one object: "
+        f"{times['silhouette'] / times['no segmentation']:.2f} x the silhouette without it"
+    )
     for name, target in (("silhouette path", 0.010), ("snake path", 0.100)):
         cpu = median_cpu_seconds(jobs[name], repeats)
         print(
