@@ -77,7 +77,13 @@ class GripperControl:
         samples = []
         for q in (lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)):
             data.qpos[self._jaw_qadr] = q
-            mujoco.mj_fwdPosition(model, data)
+            # the positions, the jaw tendon and the actuator lengths, no collision: every
+            # object of a fresh MjData sits at the origin, and colliding them all overflowed
+            # the arena of a cluttered scene (mjWARN_CNSTRFULL)
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_comPos(model, data)
+            mujoco.mj_tendon(model, data)
+            mujoco.mj_transmission(model, data)
             samples.append((self.width(data), float(data.actuator_length[self.actuator])))
         (w0, l0), (w1, l1) = samples
         self._ctrl_per_width = (l1 - l0) / (w1 - w0)
