@@ -13,31 +13,26 @@ cutter it writes:
                            ones (red, with the reason) on the curve, parallel-jaw pads drawn
                            at the contacts (thin fingers for type 2s)
 
-and figure 4, ``figure4_affine.png``: the bell cookie cutter (60 mm, on the table plane)
-seen by two 640 x 480 wrist cameras 0.3 m away, one looking straight down, one tilted by
-`TILT_DEG` (`affine_views`). Not rendered: the exact outline is projected through the two
-`PinholeCamera`s (a rendered silhouette adds only its ~0.1 px boundary error, README
-"Vision"). Each view's projected outline is fitted and its A and S midpoints computed; view
-1's are mapped into view 2 by the least-squares affine map between the two outlines, and
-their distance to view 2's sets is the discrepancy: small for A (an affine invariant, paper
-section 3), large for S (not one).
+and figure 4, ``figure4_rendered.png``: the bell cookie cutter, as a 0.2 mm plate, rendered
+by MuJoCo from two cameras with the wrist camera's intrinsics 0.3 m away, one straight
+down, one tilted by 35 deg (`scripts.experiments.affine_views`, which measures it): each
+view's silhouette with its A and S midpoints, and in view 2 view 1's carried over by the
+affine map between the views. The planar figures import no mujoco; figure 4 imports its
+experiment (and so the renderer, EGL) only when it is drawn.
 """
 
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon, Rectangle
-from scipy.spatial import cKDTree
 
 from planner import shapes
 from planner.antisymmetry import AntiSymmetrySet, antisymmetry_set
 from planner.bspline import Contour
-from planner.camera import PinholeCamera, look_at
 from planner.grasps import Grasp, find_grasps
 from planner.gripper import ParallelJawGripper
 from planner.symmetry import SymmetrySet, symmetry_set
@@ -46,9 +41,6 @@ SHAPES = ("egg", "ellipse", "smile", "gaussian_bell", "cookie_cutter_bell")
 GRIPPER = ParallelJawGripper(jaw_thickness=0.08, jaw_depth=0.5, max_opening=2.6, clearance=0.05)
 SHOWN_GRASPS = 6
 MARKERS = {"1": ("o", "tab:blue"), "2a": ("^", "tab:orange"), "2s": ("s", "tab:purple")}
-TILT_DEG = 35.0  # tilt of figure 4's second view about the table's x axis
-VIEW_DISTANCE = 0.3  # [m] from the object, as the wrist camera's survey height
-OBJECT_SIZE = 0.06  # [m] largest extent of figure 4's cookie cutter
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -74,100 +66,37 @@ def run(args: argparse.Namespace) -> int:
             path = out / f"{name}_{kind}.png"
             fig.savefig(path, dpi=110)
             print(path)
+    from scripts.experiments.affine_views import affine_views  # renders: only when drawn
+
     views = affine_views()
     fig = Figure(figsize=(12.0, 5.4), layout="constrained")
     _figure4(fig, views)
-    path = out / "figure4_affine.png"
+    path = out / "figure4_rendered.png"
     fig.savefig(path, dpi=110)
     print(path)
     return 0
 
 
-@dataclass(frozen=True)
-class AffineViews:
-    """Figure 4's two views of the planar cookie cutter and the discrepancies measured.
-
-    Attributes:
-        contours: the fitted outline in each view [px].
-        anti, sym: A and S of each view's contour.
-        affine: the least-squares affine map view 1 -> view 2 [px], shape (2, 3).
-        affine_residual: RMS distance of the affinely mapped outline points from view 2's
-            (the perspective the affine map leaves out) [px].
-        a_discrepancy, s_discrepancy: 95th percentile of the distance [px] from view 1's
-            A (S) midpoints, mapped into view 2, to the nearest of view 2's, and back (view
-            2's mapped by the inverse), over both directions.
-    """
-
-    contours: tuple[Contour, Contour]
-    anti: tuple[AntiSymmetrySet, AntiSymmetrySet]
-    sym: tuple[SymmetrySet, SymmetrySet]
-    affine: np.ndarray
-    affine_residual: float
-    a_discrepancy: float
-    s_discrepancy: float
-
-
-def affine_views(tilt_deg: float = TILT_DEG, n: int = 600) -> AffineViews:
-    """Figure 4 measured (module doc): two views of the cookie cutter differing by a tilt."""
-    outline = shapes.cookie_cutter_bell(n)
-    outline = OBJECT_SIZE * (outline - outline.mean(axis=0)) / np.ptp(outline, axis=0).max()
-    world = np.c_[outline, np.zeros(len(outline))]
-    tilt = np.radians(tilt_deg)
-    eyes = (
-        [0.0, 0.0, VIEW_DISTANCE],
-        [0.0, -VIEW_DISTANCE * np.sin(tilt), VIEW_DISTANCE * np.cos(tilt)],
-    )
-    pixels = []
-    for eye in eyes:
-        camera = PinholeCamera.from_fovy(640, 480, 40.0, look_at(eye, [0.0, 0.0, 0.0]))
-        pixels.append(camera.project(world))
-    contours = tuple(Contour.fit(uv) for uv in pixels)
-    anti = tuple(antisymmetry_set(c) for c in contours)
-    sym = tuple(symmetry_set(c) for c in contours)
-    design = np.c_[pixels[0], np.ones(len(outline))]
-    affine = np.linalg.lstsq(design, pixels[1], rcond=None)[0].T  # (2, 3)
-    residual = float(np.sqrt(np.mean(np.sum((design @ affine.T - pixels[1]) ** 2, axis=1))))
-    inverse = np.linalg.inv(np.r_[affine, [[0.0, 0.0, 1.0]]])[:2]
-
-    def discrepancy(sets: tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]) -> float:
-        one, two = (np.vstack(s) for s in sets)
-        forward = cKDTree(two).query(np.c_[one, np.ones(len(one))] @ affine.T)[0]
-        backward = cKDTree(one).query(np.c_[two, np.ones(len(two))] @ inverse.T)[0]
-        return float(np.percentile(np.r_[forward, backward], 95))
-
-    return AffineViews(
-        contours,
-        anti,
-        sym,
-        affine,
-        residual,
-        discrepancy((anti[0].midpoints, anti[1].midpoints)),
-        discrepancy((sym[0].midpoints, sym[1].midpoints)),
-    )
-
-
-def _figure4(fig: Figure, views: AffineViews) -> None:
-    """View 1, view 2 with view 1's sets mapped into it, as in the paper's figure 4."""
+def _figure4(fig: Figure, views) -> None:
+    """Both rendered views (an `AffineViews`) with their A and S midpoints; in view 2 also
+    view 1's, carried over by the affine map, as in the paper's figure 4."""
     axes = fig.subplots(1, 2)
-    affine = views.affine
-    for k, ax in enumerate(axes):
-        curve = _curve(views.contours[k])
-        ax.plot(curve[:, 0], curve[:, 1], color="0.2", lw=1.2)
-        for j, mid in enumerate(views.sym[k].midpoints):
-            ax.plot(mid[:, 0], mid[:, 1], color="tab:red", lw=0.7,
-                    label="S (midpoints)" if j == 0 else None)  # fmt: skip
-        for j, mid in enumerate(views.anti[k].midpoints):
-            ax.plot(mid[:, 0], mid[:, 1], color="k", lw=2.2,
-                    label="A (midpoints)" if j == 0 else None)  # fmt: skip
-        if k == 1:  # view 1's sets carried over by the affine map
-            for j, mid in enumerate(views.anti[0].midpoints):
-                mapped = np.c_[mid, np.ones(len(mid))] @ affine.T
-                ax.plot(mapped[:, 0], mapped[:, 1], color="tab:cyan", lw=0.9, ls="--",
-                        label="view 1's A, mapped" if j == 0 else None)  # fmt: skip
-            for j, mid in enumerate(views.sym[0].midpoints):
-                mapped = np.c_[mid, np.ones(len(mid))] @ affine.T
-                ax.plot(mapped[:, 0], mapped[:, 1], color="tab:orange", lw=0.6, ls="--",
-                        label="view 1's S, mapped" if j == 0 else None)  # fmt: skip
+    for k, (ax, view) in enumerate(zip(axes, views.views, strict=True)):
+        ax.imshow(view.image, alpha=0.45)
+        curve = _curve(view.contour)
+        ax.plot(curve[:, 0], curve[:, 1], color="0.2", lw=1.0)
+        sets = [("S", view.sym.midpoints, "tab:red", 0.7, "-"),
+                ("A", view.anti.midpoints, "k", 2.2, "-")]  # fmt: skip
+        if k == 1:
+            one = views.views[0]
+            sets += [("view 1's S, mapped", [views.mapped(m) for m in one.sym.midpoints],
+                      "tab:orange", 0.6, "--"),
+                     ("view 1's A, mapped", [views.mapped(m) for m in one.anti.midpoints],
+                      "tab:cyan", 0.9, "--")]  # fmt: skip
+        for label, branches, colour, width, style in sets:
+            for j, mid in enumerate(branches):
+                ax.plot(mid[:, 0], mid[:, 1], color=colour, lw=width, ls=style,
+                        label=label if j == 0 else None)  # fmt: skip
         lo, hi = curve.min(axis=0), curve.max(axis=0)
         margin = 0.08 * (hi - lo).max()
         ax.set_xlim(lo[0] - margin, hi[0] + margin)
@@ -176,12 +105,12 @@ def _figure4(fig: Figure, views: AffineViews) -> None:
         ax.set_xlabel("u [px]")
         ax.set_ylabel("v [px]")
         ax.legend(loc="lower left", fontsize=7)
-    axes[0].set_title("view 1: straight down")
+    axes[0].set_title("view 1 (rendered): straight down", fontsize=9)
     axes[1].set_title(
-        f"view 2: tilted {TILT_DEG:.0f} deg; view 1 mapped by the affine fit "
-        f"(outline residual {views.affine_residual:.2f} px)\n"
-        f"discrepancy (95th percentile): A {views.a_discrepancy:.2f} px, "
-        f"S {views.s_discrepancy:.2f} px",
+        f"view 2 (rendered): tilted {views.tilt_deg:.0f} deg; view 1 mapped by the affine fit\n"
+        f"(outline residual {views.affine_residual:.2f} px); "
+        f"discrepancy median / 95th pct: A {views.a_median:.2f} / {views.a_p95:.2f} px, "
+        f"S {views.s_median:.2f} / {views.s_p95:.2f} px",
         fontsize=9,
     )
 
