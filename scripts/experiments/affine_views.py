@@ -23,6 +23,15 @@ points); its RMS residual is the perspective it leaves out. The discrepancy of a
 distance from each of view 1's midpoints mapped into view 2 to the nearest of view 2's,
 and from each of view 2's mapped back by the inverse to the nearest of view 1's, pooled
 (median and 95th percentile, px).
+
+Measured (defaults: 0.3 m, tilt 35 deg about the x axis): cameras against the render 0.07 /
+0.08 px (boundary, median), 0.02 / 0.13 px (centroids); affine residual 1.85 px; A 1.37 /
+2.76 px, S 1.77 / 5.27 px (median / 95th percentile). Tilted about the axis (0.8, 0.6):
+A 1.12 / 2.81, S 1.35 / 5.65 px. Farther away the perspective shrinks (residual 0.81 px at
+0.45 m, 0.46 px at 0.6 m) but so does the outline (154 -> 77 px) and the separation is not
+robust: at 0.45 m A 0.85 / 6.05 px against S 1.05 / 4.36 px. The silhouette is chosen as
+the one whose centroid is nearest the projected outline's (at 0.45 m and beyond the arm is
+in view and larger).
 """
 
 from __future__ import annotations
