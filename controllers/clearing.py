@@ -42,7 +42,7 @@ from planner.errors import PlannerError
 from planner.grasps import Grasp
 from planner.gripper import ParallelJawGripper
 from planner.neighbours import Neighbour
-from planner.silhouette import find_silhouettes
+from planner.silhouette import SilhouetteConfig, find_silhouettes
 
 PICK_LIMITS = {
     **{name: TIME_LIMITS[name] for name in ("survey", "inspect", "parallax", "plan")},
@@ -270,7 +270,7 @@ class Picker:
         """The inspection view's other silhouettes on the table plane (world xy [m])."""
         sil, camera = st.view
         try:
-            silhouettes = find_silhouettes(st.view_image)
+            silhouettes = find_silhouettes(st.view_image, SilhouetteConfig())
         except PlannerError:
             return ()
         out = []

@@ -28,7 +28,7 @@ from controllers.wrist import Wrist
 from planner.camera import PinholeCamera
 from planner.errors import PlannerError
 from planner.parallax import height_from_parallax
-from planner.silhouette import Silhouette, find_silhouettes
+from planner.silhouette import Silhouette, SilhouetteConfig, find_silhouettes
 
 HEIGHT_FILTER = 9  # median window of the parallax heights along the contour [points]
 PARALLAX_STEP = 0.02  # transverse camera motion of each parallax view [m]
@@ -59,6 +59,9 @@ class Looking:
         self.wrist = wrist
         self.capture = capture
         self.image: np.ndarray | None = None
+        self.silhouette_config = (
+            SilhouetteConfig() if setup.separate_touching else SilhouetteConfig(segmentation=None)
+        )
         # table point [m] -> whether the caller put it off (clearing: a failed pick's
         # object); a view showing only such regions does not end the survey
         self.deferred: Callable[[np.ndarray], bool] = lambda xy: False
@@ -70,7 +73,7 @@ class Looking:
         image, camera = self.capture()
         self.image = image  # the last image taken
         try:
-            return find_silhouettes(image), camera
+            return find_silhouettes(image, self.silhouette_config), camera
         except PlannerError:
             return [], camera
 

@@ -168,6 +168,9 @@ class SequenceSetup:
             grasp), "internal" opens the jaws in a hole of the silhouette
             (`planner.holes.find_hole_grasps`, flat pads only), "any" the external grasp
             when the planner has one, else an internal one.
+        separate_touching: cut touching objects apart in the images (a cluttered table,
+            `planner.segmentation`); False for one object alone, where there is nothing to
+            cut apart and a shadow across the object was cut as an object edge.
     """
 
     survey_xy: np.ndarray
@@ -176,3 +179,4 @@ class SequenceSetup:
     gripper: ParallelJawGripper | ThinFingerGripper
     pad_height: float
     grasp_mode: str = "external"
+    separate_touching: bool = False

@@ -73,6 +73,9 @@ class SilhouetteConfig:
         noise_factor: threshold = median + noise_factor * 1.4826 * MAD of the border
             distance.
         min_contrast: lowest threshold on the colour distance [grey levels].
+        max_table_threshold: a table fit whose threshold exceeds this was pulled off the
+            table's colour by objects on the border (clutter): it starts again from the
+            border's median colour [grey levels].
         refine_radius_px: half length of the sub-pixel search profile [px].
         refine_sigma_px: Gaussian smoothing of the image for the sub-pixel search [px].
         segmentation: how touching objects are cut apart (`planner.segmentation`, in
@@ -86,6 +89,7 @@ class SilhouetteConfig:
     shadow_ratio: tuple[float, float] = (0.45, 1.12)
     noise_factor: float = 6.0
     min_contrast: float = 18.0
+    max_table_threshold: float = 80.0
     refine_radius_px: float = 4.0
     refine_sigma_px: float = 1.2
     segmentation: SegmentationConfig | None = DEFAULT_SEGMENTATION
@@ -202,31 +206,17 @@ def _border_mask(shape: tuple[int, int], border_px: int) -> np.ndarray:
     return border
 
 
-def _table_distance(img: np.ndarray, config: SilhouetteConfig) -> tuple[np.ndarray, float]:
-    """Shadow-tolerant colour distance to the fitted table model, and its threshold.
+def _fit_table(features, values, grid, xs, ys, border, first, config):
+    """Three passes of the table model on the 4-pixel grid: the first fits the border strip
+    (or is ``first``, a given model), the next two every grid pixel classified as table.
 
-    The model is fitted on a 4-pixel grid: first the border strip's median colour, then
-    twice a quadratic to every grid pixel classified as table; the distance is then
-    evaluated everywhere.
+    Returns:
+        (model coefficients (6, 3), threshold on the shadow-tolerant distance).
     """
-    height, width = img.shape[:2]
-    x = np.linspace(-1.0, 1.0, width, dtype=np.float32)
-    y = np.linspace(-1.0, 1.0, height, dtype=np.float32)
-    sub = (slice(None, None, 4), slice(None, None, 4))
-    xs, ys = x[sub[1]], y[sub[0]]
-    yy, xx = np.meshgrid(ys, xs, indexing="ij")
-    features = np.stack([np.ones_like(xx), xx, yy, xx * xx, xx * yy, yy * yy], axis=-1)
-    values = np.ascontiguousarray(img[sub])
-    grid = list(cv2.split(values))
-    border = _border_mask(img.shape[:2], max(config.border_px, 4))[sub]
-    # First a constant model, the border's median colour: robust to objects cut by the
-    # border (a cluttered table), which pulled a least-squares quadratic off the table
-    # colour (threshold 169 grey levels: nothing found in a view of six objects).
-    model = np.zeros((features.shape[-1], values.shape[-1]))
-    model[0] = np.median(values[border], axis=0)
-    fit_mask = None
-    for _ in range(3):
-        if fit_mask is not None:
+    fit_mask = border
+    model = first
+    for k in range(3):
+        if k > 0 or model is None:
             if fit_mask.sum() < 12:
                 raise PlannerError("no object found in the image: no table visible at the border")
             a = features[fit_mask]
@@ -239,6 +229,37 @@ def _table_distance(img: np.ndarray, config: SilhouetteConfig) -> tuple[np.ndarr
             config.min_contrast,
         )
         fit_mask = dist <= thresh
+    return model, thresh
+
+
+def _table_distance(img: np.ndarray, config: SilhouetteConfig) -> tuple[np.ndarray, float]:
+    """Shadow-tolerant colour distance to the fitted table model, and its threshold.
+
+    The model is fitted on a 4-pixel grid (`_fit_table`): first to the border strip, then
+    twice to every grid pixel classified as table; started again from the border's median
+    colour when its threshold exceeds ``config.max_table_threshold``; the distance is then
+    evaluated everywhere.
+    """
+    height, width = img.shape[:2]
+    x = np.linspace(-1.0, 1.0, width, dtype=np.float32)
+    y = np.linspace(-1.0, 1.0, height, dtype=np.float32)
+    sub = (slice(None, None, 4), slice(None, None, 4))
+    xs, ys = x[sub[1]], y[sub[0]]
+    yy, xx = np.meshgrid(ys, xs, indexing="ij")
+    features = np.stack([np.ones_like(xx), xx, yy, xx * xx, xx * yy, yy * yy], axis=-1)
+    values = np.ascontiguousarray(img[sub])
+    grid = list(cv2.split(values))
+    border = _border_mask(img.shape[:2], max(config.border_px, 4))[sub]
+    # Quadratic fits, the first to the border strip. When the border is mostly objects (a
+    # cluttered table: objects cut by the border pull the quadratic off the table colour,
+    # threshold 169 grey levels, nothing found among six objects) the fit starts over from
+    # the border's median colour instead.
+    start = np.zeros((features.shape[-1], values.shape[-1]))
+    start[0] = np.median(values[border], axis=0)
+    for first in (None, start):
+        model, thresh = _fit_table(features, values, grid, xs, ys, border, first, config)
+        if thresh <= config.max_table_threshold:
+            break
     channels = list(cv2.split(img))
     table = _table_model(x, y, model.astype(np.float32))
     return _distance(channels, table, config.shadow_ratio), thresh

@@ -354,7 +354,7 @@ class ClearEpisode:
 
     def _picks(self, picks: list[PickRecord]) -> Failure | None:
         scene = self.scene
-        setup = sequence_setup(scene, self.config.mu)
+        setup = dataclasses.replace(sequence_setup(scene, self.config.mu), separate_touching=True)
         rig = Rig(scene.model, scene.data, self.monitor)
         if self.on_frame is not None:
             on_frame = self.on_frame
