@@ -8,7 +8,8 @@ A pick is the grasp sequence's looking and grasping phases (`controllers.looking
   errs on the safe side), is a `planner.neighbours.Neighbour`; the chooser judges the
   planner's grasps against them (the open jaws must fit between) and takes the best that
   fits. An object no grasp can reach (or any failed pick) is deferred: the next picks try
-  the other objects first, and it is tried again after a neighbour has gone.
+  the other objects first, and it is tried again after a neighbour has gone; one that no
+  grasp can take with no neighbour around (too wide for the jaws) is abandoned.
 - look again, cheaply: the next pick inspects the last survey's other regions straight
   away (the inspection is a fresh look at each); only when none is left, or nothing is
   where one was seen, does it survey again; a survey that sees nothing ends the clearing.
@@ -61,6 +62,9 @@ FAST_APPROACH_MARGIN = 0.02  # [m]
 LIFT_SPEED = 0.25  # lifting to the travelling height [m/s]
 GRASP_BAND = 0.002  # half width of the band along a grasp that identifies its object [m]
 DEFER_RADIUS = 0.02  # a survey region this near a deferred object is that object [m]
+# Plan failures that say no grasp of the jaws takes the object: with no neighbour in the
+# way, nothing can change that, and the object is abandoned.
+UNGRASPABLE = (FailureKind.NO_ACCESSIBLE_GRASP, FailureKind.TOO_WIDE)
 
 # (contour [m], gripper, mu, neighbours) -> the grasp to execute, or None.
 ClearPlanner = Callable[
@@ -78,12 +82,15 @@ class PickState:
             before the inspection found one.
         neighbours: the neighbours the plan was judged among.
         table_clear: True when the survey saw nothing (the table looks clear).
+        given_up: True when every region the survey saw is an object already found
+            ungraspable with no neighbour that could move away (nothing left to try).
     """
 
     sequence: SequenceState = field(default_factory=SequenceState)
     body: int | None = None
     neighbours: tuple[Neighbour, ...] = ()
     table_clear: bool = False
+    given_up: bool = False
 
     @property
     def failure(self) -> Failure | None:
@@ -142,6 +149,8 @@ class Picker:
         self.drop_low = float(drop_low)
         self.wrist = Wrist.from_model(rig.model)
         self.deferred: list[np.ndarray] = []
+        # objects no grasp can take, alone (no neighbour to wait for): never tried again
+        self.abandoned: list[np.ndarray] = []
         self.pending: list[np.ndarray] = []  # the last survey's regions not yet picked
         self.top_z = rig.ik.kinematics.z0 - TRAVEL_BELOW_TOP  # travelling tcp height [m]
 
@@ -158,12 +167,17 @@ class Picker:
         looking.deferred = self._deferred
         pending = self._order(self.pending)
         self.pending = []
-        if pending and not self._deferred(pending[0]):
+        from_pending = bool(pending) and not self._deferred(pending[0])
+        if from_pending:
             # the last survey's other regions: inspect them without surveying again
             st.candidates = pending
         elif not self._survey(st, looking, pick):
             return pick
-        if not self._run(st, "inspect", looking.inspect) and st.candidates is pending:
+        st.candidates = [c for c in st.candidates if not self._near(c, self.abandoned)]
+        if not st.candidates:
+            pick.given_up = True
+            return pick
+        if not self._run(st, "inspect", looking.inspect) and from_pending:
             # nothing where the last survey saw it (moved, or gone): survey afresh
             st.failure = None
             if not self._survey(st, looking, pick) or not self._run(st, "inspect", looking.inspect):
@@ -198,6 +212,8 @@ class Picker:
         grasping = grasping_of(pick.body)
         if not self._run(st, "plan", grasping.plan):
             self._defer(st)
+            if st.failure.kind in UNGRASPABLE and not pick.neighbours:
+                self._abandon(st)
             return pick
         # the object the jaws close on: where the grasp is (a silhouette of two touching
         # objects outlines both; the grasp is on one of them)
@@ -242,7 +258,18 @@ class Picker:
         return True
 
     def _deferred(self, xy: np.ndarray) -> bool:
-        return any(np.linalg.norm(xy - d) < DEFER_RADIUS for d in self.deferred)
+        return self._near(xy, self.deferred)
+
+    @staticmethod
+    def _near(xy: np.ndarray, places: list[np.ndarray]) -> bool:
+        return any(np.linalg.norm(xy - d) < DEFER_RADIUS for d in places)
+
+    def _abandon(self, st: SequenceState) -> None:
+        """Never try this object again (where it was found, and its survey region)."""
+        self.abandoned.append(np.asarray(st.object_xy, dtype=float))
+        chosen = self._inspected_region(st)
+        if chosen is not None:
+            self.abandoned.append(chosen)
 
     def _defer(self, st: SequenceState) -> None:
         """Put off the object this pick went for: where inspection found it and the survey

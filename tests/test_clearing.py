@@ -32,6 +32,17 @@ def test_a_clear_episode_on_three_objects_empties_the_table():
     assert all(p.grasp is not None for p in record.picks)
 
 
+def test_an_object_too_wide_for_the_jaws_is_tried_once_and_left():
+    """A 95 mm disc needs 115 mm of the jaws' 100 mm whichever way: with no neighbour that
+    could move away, one look and one plan, then the robot gives up (no retries)."""
+    record = run_clear(ClearConfig(("circle",), size=0.095, seed=0))
+    assert not record.success and record.left == ("circle",)
+    assert len(record.picks) == 1
+    pick = record.picks[0]
+    assert not pick.attempted and pick.failure.kind in ("no accessible grasp", "object too wide")
+    assert record.pick_success == (0, 0)
+
+
 def test_the_bin_holds_what_is_inside_its_walls_only():
     cx, cy = DEFAULT_BIN.centre
     hx, hy = DEFAULT_BIN.inner_half
@@ -56,10 +67,10 @@ def test_objects_are_scored_where_they_are():
 
 def test_a_pick_whose_object_left_the_bin_is_rescored_a_failure():
     picks = [
-        PickRecord("apple", True, None, None, 2, 8.0),
-        PickRecord("box", True, None, None, 1, 8.0),
-        PickRecord("apple", True, None, None, 0, 8.0),
-        PickRecord("egg", True, None, None, 0, 8.0),
+        PickRecord("apple", True, None, None, True, 2, 8.0),
+        PickRecord("box", True, None, None, True, 1, 8.0),
+        PickRecord("apple", True, None, None, True, 0, 8.0),
+        PickRecord("egg", True, None, None, True, 0, 8.0),
     ]
     out = _rescored(picks, {"apple": "bin", "box": "bin", "egg": "table"})
     assert [p.success for p in out] == [False, True, True, False]

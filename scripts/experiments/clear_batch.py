@@ -5,7 +5,8 @@ its objects (unless given) are `clearing.random_objects(n, layout seed)` with n 
 the same seed in [min, max]; every planner clears the same tables. The specs run through
 `batch.run_batch` (resume, lock, crash isolation, pool or Ray), one JSON line per clear
 episode (`ClearRecord.to_dict` plus the evaluation's keys). `clear_summary` reports per
-planner the clearance rate (every object in the bin), the per-pick success, both with 95 %
+planner the clearance rate (every object in the bin), the per-pick success (of the picks
+whose jaws went for an object: a look or a plan that moved nothing is no pick), both with 95 %
 Wilson intervals, the picks per hour of simulated time (mean over scenes with a 95 %
 normal interval), the objects left and knocked off, and the pick failures by kind.
 """
@@ -208,13 +209,11 @@ def planner_rows(records: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             continue
         row["rates"].append(float(r["picks_per_hour"]))
         for p in r["picks"]:
-            if p["object"] is None:
-                row["kinds"][p["failure"]["kind"] if p["failure"] else "none"] += 1
-                continue
-            row["picks"] += 1
-            row["good"] += bool(p["success"])
             if not p["success"]:
-                row["kinds"][p["failure"]["kind"]] += 1
+                row["kinds"][p["failure"]["kind"] if p["failure"] else "none"] += 1
+            if p.get("attempted", p["object"] is not None):  # the jaws went for an object
+                row["picks"] += 1
+                row["good"] += bool(p["success"])
     return rows
 
 

@@ -130,6 +130,8 @@ class PickRecord:
         success: the object ended in the bin.
         failure: why not, or None.
         grasp: the executed grasp (`controllers.state.WorldGrasp.to_dict`), or None.
+        attempted: the jaws went for the object (the pick got past planning); a pick that
+            failed in looking or planning moved nothing.
         neighbours: how many neighbours the plan was judged among.
         sim_time: simulated time of the pick [s].
     """
@@ -138,6 +140,7 @@ class PickRecord:
     success: bool
     failure: Failure | None
     grasp: dict[str, Any] | None
+    attempted: bool
     neighbours: int
     sim_time: float
 
@@ -147,6 +150,7 @@ class PickRecord:
             "success": self.success,
             "failure": None if self.failure is None else self.failure.to_dict(),
             "grasp": self.grasp,
+            "attempted": self.attempted,
             "neighbours": self.neighbours,
             "sim_time": self.sim_time,
         }
@@ -195,8 +199,8 @@ class ClearRecord:
 
     @property
     def pick_success(self) -> tuple[int, int]:
-        """(successful picks, picks that went for an object)."""
-        tried = [p for p in self.picks if p.object is not None]
+        """(successful picks, picks whose jaws went for an object)."""
+        tried = [p for p in self.picks if p.attempted]
         return sum(p.success for p in tried), len(tried)
 
     def to_dict(self) -> dict[str, Any]:
@@ -374,7 +378,7 @@ class ClearEpisode:
             for _ in range(self.config.pick_budget):
                 t0 = scene.data.time
                 pick = picker.pick()
-                if pick.table_clear:
+                if pick.table_clear or pick.given_up:
                     break
                 picks.append(self._score(pick, float(scene.data.time - t0)))
                 if pick.failure is not None and pick.failure.kind is FailureKind.BLOW_UP:
@@ -397,6 +401,7 @@ class ClearEpisode:
             success=ok,
             failure=failure,
             grasp=None if grasp is None else grasp.to_dict(),
+            attempted=any(p.name == "pre_grasp" for p in pick.sequence.phases),
             neighbours=len(pick.neighbours),
             sim_time=sim_time,
         )
