@@ -108,7 +108,7 @@ def _figure4(fig: Figure, views) -> None:
     axes[0].set_title("view 1 (rendered): straight down", fontsize=9)
     axes[1].set_title(
         f"view 2 (rendered): tilted {views.tilt_deg:.0f} deg; view 1 mapped by the affine fit\n"
-        f"(outline residual {views.affine_residual:.2f} px); "
+        f"(outline residual {views.affine_residual:.2f} px)\n"
         f"discrepancy median / 95th pct: A {views.a_median:.2f} / {views.a_p95:.2f} px, "
         f"S {views.s_median:.2f} / {views.s_p95:.2f} px",
         fontsize=9,
