@@ -282,9 +282,13 @@ class Contour:
         if corner_angle is not None:
             with_corners, corners = corner_samples(xy, corner_angle)
             if len(corners) >= 2:
-                return cls.from_control_points(
-                    fit_with_corners(with_corners, corners, n_spans, smoothing)
-                )
+                try:
+                    control = fit_with_corners(with_corners, corners, n_spans, smoothing)
+                except np.linalg.LinAlgError as err:  # a degenerate piece between corners
+                    raise PlannerError(f"cannot fit the outline with its corners: {err}") from None
+                if not np.all(np.isfinite(control)):
+                    raise PlannerError("cannot fit the outline: a degenerate piece between corners")
+                return cls.from_control_points(control)
         chord = np.linalg.norm(np.roll(xy, -1, axis=0) - xy, axis=1)
         u = n_spans * np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()
         design = design_matrix(u, n_spans)

@@ -96,6 +96,8 @@ def end_tangent(points: np.ndarray) -> np.ndarray:
         chord = head[-1] - head[0]
         return chord / np.linalg.norm(chord)
     t = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(head, axis=0), axis=1))]
+    if not (np.all(np.isfinite(head)) and t[-1] > 0):
+        raise PlannerError("cannot fit the outline: a degenerate piece between corners")
     slope = np.polyfit(t, head, 2)[1]  # derivative at t = 0
     return slope / np.linalg.norm(slope)
 
@@ -179,7 +181,4 @@ def _fit_piece(
     rhs -= weight2 * penalty[:, free_cols].T @ (penalty[:, columns] @ fixed)
     if not (np.all(np.isfinite(lhs)) and np.all(np.isfinite(rhs))):
         raise PlannerError("cannot fit the outline: a piece between corners has no length")
-    try:
-        return np.linalg.lstsq(lhs, rhs, rcond=None)[0]
-    except np.linalg.LinAlgError as err:  # SVD did not converge: a degenerate piece
-        raise PlannerError(f"cannot fit the outline between its corners: {err}") from None
+    return np.linalg.lstsq(lhs, rhs, rcond=None)[0]

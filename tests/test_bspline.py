@@ -266,3 +266,14 @@ def test_a_corner_between_samples_is_put_where_its_sides_meet():
     p, kappa = contour.position(u), contour.curvature(u)
     base = (np.abs(p[:, 1]) < 1e-12) & (np.abs(p[:, 0]) < 0.85)
     assert base.sum() > 100 and np.abs(kappa[base]).max() < 1e-9
+
+
+def test_a_degenerate_corner_piece_is_a_planner_error_not_a_linalg_error() -> None:
+    # found by hypothesis: a self-crossing polyline through (0, 1) twice; the corner fit's
+    # end tangent of a piece met NaNs (SVD did not converge)
+    points = np.array([(0.0, 0.0), (0.0, 1.0), (0.0, 2.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)])
+    try:
+        contour = Contour.fit(points)
+    except PlannerError:
+        return
+    assert np.all(np.isfinite(contour.control_points))
