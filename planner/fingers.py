@@ -44,7 +44,7 @@ import numpy as np
 
 from planner.errors import PlannerError
 from planner.grasps import ACCESS_SAMPLES, AntiSymmetryFunction, Grasp, _rank_key, find_grasps
-from planner.gripper import Access, ClosingLine
+from planner.gripper import Access, ClosingLine, Opening, check_scale
 from planner.shapes import point_in_polygon
 
 if TYPE_CHECKING:
@@ -58,7 +58,7 @@ NORMAL_SAMPLES = 4096  # contour samples for the normal at a contact seen on ano
 
 
 @dataclass(frozen=True)
-class ThinFingerGripper:
+class ThinFingerGripper(Opening):
     """Two cylindrical fingers of one radius on the parallel-jaw mechanism.
 
     Attributes:
@@ -99,18 +99,9 @@ class ThinFingerGripper:
             if not (np.isfinite(value) and value > 0):
                 raise PlannerError(f"finger gripper {name} must be a positive number, got {value}")
 
-    def opening(self, width):
-        """The opening of the approach for a grasp `width` apart: width + 2 clearance."""
-        return width + 2 * self.clearance
-
-    def too_wide(self, width):
-        """Whether a grasp `width` apart needs more than the maximum opening."""
-        return self.opening(width) > self.max_opening
-
     def scaled(self, factor: float) -> ThinFingerGripper:
         """The same fingers with every length multiplied by ``factor`` (e.g. pixels/metre)."""
-        if not (np.isfinite(factor) and factor > 0):
-            raise PlannerError(f"scale factor must be a positive number, got {factor}")
+        check_scale(factor)
         return ThinFingerGripper(
             finger_radius=self.finger_radius * factor,
             max_opening=self.max_opening * factor,

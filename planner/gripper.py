@@ -85,8 +85,29 @@ class ClosingLine:
     width: float
 
 
+def check_scale(factor: float) -> None:
+    """Raises PlannerError unless a gripper's scale factor is a positive number."""
+    if not (np.isfinite(factor) and factor > 0):
+        raise PlannerError(f"scale factor must be a positive number, got {factor}")
+
+
+class Opening:
+    """The opening of a two-jaw gripper with ``clearance`` and ``max_opening`` [units]."""
+
+    clearance: float
+    max_opening: float
+
+    def opening(self, width):
+        """The opening of the approach for a grasp `width` apart: width + 2 clearance."""
+        return width + 2 * self.clearance
+
+    def too_wide(self, width):
+        """Whether a grasp `width` apart needs more than the maximum opening."""
+        return self.opening(width) > self.max_opening
+
+
 @dataclass(frozen=True)
-class ParallelJawGripper:
+class ParallelJawGripper(Opening):
     """A parallel-jaw gripper, lengths in contour units (metres, or pixels after `scaled`).
 
     Attributes:
@@ -140,18 +161,9 @@ class ParallelJawGripper:
                 f"gripper contact_tolerance must be a positive number, got {self.contact_tolerance}"
             )
 
-    def opening(self, width):
-        """The opening of the approach for a grasp `width` apart: width + 2 clearance."""
-        return width + 2 * self.clearance
-
-    def too_wide(self, width):
-        """Whether a grasp `width` apart needs more than the maximum opening."""
-        return self.opening(width) > self.max_opening
-
     def scaled(self, factor: float) -> ParallelJawGripper:
         """The same gripper with every length multiplied by ``factor`` (e.g. pixels/metre)."""
-        if not (np.isfinite(factor) and factor > 0):
-            raise PlannerError(f"scale factor must be a positive number, got {factor}")
+        check_scale(factor)
         return ParallelJawGripper(
             jaw_thickness=self.jaw_thickness * factor,
             jaw_depth=self.jaw_depth * factor,
