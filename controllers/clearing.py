@@ -304,10 +304,13 @@ class Picker:
         for k, other in enumerate(silhouettes):
             if np.linalg.norm(other.centroid - sil.centroid) < 1.0:  # the target itself
                 continue
-            xy = camera.intersect_plane(other.boundary, self.setup.table_height)[:, :2]
-            centre = camera.intersect_plane(other.centroid[None], self.setup.table_height)[0]
-            name = f"{k} at ({centre[0]:.3f}, {centre[1]:.3f}) m"
-            out.append(Neighbour(name, xy))
+            try:
+                xy = camera.intersect_plane(other.boundary, self.setup.table_height)[:, :2]
+                centre = camera.intersect_plane(other.centroid[None], self.setup.table_height)
+                name = f"{k} at ({centre[0, 0]:.3f}, {centre[0, 1]:.3f}) m"
+                out.append(Neighbour(name, xy))
+            except PlannerError:  # a silhouette the table plane cannot hold: no neighbour
+                continue
         return tuple(out)
 
     def _nothing_there(self) -> None:

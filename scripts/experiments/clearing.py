@@ -31,6 +31,7 @@ from controllers.errors import ControlError
 from controllers.failures import Failure, FailureKind
 from controllers.rig import Rig
 from planner.bspline import Contour
+from planner.errors import PlannerError
 from planner.gripper import ParallelJawGripper
 from planner.neighbours import Neighbour, among_neighbours
 from scripts.experiments.episode import BLOW_UP_WARNINGS, SETTLE_MAX_TIME, sequence_setup
@@ -305,7 +306,10 @@ class ClearEpisode:
             contour_world: the world contour (N, 3) [m].
         """
         camera = wrist_camera(self.scene)
-        uv = camera.project(np.asarray(contour_world, dtype=float))
+        try:
+            uv = camera.project(np.asarray(contour_world, dtype=float))
+        except PlannerError:  # a point behind the camera (a wild world contour): no object
+            return None
         seg = self.renderer.wrist_segmentation()
         mask = np.zeros(seg.shape, np.uint8)
         cv2.fillPoly(mask, [np.round(uv).astype(np.int32)], 1)
