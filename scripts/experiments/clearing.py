@@ -31,6 +31,7 @@ from controllers.errors import ControlError
 from controllers.failures import Failure, FailureKind
 from controllers.rig import Rig
 from planner.bspline import Contour
+from planner.camera import PinholeCamera
 from planner.errors import PlannerError
 from planner.gripper import ParallelJawGripper
 from planner.neighbours import Neighbour, among_neighbours
@@ -278,6 +279,7 @@ class ClearEpisode:
             self.scene = build_scene(self.objects, c.mu, c.seed, drop_bin=DEFAULT_BIN)
         self._vertices = [np.asarray(o.vertices) for o in self.objects]
         self.renderer: SceneRenderer | None = None  # while the picks run
+        self._seen: tuple[float, PinholeCamera, np.ndarray] | None = None  # `_segmentation`
 
     def monitor(self) -> None:
         """Raises ControlError on a physics blow-up."""
@@ -305,12 +307,11 @@ class ClearEpisode:
         Args:
             contour_world: the world contour (N, 3) [m].
         """
-        camera = wrist_camera(self.scene)
+        camera, seg = self._segmentation()
         try:
             uv = camera.project(np.asarray(contour_world, dtype=float))
         except PlannerError:  # a point behind the camera (a wild world contour): no object
             return None
-        seg = self.renderer.wrist_segmentation()
         mask = np.zeros(seg.shape, np.uint8)
         cv2.fillPoly(mask, [np.round(uv).astype(np.int32)], 1)
         seen = seg[(mask > 0) & (seg >= 0)]
@@ -319,6 +320,15 @@ class ClearEpisode:
         if not len(counts) or counts.max() == 0:
             return None
         return int(self.scene.ids.object_bodies[on_table[int(np.argmax(counts))]])
+
+    def _segmentation(self) -> tuple[PinholeCamera, np.ndarray]:
+        """The wrist camera and its segmentation image now, rendered once per simulated
+        instant (a pick identifies its object twice from the same pose: by its contour,
+        then by its grasp, with no time passing in planning)."""
+        if self._seen is None or self._seen[0] != self.scene.data.time:
+            camera = wrist_camera(self.scene)
+            self._seen = (self.scene.data.time, camera, self.renderer.wrist_segmentation())
+        return self._seen[1], self._seen[2]
 
     def lowest(self, body: int) -> float:
         """The lowest point of the object with body id `body` [m]."""
