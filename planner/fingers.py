@@ -78,17 +78,7 @@ class ThinFingerGripper(Opening):
     torsion_length: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("finger_radius", "max_opening"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise PlannerError(f"finger gripper {name} must be a positive number, got {value}")
-        if not (np.isfinite(self.clearance) and self.clearance >= 0):
-            raise PlannerError(f"finger gripper clearance must be >= 0, got {self.clearance}")
-        if 2 * self.clearance >= self.max_opening:
-            raise PlannerError(
-                f"finger gripper clearance {self.clearance} leaves no opening "
-                f"(2 clearance >= max_opening {self.max_opening})"
-            )
+        self.check_lengths("finger gripper", ("finger_radius", "max_opening"))
         r = self.finger_radius
         if self.contact_tolerance is None:
             object.__setattr__(self, "contact_tolerance", CONTACT_TOLERANCE_OF_RADIUS * r)

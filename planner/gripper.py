@@ -97,6 +97,21 @@ class Opening:
     clearance: float
     max_opening: float
 
+    def check_lengths(self, what: str, positive: tuple[str, ...]) -> None:
+        """Raises PlannerError (naming `what`, e.g. "gripper") unless every attribute in
+        `positive` is a positive number, the clearance >= 0 and the opening leaves room."""
+        for name in positive:
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise PlannerError(f"{what} {name} must be a positive number, got {value}")
+        if not (np.isfinite(self.clearance) and self.clearance >= 0):
+            raise PlannerError(f"{what} clearance must be >= 0, got {self.clearance}")
+        if 2 * self.clearance >= self.max_opening:
+            raise PlannerError(
+                f"{what} clearance {self.clearance} leaves no opening "
+                f"(2 clearance >= max_opening {self.max_opening})"
+            )
+
     def opening(self, width):
         """The opening of the approach for a grasp `width` apart: width + 2 clearance."""
         return width + 2 * self.clearance
@@ -135,17 +150,7 @@ class ParallelJawGripper(Opening):
     torsion_length: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("jaw_thickness", "jaw_depth", "max_opening"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise PlannerError(f"gripper {name} must be a positive number, got {value}")
-        if not (np.isfinite(self.clearance) and self.clearance >= 0):
-            raise PlannerError(f"gripper clearance must be >= 0, got {self.clearance}")
-        if 2 * self.clearance >= self.max_opening:
-            raise PlannerError(
-                f"gripper clearance {self.clearance} leaves no opening "
-                f"(2 clearance >= max_opening {self.max_opening})"
-            )
+        self.check_lengths("gripper", ("jaw_thickness", "jaw_depth", "max_opening"))
         if self.contact_tolerance is None:
             object.__setattr__(
                 self, "contact_tolerance", CONTACT_TOLERANCE_OF_DEPTH * self.jaw_depth
