@@ -300,11 +300,16 @@ def run_spec(spec: EpisodeSpec) -> dict[str, Any]:
     return record
 
 
-def crash_record(spec: EpisodeSpec, err: BaseException) -> dict[str, Any]:
-    """The failed record of an episode that raised ``err``."""
+def crash_failure(err: BaseException) -> Failure:
+    """The ``crash`` failure of an exception: its type and the first line of its message."""
     message = str(err).strip().splitlines()[0] if str(err).strip() else ""
     name = type(err).__name__
-    failure = Failure(FailureKind.CRASH, f"{name}: {message}" if message else name, {"type": name})
+    return Failure(FailureKind.CRASH, f"{name}: {message}" if message else name, {"type": name})
+
+
+def crash_record(spec: EpisodeSpec, err: BaseException) -> dict[str, Any]:
+    """The failed record of an episode that raised ``err``."""
+    failure = crash_failure(err)
     return {
         "object": spec.object,
         "seed": spec.seed,

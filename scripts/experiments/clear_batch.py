@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from controllers.failures import Failure, FailureKind
-from scripts.experiments.batch import EvaluationError, load_records, trial_seed
+from controllers.failures import FailureKind
+from scripts.experiments.batch import EvaluationError, crash_failure, load_records, trial_seed
 from scripts.experiments.clearing import MAX_OBJECTS, ClearConfig, random_objects, run_clear
 from scripts.experiments.planners import check_planner
 from scripts.experiments.report import replacing, results_provenance, summary_paths
@@ -74,10 +74,7 @@ class ClearSpec:
 
     def lost(self, err: BaseException, wall_s: float) -> dict[str, Any]:
         """The failed record when it raised or its worker was lost."""
-        message = str(err).strip().splitlines()[0] if str(err).strip() else ""
-        name = type(err).__name__
-        detail = f"{name}: {message}" if message else name
-        failure = Failure(FailureKind.CRASH, detail, {"type": name})
+        failure = crash_failure(err)
         return {
             "config": {"objects": list(self.objects), "seed": self.seed, "mu": self.mu},
             "success": False,
