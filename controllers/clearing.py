@@ -43,7 +43,7 @@ from planner.errors import PlannerError
 from planner.grasps import Grasp
 from planner.gripper import ParallelJawGripper
 from planner.neighbours import Neighbour
-from planner.silhouette import SilhouetteConfig, find_silhouettes
+from planner.silhouette import Silhouette
 
 PICK_LIMITS = {
     **{name: TIME_LIMITS[name] for name in ("survey", "inspect", "parallax", "plan")},
@@ -191,7 +191,7 @@ class Picker:
             return pick
         chosen = self._inspected_region(st)
         self.pending = [c for c in st.candidates if c is not chosen]
-        pick.neighbours = self._neighbours(st)
+        pick.neighbours = self._neighbours(st, looking.view_silhouettes)
         pick.body = self.identify(looking.world_contour())
         if pick.body is None:
             self._run(st, "plan", self._nothing_there)
@@ -293,13 +293,11 @@ class Picker:
         first = [c for c in candidates if not self._deferred(c)]
         return first + [c for c in candidates if self._deferred(c)]
 
-    def _neighbours(self, st: SequenceState) -> tuple[Neighbour, ...]:
+    def _neighbours(
+        self, st: SequenceState, silhouettes: list[Silhouette]
+    ) -> tuple[Neighbour, ...]:
         """The inspection view's other silhouettes on the table plane (world xy [m])."""
         sil, camera = st.view
-        try:
-            silhouettes = find_silhouettes(st.view_image, SilhouetteConfig())
-        except PlannerError:
-            return ()
         out = []
         for k, other in enumerate(silhouettes):
             if np.linalg.norm(other.centroid - sil.centroid) < 1.0:  # the target itself

@@ -59,6 +59,7 @@ class Looking:
         self.wrist = wrist
         self.capture = capture
         self.image: np.ndarray | None = None
+        self.view_silhouettes: list[Silhouette] = []
         self.silhouette_config = (
             SilhouetteConfig() if setup.separate_touching else SilhouetteConfig(segmentation=None)
         )
@@ -135,6 +136,7 @@ class Looking:
             if not sil.touches_border:
                 st.view = (sil, camera)
                 st.view_image = self.image
+                self.view_silhouettes = silhouettes  # every object of the inspection view
                 return
         raise ControlError("from the inspection pose", FailureKind.OUT_OF_VIEW)
 
