@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed-stamp
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: run test test-all bench figures lint sysdeps clean
+.PHONY: run test test-all test-latest lock bench figures lint sysdeps clean
 
 # Off-screen rendering needs EGL and Mesa's software rasteriser. Install them with
 # apt-get when they are missing and we may (root); otherwise say what to install.
@@ -19,12 +19,40 @@ sysdeps:
 	  else echo "symgrasp: off-screen rendering needs: sudo apt-get install libegl1 libgl1-mesa-dri" >&2; fi; \
 	fi
 
-$(STAMP): pyproject.toml Makefile
+# Every dependency, transitive ones and the extras included, at the exact version of
+# requirements.lock (made by `make lock` from pyproject.toml's ranges); then the project
+# itself with --no-deps, so nothing outside the lock is ever resolved.
+LOCK := requirements.lock
+UV_VERSION := $(shell sed -n 's/^uv==//p' $(LOCK))
+LOCK_ARGS := --python-version 3.11 --python-platform x86_64-unknown-linux-gnu --extra dev --extra ray
+
+$(STAMP): pyproject.toml $(LOCK) Makefile
 	@$(MAKE) --no-print-directory sysdeps
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[dev,ray]'
+	$(PY) -m pip install -q --no-deps -r $(LOCK)
+	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
+	$(PY) -m pip check
 	@touch $(STAMP)
+
+# Regenerate the lock from pyproject.toml's ranges. uv keeps every pin that still fits the
+# ranges (the existing lock is its preference), so with nothing changed the file is the same;
+# `make lock UPGRADE=1` moves every pin to the newest release the ranges allow.
+lock:
+	@test -x $(VENV)/bin/uv || { $(PYTHON) -m venv $(VENV) && $(PY) -m pip install -q "uv==$(UV_VERSION)"; }
+	$(VENV)/bin/uv pip compile pyproject.toml $(LOCK_ARGS) --quiet --custom-compile-command "make lock" \
+	  $(if $(UPGRADE),--upgrade) --output-file $(LOCK)
+
+# Tomorrow's release seen first: a throwaway venv with the newest release of every
+# dependency (no lock), running the fast suite; its result (date, pass/fail, every version
+# that differs from the lock) printed and kept in out/test-latest.txt.
+test-latest:
+	@$(MAKE) --no-print-directory sysdeps
+	rm -rf .venv-latest && $(PYTHON) -m venv .venv-latest
+	.venv-latest/bin/pip install -q --upgrade pip setuptools
+	.venv-latest/bin/pip install -q --upgrade -e '.[dev]'
+	@mkdir -p out; rc=0; .venv-latest/bin/python -m pytest -q > out/test-latest.log 2>&1 || rc=$$?; \
+	.venv-latest/bin/python .ci/lock_diff.py $(LOCK) "$$rc" "$$(tail -1 out/test-latest.log)" \
+	  | tee out/test-latest.txt; rm -rf .venv-latest; [ $$rc -eq 0 ]
 
 # One headless episode on the default object (the paper's egg): video and JSON record.
 run: $(STAMP)

@@ -86,7 +86,6 @@ class PadSettings:
     friction: np.ndarray  # (sliding, torsional [m], rolling [m]), shape (3,)
     solref: np.ndarray  # shape (2,)
     solimp: np.ndarray  # shape (5,)
-    solmix: float
     margin: float
     gap: float
 
@@ -100,7 +99,6 @@ def pad_settings(model: mujoco.MjModel) -> PadSettings:
         friction=model.geom_friction[g].copy(),
         solref=model.geom_solref[g].copy(),
         solimp=model.geom_solimp[g].copy(),
-        solmix=float(model.geom_solmix[g]),
         margin=float(model.geom_margin[g]),
         gap=float(model.geom_gap[g]),
     )
@@ -115,7 +113,6 @@ def _copy_settings(source: mujoco.MjModel, model: mujoco.MjModel, geom: int) -> 
     model.geom_friction[geom] = pad.friction
     model.geom_solref[geom] = pad.solref
     model.geom_solimp[geom] = pad.solimp
-    model.geom_solmix[geom] = pad.solmix
     model.geom_margin[geom] = pad.margin
     model.geom_gap[geom] = pad.gap
 
