@@ -214,17 +214,11 @@ def test_bad_sample_count_raises_planner_error() -> None:
         antisymmetry_points_brute(wobbly_contour(), 10.5)
 
 
-@settings(max_examples=60, deadline=None)
-@given(
-    seed=st.integers(0, 2**32 - 1),
-    scale=st.sampled_from([1e-6, 1.0, 1e6]),
-    noise=st.floats(0.0, 0.02),
-    sides=st.integers(3, 12),
-    polygon=st.booleans(),
-)
-def test_polygons_and_noisy_curves_raise_only_planner_errors(
+def _check_polygon_or_noisy_curve(
     seed: int, scale: float, noise: float, sides: int, polygon: bool
 ) -> None:
+    """A random star polygon or a noisy circle at a scale: a PlannerError, or an A set
+    whose every point has parallel tangents."""
     rng = np.random.default_rng(seed)
     if polygon:  # a random star-shaped polygon, 20 samples per edge
         theta = np.sort(rng.uniform(0.0, 2 * np.pi, sides))
@@ -245,6 +239,23 @@ def test_polygons_and_noisy_curves_raise_only_planner_errors(
     for u in aset.branches_u:
         parallel = cross(contour.tangent(u[:, 0]), contour.tangent(u[:, 1]))
         assert np.abs(parallel).max() < 1e-6
+
+
+
+_polygons_and_curves = given(
+    seed=st.integers(0, 2**32 - 1),
+    scale=st.sampled_from([1e-6, 1.0, 1e6]),
+    noise=st.floats(0.0, 0.02),
+    sides=st.integers(3, 12),
+    polygon=st.booleans(),
+)
+# 12 draws in the fast suite, 60 in `make test-all`.
+test_polygons_and_noisy_curves_raise_only_planner_errors = settings(
+    max_examples=12, deadline=None
+)(_polygons_and_curves(_check_polygon_or_noisy_curve))
+test_many_polygons_and_noisy_curves_raise_only_planner_errors = pytest.mark.slow(
+    settings(max_examples=60, deadline=None)(_polygons_and_curves(_check_polygon_or_noisy_curve))
+)
 
 
 def _polygon_contour(vertices: np.ndarray, per_side: int = 60) -> Contour:

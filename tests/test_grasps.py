@@ -437,9 +437,9 @@ def test_random_polygons_never_raise_anything_else(vertices, include_symmetric):
     _check_every_grasp(contour, grasps)
 
 
-@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.integers(0, 2**31 - 1), st.floats(0.0, 0.05))
-def test_noisy_closed_curves_never_raise_anything_else(seed, noise):
+def _check_noisy_closed_curve(seed: int, noise: float) -> None:
+    """A smooth random closed curve (4 harmonics) with Gaussian noise, fitted and planned:
+    a PlannerError or grasps that pass `_check_every_grasp`."""
     rng = np.random.default_rng(seed)
     t = np.linspace(0, 2 * np.pi, 300, endpoint=False)
     harmonics = rng.normal(0, 0.15, (2, 4)) / np.arange(1, 5)
@@ -455,6 +455,21 @@ def test_noisy_closed_curves_never_raise_anything_else(seed, noise):
     except SymgraspError:
         return
     _check_every_grasp(contour, grasps)
+
+
+@pytest.mark.parametrize(("seed", "noise"), [(0, 0.0), (1, 0.006)])
+def test_noisy_closed_curves_never_raise_anything_else(seed, noise):
+    # Two fixed curves in the fast suite (a noisier one costs seconds: the corner fit reads
+    # the noise as corners, and every piece between them brings grasps); `make test-all`
+    # draws 10 from hypothesis.
+    _check_noisy_closed_curve(seed, noise)
+
+
+@pytest.mark.slow
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**31 - 1), st.floats(0.0, 0.05))
+def test_many_noisy_closed_curves_never_raise_anything_else(seed, noise):
+    _check_noisy_closed_curve(seed, noise)
 
 
 def test_squeeze_stability_of_flat_and_curved_contacts():

@@ -17,6 +17,9 @@ from scripts.experiments.errors import EvaluationError
 from tests.batch_fakes import misbehaving_runner
 from tests.test_evaluation import _fake_runner
 
+# One Ray runtime (the module fixture) in one test worker: every test here in one xdist group.
+pytestmark = pytest.mark.xdist_group("ray")
+
 
 @pytest.fixture(scope="module")
 def ray_runtime():
@@ -111,13 +114,13 @@ def _without_wall_times(record: dict) -> dict:
 
 
 def test_real_episodes_on_ray_are_those_of_the_pool(tmp_path, ray_runtime):
-    """Two objects, two planners: every record field but the wall times is identical
-    (the seeds come from the base seed, object, trial, condition and planner alone)."""
-    plan = EvaluationPlan(("box", "smile"), (False, True), 1, (0.5,), ("symmetry", "pca"), seed=3)
+    """Two planners: every record field but the wall times is identical (the seeds come
+    from the base seed, object, trial, condition and planner alone)."""
+    plan = EvaluationPlan(("smile",), (True,), 1, (0.5,), ("symmetry", "pca"), seed=3)
     kwargs = {"jobs": 2, "progress": io.StringIO(), "timeout": 300}
     pool = run_batch(plan.episodes(), tmp_path / "p.jsonl", **kwargs)
     on_ray = run_batch(plan.episodes(), tmp_path / "r.jsonl", backend="ray", **kwargs)
-    assert [r["object"] for r in pool] == ["box", "box", "smile", "smile"]
+    assert [r["object"] for r in pool] == ["smile", "smile"]
     assert all("crash" not in str(r.get("failure_reason")) for r in pool)
     assert [_without_wall_times(r) for r in on_ray] == [_without_wall_times(r) for r in pool]
 

@@ -68,7 +68,10 @@ from sim.objects import load_object
 from sim.robot import FINGER_RADIUS, gripper_from_model
 from sim.scene import build_scene
 
-FRICTION_OBJECTS = ("smile", "cookie_cutter_bell")  # type 2a grasps, flat pads
+# Type 2a grasps, flat pads. The cookie-cutter bell's 2a grasp (mu_required 0.267) was the
+# smooth fit's ripple on its straight base; the default corner fit has no accessible 2a grasp
+# on it (tests/test_grasps.py), so the sweep's default is the smile alone.
+FRICTION_OBJECTS = ("smile",)
 FINGER_OBJECTS = ("gaussian_bell", "smile")  # type 2s grasps, thin fingers
 PLANNER_NAME = "type2a"
 PLANNER_NAMES = {"jaws": "type2a", "fingers": "type2s"}  # the line's planner, per gripper
