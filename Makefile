@@ -28,7 +28,7 @@ LOCK_ARGS := --python-version 3.11 --python-platform x86_64-unknown-linux-gnu --
 
 $(STAMP): pyproject.toml $(LOCK) Makefile
 	@$(MAKE) --no-print-directory sysdeps
-	$(PYTHON) -m venv $(VENV)
+	$(PYTHON) -m venv --clear $(VENV)
 	$(PY) -m pip install -q --no-deps -r $(LOCK)
 	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
 	$(PY) -m pip check

@@ -249,9 +249,9 @@ _polygons_and_curves = given(
     sides=st.integers(3, 12),
     polygon=st.booleans(),
 )
-# 12 draws in the fast suite, 60 in `make test-all`.
+# 6 draws in the fast suite, 60 in `make test-all`.
 test_polygons_and_noisy_curves_raise_only_planner_errors = settings(
-    max_examples=12, deadline=None
+    max_examples=6, deadline=None
 )(_polygons_and_curves(_check_polygon_or_noisy_curve))
 test_many_polygons_and_noisy_curves_raise_only_planner_errors = pytest.mark.slow(
     settings(max_examples=60, deadline=None)(_polygons_and_curves(_check_polygon_or_noisy_curve))

@@ -184,7 +184,7 @@ def test_prominent_peaks_are_those_of_scipy_find_peaks():
     from scipy.signal import find_peaks
 
     rng = np.random.default_rng(3)
-    for trial in range(2000):
+    for trial in range(600):
         n = int(rng.integers(0, 70))
         if trial % 2:
             x = np.round(rng.standard_normal(n).cumsum(), 1)

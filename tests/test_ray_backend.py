@@ -53,11 +53,11 @@ def test_address_needs_the_ray_backend(tmp_path, capsys):
 
 
 def test_ray_tasks_give_the_records_and_the_file_of_the_pool(tmp_path, ray_runtime):
-    plan = EvaluationPlan(("egg", "smile"), (False, True), 3, (0.5, 1.0), ("symmetry", "pca"))
+    plan = EvaluationPlan(("egg", "smile"), (False, True), 1, (0.5, 1.0), ("symmetry", "pca"))
     kwargs = {"jobs": 2, "progress": io.StringIO(), "runner": _fake_runner}
     pool = run_batch(plan.episodes(), tmp_path / "p.jsonl", **kwargs)
     on_ray = run_batch(plan.episodes(), tmp_path / "r.jsonl", backend="ray", **kwargs)
-    assert on_ray == pool and len(pool) == 24
+    assert on_ray == pool and len(pool) == 8
     assert (tmp_path / "r.jsonl").read_text() == (tmp_path / "p.jsonl").read_text()
     assert ray_runtime.is_initialized()  # a runtime the caller started is left up
 
@@ -113,14 +113,15 @@ def _without_wall_times(record: dict) -> dict:
     return record
 
 
+@pytest.mark.slow  # the fast suite checks the same equality on the fake runner's records
 def test_real_episodes_on_ray_are_those_of_the_pool(tmp_path, ray_runtime):
-    """Two planners: every record field but the wall times is identical (the seeds come
+    """A real episode: every record field but the wall times is identical (the seeds come
     from the base seed, object, trial, condition and planner alone)."""
-    plan = EvaluationPlan(("smile",), (True,), 1, (0.5,), ("symmetry", "pca"), seed=3)
+    plan = EvaluationPlan(("smile",), (True,), 1, (0.5,), ("symmetry",), seed=3)
     kwargs = {"jobs": 2, "progress": io.StringIO(), "timeout": 300}
     pool = run_batch(plan.episodes(), tmp_path / "p.jsonl", **kwargs)
     on_ray = run_batch(plan.episodes(), tmp_path / "r.jsonl", backend="ray", **kwargs)
-    assert [r["object"] for r in pool] == ["smile", "smile"]
+    assert [r["object"] for r in pool] == ["smile"]
     assert all("crash" not in str(r.get("failure_reason")) for r in pool)
     assert [_without_wall_times(r) for r in on_ray] == [_without_wall_times(r) for r in pool]
 

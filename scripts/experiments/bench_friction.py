@@ -50,8 +50,8 @@ BEFORE_OPTIONS = {"noslip_iterations": 0, "noslip_tolerance": 1e-6}
 OPTION_FIELDS = (
     "timestep", "integrator", "cone", "impratio", "noslip_iterations", "noslip_tolerance",
     "iterations", "tolerance", "ls_iterations", "ls_tolerance", "solver", "jacobian",
-    "ccd_iterations", "ccd_tolerance", "enableflags", "disableflags",
-)  # fmt: skip
+    "ccd_iterations", "ccd_tolerance", "enableflags", "disableflags", "solmix", "fricmix",
+)  # fmt: skip  (solmix and fricmix: MuJoCo 4.1's global contact-mixing options)
 BLOCK_HALF = (0.05, 0.05, 0.005)  # flat, so it slides without tipping [m]
 BLOCK_MASS = 0.2  # [kg]
 # The squeezed box [kg]: its weight is 11 % of the limit at mu 0.3 and 30 N. A heavier box
