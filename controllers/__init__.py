@@ -4,4 +4,4 @@ Importing this package imports `sim` first, which sets ``MUJOCO_GL=egl`` (its on
 before the controllers import mujoco.
 """
 
-import sim  # noqa: F401
+import symgrasp.sim  # noqa: F401

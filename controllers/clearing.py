@@ -1,11 +1,11 @@
 """Clearing a table: one pick at a time into a bin, looking again after each.
 
-A pick is the grasp sequence's looking and grasping phases (`controllers.looking`,
-`controllers.grasping`) with two changes for a table holding several objects:
+A pick is the grasp sequence's looking and grasping phases (`symgrasp.controllers.looking`,
+`symgrasp.controllers.grasping`) with two changes for a table holding several objects:
 
 - plan among neighbours: every other silhouette of the inspection view, back-projected to
   the table plane (a tall neighbour's top edge lands outside its footprint: the outline
-  errs on the safe side), is a `planner.neighbours.Neighbour`; the chooser judges the
+  errs on the safe side), is a `symgrasp.planner.neighbours.Neighbour`; the chooser judges the
   planner's grasps against them (the open jaws must fit between) and takes the best that
   fits. An object no grasp can reach (or any failed pick) is deferred: the next picks try
   the other objects first, and it is tried again after a neighbour has gone; one that no
@@ -30,20 +30,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.errors import ControlError
-from controllers.failures import Failure, FailureKind
-from controllers.grasping import APPROACH_SPEED, Grasping
-from controllers.looking import Capture, Looking
-from controllers.rig import Rig
-from controllers.sequence import TIME_LIMITS, run_phase
-from controllers.state import SequenceSetup, SequenceState, WorldGrasp
-from controllers.wrist import Wrist
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.grasps import Grasp
-from planner.gripper import ParallelJawGripper
-from planner.neighbours import Neighbour
-from planner.silhouette import Silhouette
+from symgrasp.controllers.errors import ControlError
+from symgrasp.controllers.failures import Failure, FailureKind
+from symgrasp.controllers.grasping import APPROACH_SPEED, Grasping
+from symgrasp.controllers.looking import Capture, Looking
+from symgrasp.controllers.rig import Rig
+from symgrasp.controllers.sequence import TIME_LIMITS, run_phase
+from symgrasp.controllers.state import SequenceSetup, SequenceState, WorldGrasp
+from symgrasp.controllers.wrist import Wrist
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.grasps import Grasp
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.neighbours import Neighbour
+from symgrasp.planner.silhouette import Silhouette
 
 PICK_LIMITS = {
     **{name: TIME_LIMITS[name] for name in ("survey", "inspect", "parallax", "plan")},

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from controllers.failures import Failure, FailureKind
-from planner.errors import SymgraspError
+from symgrasp.controllers.failures import Failure, FailureKind
+from symgrasp.planner.errors import SymgraspError
 
 
 class ControlError(SymgraspError):

@@ -1,10 +1,10 @@
 """The planning and grasping phases of the grasp sequence: plan the grasp, take it, hold it.
 
-4. plan: the world contour (`controllers.looking`) fitted with a B-spline in metres, a grasp
+4. plan: the world contour (`symgrasp.controllers.looking`) fitted with a B-spline in metres, a grasp
    from the planner for the gripper measured in the compiled model (flat pads or thin
    fingers: `closing_line` says where its axis goes), lifted to the contour's heights
    (`WorldGrasp`); with ``grasp_mode`` "internal" (or "any" when the planner has none) an
-   expansive grasp of a hole of the silhouette (`planner.holes`).
+   expansive grasp of a hole of the silhouette (`symgrasp.planner.holes`).
 5. pre_grasp: tcp above the grasp centre at the raised height, the jaws' closing axis
    along the grasp's closing direction, jaws open to the planned width plus clearance
    (closed, for an internal grasp: they go down into the hole).
@@ -26,17 +26,17 @@ from collections.abc import Callable
 
 import numpy as np
 
-from controllers.errors import ControlError
-from controllers.failures import FailureKind
-from controllers.gripper import PadContacts
-from controllers.rig import CONTROL_DT, SETTLE_TOL, Rig
-from controllers.state import GraspPlanner, SequenceSetup, SequenceState, WorldGrasp
-from controllers.wrist import Wrist
-from planner.bspline import SMOOTHING_WORLD, Contour
-from planner.grasps import Grasp, _rank_key
-from planner.gripper import ParallelJawGripper
-from planner.holes import find_hole_grasps
-from planner.periodic import wrap_angle
+from symgrasp.controllers.errors import ControlError
+from symgrasp.controllers.failures import FailureKind
+from symgrasp.controllers.gripper import PadContacts
+from symgrasp.controllers.rig import CONTROL_DT, SETTLE_TOL, Rig
+from symgrasp.controllers.state import GraspPlanner, SequenceSetup, SequenceState, WorldGrasp
+from symgrasp.controllers.wrist import Wrist
+from symgrasp.planner.bspline import SMOOTHING_WORLD, Contour
+from symgrasp.planner.grasps import Grasp, _rank_key
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.holes import find_hole_grasps
+from symgrasp.planner.periodic import wrap_angle
 
 APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
 LIFT_HEIGHT = 0.10  # [m]

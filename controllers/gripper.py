@@ -1,6 +1,6 @@
 """Parallel-jaw gripper control: open to a width, close at the force limit, sense the pads.
 
-The pads are the model's flat boxes or, with thin fingers (`sim.robot.fit_fingers`),
+The pads are the model's flat boxes or, with thin fingers (`symgrasp.sim.robot.fit_fingers`),
 cylinders under the same geom names: everything here works for both. The jaw opening is
 measured geometrically, as the distance between the facing sides of the two pads along the
 closing axis, so it never depends on how the actuator is geared.
@@ -18,9 +18,9 @@ import mujoco
 import numpy as np
 from mink.utils import get_subtree_geom_ids
 
-from controllers.errors import ControlError
-from sim.names import name_to_id, names_to_ids
-from sim.robot import GRIPPER_ACTUATOR, JAW_BODIES, JAW_JOINTS, PAD_GEOMS, pad_half_extent
+from symgrasp.controllers.errors import ControlError
+from symgrasp.sim.names import name_to_id, names_to_ids
+from symgrasp.sim.robot import GRIPPER_ACTUATOR, JAW_BODIES, JAW_JOINTS, PAD_GEOMS, pad_half_extent
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ position fully and the orientation only about the tcp's (vertical) z axis, a lig
 task, configuration and velocity limits, the other degrees of freedom frozen. `ArmIK.path`
 integrates it at the control rate towards a Cartesian target that moves at a bounded
 speed, giving a smooth, speed-limited path of joint position targets. Targets are
-validated first, in closed form (`controllers.scara.ScaraKinematics`).
+validated first, in closed form (`symgrasp.controllers.scara.ScaraKinematics`).
 """
 
 from __future__ import annotations
@@ -16,12 +16,12 @@ import mink
 import mujoco
 import numpy as np
 
-from controllers.errors import ControlError
-from controllers.failures import FailureKind
-from controllers.scara import ScaraKinematics, tcp_yaw
-from planner.periodic import wrap_angle
-from sim.names import name_to_id, names_to_ids
-from sim.robot import ARM_JOINTS, TCP_SITE
+from symgrasp.controllers.errors import ControlError
+from symgrasp.controllers.failures import FailureKind
+from symgrasp.controllers.scara import ScaraKinematics, tcp_yaw
+from symgrasp.planner.periodic import wrap_angle
+from symgrasp.sim.names import name_to_id, names_to_ids
+from symgrasp.sim.robot import ARM_JOINTS, TCP_SITE
 
 # Joint speed limits of the path [rad/s] for hinges, [m/s] for the quill: gentle fractions
 # of the ADEPT One's rated speeds, so the position servos track without overshoot.

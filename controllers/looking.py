@@ -20,15 +20,15 @@ from collections.abc import Callable
 
 import numpy as np
 
-from controllers.errors import ControlError
-from controllers.failures import FailureKind
-from controllers.rig import Rig
-from controllers.state import SequenceSetup, SequenceState
-from controllers.wrist import Wrist
-from planner.camera import PinholeCamera
-from planner.errors import PlannerError
-from planner.parallax import height_from_parallax
-from planner.silhouette import Silhouette, SilhouetteConfig, find_silhouettes
+from symgrasp.controllers.errors import ControlError
+from symgrasp.controllers.failures import FailureKind
+from symgrasp.controllers.rig import Rig
+from symgrasp.controllers.state import SequenceSetup, SequenceState
+from symgrasp.controllers.wrist import Wrist
+from symgrasp.planner.camera import PinholeCamera
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.parallax import height_from_parallax
+from symgrasp.planner.silhouette import Silhouette, SilhouetteConfig, find_silhouettes
 
 HEIGHT_FILTER = 9  # median window of the parallax heights along the contour [points]
 PARALLAX_STEP = 0.02  # transverse camera motion of each parallax view [m]

@@ -13,14 +13,14 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from controllers.errors import ControlError
-from controllers.failures import FailureKind
-from controllers.gripper import GripperControl
-from controllers.ik import ArmIK
-from controllers.scara import tcp_yaw
-from sim.frames import pose_matrix
-from sim.names import name_to_id, names_to_ids
-from sim.robot import ARM_ACTUATORS, ARM_JOINTS, TCP_SITE
+from symgrasp.controllers.errors import ControlError
+from symgrasp.controllers.failures import FailureKind
+from symgrasp.controllers.gripper import GripperControl
+from symgrasp.controllers.ik import ArmIK
+from symgrasp.controllers.scara import tcp_yaw
+from symgrasp.sim.frames import pose_matrix
+from symgrasp.sim.names import name_to_id, names_to_ids
+from symgrasp.sim.robot import ARM_ACTUATORS, ARM_JOINTS, TCP_SITE
 
 CONTROL_DT = 0.01  # control period [s]
 FRAME_RATE = 30.0  # frame callback rate [Hz of simulated time]

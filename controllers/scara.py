@@ -5,7 +5,7 @@ vertical quill, a wrist roll), so a tcp pose is a position and a yaw: the tcp's 
 vertical by construction. `ScaraKinematics` validates a target before anything moves
 (outside the reach annulus, beyond a joint limit, below the table floor), gives the joint
 positions of a reachable one, and is the independent oracle of the mink IK
-(`controllers.ik`) in the tests.
+(`symgrasp.controllers.ik`) in the tests.
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from controllers.errors import ControlError
-from planner.periodic import wrap_angle
-from sim.names import name_to_id, names_to_ids
-from sim.robot import ARM_JOINTS, TCP_SITE
+from symgrasp.controllers.errors import ControlError
+from symgrasp.planner.periodic import wrap_angle
+from symgrasp.sim.names import name_to_id, names_to_ids
+from symgrasp.sim.robot import ARM_JOINTS, TCP_SITE
 
 
 def _rot2(angle: float) -> np.ndarray:

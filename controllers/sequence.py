@@ -1,11 +1,11 @@
 """The grasp sequence as an explicit state machine over a running MuJoCo scene.
 
 Phases, in order, each with a simulated-time limit (`TIME_LIMITS`) and a typed failure
-(`controllers.failures`): survey, inspect, parallax (`controllers.looking`), plan,
-pre_grasp, descend, close, lift, hold, release (`controllers.grasping`). The table
+(`symgrasp.controllers.failures`): survey, inspect, parallax (`symgrasp.controllers.looking`), plan,
+pre_grasp, descend, close, lift, hold, release (`symgrasp.controllers.grasping`). The table
 `GraspSequence.phases` maps each name to the method that runs it.
 
-The robot's input/output on the scene is a `controllers.rig.Rig` (the control loop, the
+The robot's input/output on the scene is a `symgrasp.controllers.rig.Rig` (the control loop, the
 health monitors and the frame callback). Images are taken only in the looking phases,
 through the `capture` callable the caller supplies; the grasp planner is a callable too
 (`GraspPlanner`), so the sequence runs any planner on the same contour.
@@ -22,20 +22,20 @@ from collections.abc import Callable
 
 import numpy as np
 
-from controllers.errors import ControlError
-from controllers.failures import Failure, FailureKind
-from controllers.grasping import HOLD_TIME, Grasping
-from controllers.looking import Capture, Looking
-from controllers.rig import Rig
-from controllers.state import (
+from symgrasp.controllers.errors import ControlError
+from symgrasp.controllers.failures import Failure, FailureKind
+from symgrasp.controllers.grasping import HOLD_TIME, Grasping
+from symgrasp.controllers.looking import Capture, Looking
+from symgrasp.controllers.rig import Rig
+from symgrasp.controllers.state import (
     GraspPlanner,
     PhaseLog,
     SequenceSetup,
     SequenceState,
     WorldGrasp,
 )
-from controllers.wrist import Wrist
-from planner.errors import PlannerError, SymgraspError
+from symgrasp.controllers.wrist import Wrist
+from symgrasp.planner.errors import PlannerError, SymgraspError
 
 __all__ = ["PHASES", "TIME_LIMITS", "GraspPlanner", "GraspSequence", "SequenceSetup", "WorldGrasp"]
 

@@ -1,7 +1,7 @@
 """What the grasp sequence knows and learns: its setup, its state, the grasp in the world.
 
 `SequenceSetup` is fixed before the sequence starts; `SequenceState` is filled in by the
-phases as they run (`controllers.looking`, `controllers.grasping`); `WorldGrasp` is the
+phases as they run (`symgrasp.controllers.looking`, `symgrasp.controllers.grasping`); `WorldGrasp` is the
 planned grasp in world coordinates, which the grasping phases execute.
 """
 
@@ -12,15 +12,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.failures import Failure
-from controllers.gripper import PadContacts
-from planner.bspline import Contour
-from planner.camera import PinholeCamera
-from planner.fingers import ThinFingerGripper
-from planner.grasps import Grasp
-from planner.gripper import ParallelJawGripper
-from planner.parallax import ParallaxResult
-from planner.silhouette import Silhouette
+from symgrasp.controllers.failures import Failure
+from symgrasp.controllers.gripper import PadContacts
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.camera import PinholeCamera
+from symgrasp.planner.fingers import ThinFingerGripper
+from symgrasp.planner.grasps import Grasp
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.parallax import ParallaxResult
+from symgrasp.planner.silhouette import Silhouette
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,7 @@ class WorldGrasp:
     """A planned parallel-jaw grasp in world coordinates.
 
     Attributes:
-        kind: "1", "2a" or "2s" (planner.grasps) or the baseline's kind.
+        kind: "1", "2a" or "2s" (symgrasp.planner.grasps) or the baseline's kind.
         p1_world: first contact [m], shape (3,), on the extremal contour.
         p2_world: second contact [m], shape (3,).
         width: opening of the jaws at the contacts, along the closing line [m].
@@ -69,7 +69,7 @@ class WorldGrasp:
         closing: direction in which the jaws close, world yaw [rad]: the common contact
             normal for grasps on the anti-symmetry set (a type 2a grasp's contacts are
             offset across the pads, so this is not the chord p1 -> p2), else the chord;
-            for thin fingers the line of the finger centres (`planner.fingers`).
+            for thin fingers the line of the finger centres (`symgrasp.planner.fingers`).
         axis_xy: where the jaw axis is centred, world xy [m], shape (2,): the contacts'
             midpoint for flat pads, the finger centres' midpoint for thin fingers (beside
             the chord of a type 2s grasp by r sin a); None: the contacts' midpoint.
@@ -166,10 +166,10 @@ class SequenceSetup:
         pad_height: vertical extent of the pads [m].
         grasp_mode: one of `GRASP_MODES`: "external" squeezes the outline (the planner's
             grasp), "internal" opens the jaws in a hole of the silhouette
-            (`planner.holes.find_hole_grasps`, flat pads only), "any" the external grasp
+            (`symgrasp.planner.holes.find_hole_grasps`, flat pads only), "any" the external grasp
             when the planner has one, else an internal one.
         separate_touching: cut touching objects apart in the images (a cluttered table,
-            `planner.segmentation`); False for one object alone, where there is nothing to
+            `symgrasp.planner.segmentation`); False for one object alone, where there is nothing to
             cut apart and a shadow across the object was cut as an object edge.
     """
 

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from controllers.scara import ScaraKinematics
-from sim.names import name_to_id
-from sim.robot import JAW_JOINTS, PAD_GEOMS, TCP_SITE, WRIST_CAMERA
+from symgrasp.controllers.scara import ScaraKinematics
+from symgrasp.sim.names import name_to_id
+from symgrasp.sim.robot import JAW_JOINTS, PAD_GEOMS, TCP_SITE, WRIST_CAMERA
 
 
 @dataclass(frozen=True)

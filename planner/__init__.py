@@ -16,6 +16,6 @@ Conventions (written down once, here):
     Angles in radians. Lengths in the contour's own units (pixels or metres).
 """
 
-from planner.errors import PlannerError, SymgraspError
+from symgrasp.planner.errors import PlannerError, SymgraspError
 
 __all__ = ["PlannerError", "SymgraspError"]

@@ -14,11 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.antisymmetry import AntiSymmetrySet
-from planner.bspline import Contour
-from planner.grasp_map import GraspGeometry, frame_pair
-from planner.grasps import ACCESS_SAMPLES, Grasp, grasp_at
-from planner.gripper import ParallelJawGripper
+from symgrasp.planner.antisymmetry import AntiSymmetrySet
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.grasp_map import GraspGeometry, frame_pair
+from symgrasp.planner.grasps import ACCESS_SAMPLES, Grasp, grasp_at
+from symgrasp.planner.gripper import ParallelJawGripper
 
 MAX_SAMPLES = 400  # points of A checked at the most
 MU_UNKNOWN_LIMIT = 1.0  # force closure limit when mu is unknown
@@ -34,7 +34,7 @@ def sampled_a_grasps(
 
     Args:
         contour: the closed curve.
-        anti: its anti-symmetry set (ordered branches; `planner.grasps.default_antisymmetry`).
+        anti: its anti-symmetry set (ordered branches; `symgrasp.planner.grasps.default_antisymmetry`).
         gripper: the parallel-jaw gripper of the access test.
         mu: friction coefficient, or None (then F < sin(atan(`MU_UNKNOWN_LIMIT`))).
 

@@ -30,14 +30,14 @@ across s = 0 jumps by `length` between neighbouring points. Branches that reach 
 diagonal (at inflections, where A touches s1 = s2) stop `DIAGONAL_GAP` short of it.
 
 Exactly straight pieces (spans of curvature exactly 0, collinear control points: the
-straight sides of a corner fit, `planner.corner_fit`) have one tangent direction d, and
+straight sides of a corner fit, `symgrasp.planner.corner_fit`) have one tangent direction d, and
 (12) vanishes identically on them for a direction parallel to d. They are handled in
 closed form, never by solving (12) on them:
   - two straight pieces: not parallel, the box is empty (the null test says so: their
     direction arcs are two distinct points); parallel or antiparallel, every pair of their
     points is in A, a 2-D patch (`box_patch`), which is not traced as arcs: its content for
     grasping is the interval of double normals across two facing sides, represented by its
-    middle line (`planner.flat_stretch.straight_side_pairs`);
+    middle line (`symgrasp.planner.flat_stretch.straight_side_pairs`);
   - a straight piece against a curved one: A is the segment {u_straight in the piece,
     u_curved = the one point of the curved piece whose tangent is parallel to d}, traced
     like any arc (sampled along the straight coordinate, the other solved on the curved
@@ -54,9 +54,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.periodic import periodic_gap, wrap_angle
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.periodic import periodic_gap, wrap_angle
 
 MAX_PIECE_TURN = 1.2  # [rad] largest tangent turn of one piece (< pi / 2)
 DIAGONAL_GAP = 1e-7  # [span parameter] points this close to s1 = s2 are dropped

@@ -2,7 +2,7 @@
 
 A reference (cost O(N^2)) for the tests, the benchmark and the evaluation's "brute"
 comparison planner (`find_grasps(..., antisymmetry=antisymmetry_set_brute)`); the planner
-itself uses the fast `planner.antisymmetry`.
+itself uses the fast `symgrasp.planner.antisymmetry`.
 
 a(s1, s2) = n(s1) . t(s2) = t(s1) x t(s2) is sampled on the grid s_k = k length / N, and
 every sign change of a along an edge of the grid (a row edge s2 = s_j -> s_{j+1} or a
@@ -19,10 +19,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from planner.antisymmetry import AntiSymmetrySet, antisymmetry_set, cusps
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.periodic import periodic_gap
+from symgrasp.planner.antisymmetry import AntiSymmetrySet, antisymmetry_set, cusps
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.periodic import periodic_gap
 
 DIAGONAL_CELLS = 2  # grid nodes this many steps or fewer from s1 = s2 are left out
 BRUTE_SAMPLES_PER_SPAN = 8  # default grid samples per span (each axis) of the A set
@@ -210,7 +210,7 @@ def antisymmetry_set_brute(contour: Contour, n_samples: int | None = None) -> An
             (None): max(64, `BRUTE_SAMPLES_PER_SPAN` x spans), the "brute" planner's grid.
 
     Returns:
-        The set in the fast algorithm's form (`planner.antisymmetry.AntiSymmetrySet`).
+        The set in the fast algorithm's form (`symgrasp.planner.antisymmetry.AntiSymmetrySet`).
     """
     if n_samples is None:
         n_samples = max(64, BRUTE_SAMPLES_PER_SPAN * contour.n_spans)

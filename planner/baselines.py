@@ -25,11 +25,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.grasp_map import GraspGeometry, curve_frames
-from planner.grasps import ACCESS_SAMPLES, Grasp
-from planner.gripper import Access, ParallelJawGripper
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.grasp_map import GraspGeometry, curve_frames
+from symgrasp.planner.grasps import ACCESS_SAMPLES, Grasp
+from symgrasp.planner.gripper import Access, ParallelJawGripper
 
 # Gauss-Legendre rule on [0, 1]: 8 nodes integrate the degree-11 polynomial integrands of
 # the Green's-theorem area moments of a cubic span exactly.

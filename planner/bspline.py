@@ -11,7 +11,7 @@ so the inward normal is n = (-t2, t1) and the signed curvature is > 0 where conv
 Arc length s lies in [0, length); `arclength(u)` and `param(s)` convert between them.
 
 Corners: `Contour.fit` keeps sharp corners sharp and straight sides straight by default
-(`planner.corner_fit`, ``corner_angle=CORNER_ANGLE``); an outline with no corner gets the
+(`symgrasp.planner.corner_fit`, ``corner_angle=CORNER_ANGLE``); an outline with no corner gets the
 smooth ring fit.
 """
 
@@ -22,9 +22,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.corner_fit import CORNER_ANGLE, corner_samples, fit_with_corners
-from planner.errors import PlannerError
-from planner.spline_basis import BSPLINE_BASIS
+from symgrasp.planner.corner_fit import CORNER_ANGLE, corner_samples, fit_with_corners
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.spline_basis import BSPLINE_BASIS
 
 MIN_POINTS = 6
 MIN_SPANS = 4
@@ -35,7 +35,7 @@ MIN_SPANS = 4
 # Exact or densely sampled outlines (shapes, tests, figures, the objects' own outlines): a
 # near-interpolating fit; the penalty only keeps spans with few samples well posed.
 SMOOTHING_DEFAULT = 1e-4
-# Silhouette boundaries in pixels (`planner.pipeline`): damps their sub-pixel noise, which
+# Silhouette boundaries in pixels (`symgrasp.planner.pipeline`): damps their sub-pixel noise, which
 # tilts normals and so slides grasps along flat sides, while shrinking a circle by < 1e-5
 # of its radius for L >= 24.
 SMOOTHING_IMAGE = 1e-2
@@ -43,14 +43,14 @@ SMOOTHING_IMAGE = 1e-2
 # about 0.8 mm apart, sub-pixel noise about 0.01 mm on flat faces). Next to a sharp corner
 # a light fit rings: a flat face between corners (the base of a bell or of the cookie
 # cutter) gets ripple whose curvature at a contact has either sign and exceeds the flat
-# threshold (`planner.grasps.FLAT_CURVATURE`: |kappa w| < 1e-2). Read as concave, the
+# threshold (`symgrasp.planner.grasps.FLAT_CURVATURE`: |kappa w| < 1e-2). Read as concave, the
 # base makes the squeeze-stable apex-to-base grasp look unstable (index -0.9 with
 # SMOOTHING_DEFAULT, kappa w = -0.2 at the base) and a wider unstable grasp is chosen.
 # Measured on a 70 mm bell: this value leaves the base's middle slightly convex
 # (kappa w = +0.03), so the grasp reads stable (index > 0.9) and ranks first
 # (tests/test_grasps.py); 1e-2 sits on the edge (+-0.015, either way with noise) and 1.0
 # bends it concave again (-0.13). It rounds corners a little and shrinks a circle of 32
-# spans by 1.5e-4. Parallel flat sides (a box) do not depend on it: `planner.flat_stretch`
+# spans by 1.5e-4. Parallel flat sides (a box) do not depend on it: `symgrasp.planner.flat_stretch`
 # centres their grasp and gives it index 1 at any of these values.
 SMOOTHING_WORLD = 0.1
 
@@ -246,10 +246,10 @@ class Contour:
             n_spans: number of spans L >= 4; default `default_n_spans(N)`.
             smoothing: weight of the second-difference penalty (>= 0, dimensionless);
                 `SMOOTHING_IMAGE` and `SMOOTHING_WORLD` for noisy boundaries.
-            corner_angle: an angle [rad] (default `planner.corner_fit.CORNER_ANGLE`):
+            corner_angle: an angle [rad] (default `symgrasp.planner.corner_fit.CORNER_ANGLE`):
                 every sample where the polyline turns by more than it is kept as a sharp
                 corner and the pieces between corners are fitted apart
-                (`planner.corner_fit`); with fewer than two such samples the fit is the
+                (`symgrasp.planner.corner_fit`); with fewer than two such samples the fit is the
                 smooth ring. None always fits the smooth ring.
 
         Returns:

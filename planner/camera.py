@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.errors import PlannerError
+from symgrasp.planner.errors import PlannerError
 
 # diag(1, -1, -1): MuJoCo camera frame <-> optical frame (x right, y down, z forward).
 _CAM_TO_OPTICAL = np.array([1.0, -1.0, -1.0])

@@ -1,6 +1,6 @@
 """A contour fit that keeps sharp corners sharp and straight sides straight.
 
-`planner.bspline.Contour.fit` uses it by default (``corner_angle=CORNER_ANGLE``): where the
+`symgrasp.planner.bspline.Contour.fit` uses it by default (``corner_angle=CORNER_ANGLE``): where the
 sampled outline turns by more than the angle at one sample, the fit keeps the corner sharp
 and the sides straight; an outline without such a sample gets the smooth ring fit,
 unchanged. Each corner V gets the control points V - 2e d_in, V - e d_in, V, V + e d_out,
@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.errors import PlannerError
-from planner.spline_basis import BSPLINE_BASIS, second_difference
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.spline_basis import BSPLINE_BASIS, second_difference
 
 CORNER_ANGLE = np.radians(30.0)  # turn at one sample above which `fit` may keep a corner
 CORNER_ROUNDING = 1e-3  # corner spans lie within 2 x this x extent of the corner

@@ -27,8 +27,8 @@ narrower than the disc, or a corner in the way, blocks the finger: there is no b
 planner rates). Friction (the contact normal within the cone about the closing force) is
 the mu filter of `find_finger_grasps`: mu_required = max |tan a_i| < mu.
 
-Ranking: `planner.grasps`' order (accessible first, type 1 by stability, type 2 by
-mu_required); for lifting `planner.quality.rank_by_weight` with the finger's
+Ranking: `symgrasp.planner.grasps`' order (accessible first, type 1 by stability, type 2 by
+mu_required); for lifting `symgrasp.planner.quality.rank_by_weight` with the finger's
 ``torsion_length``: a point contact has almost no torsional friction (`TORSION_OF_RADIUS`),
 so the weight's moment about the grasp axis dominates, and a grasp through the centre of
 mass ranks first.
@@ -42,13 +42,19 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.errors import PlannerError
-from planner.grasps import ACCESS_SAMPLES, AntiSymmetryFunction, Grasp, _rank_key, find_grasps
-from planner.gripper import Access, ClosingLine, Opening, check_scale
-from planner.shapes import point_in_polygon
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.grasps import (
+    ACCESS_SAMPLES,
+    AntiSymmetryFunction,
+    Grasp,
+    _rank_key,
+    find_grasps,
+)
+from symgrasp.planner.gripper import Access, ClosingLine, Opening, check_scale
+from symgrasp.planner.shapes import point_in_polygon
 
 if TYPE_CHECKING:
-    from planner.bspline import Contour
+    from symgrasp.planner.bspline import Contour
 
 CONTACT_TOLERANCE_OF_RADIUS = 0.1  # default contact_tolerance, as a fraction of the radius
 # Default torsion_length as a fraction of the radius: a rubber cylinder pressed on a face
@@ -68,7 +74,7 @@ class ThinFingerGripper(Opening):
         contact_tolerance: contour points this close to a finger's circle touch it
             [units]; default `CONTACT_TOLERANCE_OF_RADIUS` x r.
         torsion_length: torsional friction of a finger contact per unit sliding friction
-            [units] (`planner.quality`); default `TORSION_OF_RADIUS` x r.
+            [units] (`symgrasp.planner.quality`); default `TORSION_OF_RADIUS` x r.
     """
 
     finger_radius: float
@@ -142,7 +148,7 @@ class ThinFingerGripper(Opening):
             p1, p2: the planned contacts, shape (G, 2) [units].
             closing: unit vectors (G, 2); used only without ``normals``, as the common
                 normal of a grasp on A (n1 = closing, n2 = -closing), the signature of
-                `planner.gripper.ParallelJawGripper.access`.
+                `symgrasp.planner.gripper.ParallelJawGripper.access`.
             normals: inward unit normals (n1, n2) at the contacts, each (G, 2).
 
         Returns:
@@ -233,10 +239,10 @@ def find_finger_grasps(
 ) -> list[Grasp]:
     """The optimal grasps of ``contour`` for thin fingers (types 1, 2a and 2s), best first.
 
-    `planner.grasps.find_grasps` with ``include_symmetric=True`` (no jaw check), then each
+    `symgrasp.planner.grasps.find_grasps` with ``include_symmetric=True`` (no jaw check), then each
     grasp on the fingers' closing line (``angle``: c1 -> c2, ``width``: the gap between the
     fingers, module doc) with the fingers' `ThinFingerGripper.access` verdict, ranked in
-    `planner.grasps`' order.
+    `symgrasp.planner.grasps`' order.
 
     Args:
         contour: the closed curve.

@@ -6,7 +6,7 @@ sides are not exactly straight, and the ripple of the fit decides where G vanish
 refined type 1 grasps land anywhere along the sides, often near an end. Such a grasp is
 moved to the line through the middle of the sides' overlap, along their mean normal, so
 that the pads are centred and square to the sides (`centre_on_flat_stretches`); its
-squeeze-stability index is then 1 (`planner.grasps`: a flat contact has an infinite radius
+squeeze-stability index is then 1 (`symgrasp.planner.grasps`: a flat contact has an infinite radius
 of curvature, and the fitted curvature of a flat face is ripple of either sign).
 
 The flat stretch of a contact is the run of contour through it on which the normal stays
@@ -16,7 +16,7 @@ little friction of the sides' ripple, |tan a| <= about `FLAT_SIN`, recomputed fr
 contour like every grasp's. A convex or concave stretch passes as flat only if its radius
 of curvature exceeds about FLAT_STRETCH / (2 FLAT_SIN) = 2.5 widths.
 
-The centring does not depend on the fit's smoothing (`planner.bspline`): the ripple of a
+The centring does not depend on the fit's smoothing (`symgrasp.planner.bspline`): the ripple of a
 noisy box outline fitted with `SMOOTHING_DEFAULT` or `SMOOTHING_WORLD` stays within
 `FLAT_SIN` (tests/test_grasps.py). A single flat face opposite a curved contact is another
 matter: that contact's curvature decides (`SMOOTHING_WORLD`).
@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.bspline import Contour
+from symgrasp.planner.bspline import Contour
 
 FLAT_SIN = 0.1  # flat stretch: |sin| of the normal's angle to the closing line at most this
 FLAT_STRETCH = 0.5  # least extent of a flat stretch across the jaws (x width)
@@ -129,11 +129,11 @@ def on_straight_side_pairs(contour: Contour, u: np.ndarray) -> np.ndarray:
 def straight_side_pairs(contour: Contour) -> np.ndarray:
     """The centred grasp of every two exactly straight, antiparallel, facing sides.
 
-    On a contour fitted with corners (`planner.bspline`) a straight side is a run of spans
+    On a contour fitted with corners (`symgrasp.planner.bspline`) a straight side is a run of spans
     of curvature exactly 0. Two antiparallel sides facing each other make a 2-D patch of A
     (every pair of their points has parallel tangents) holding an interval of double
     normals, the lines across the overlap of the sides; its representative is the middle
-    line (no A branch represents the patch, `planner.antisymmetry`).
+    line (no A branch represents the patch, `symgrasp.planner.antisymmetry`).
 
     Returns:
         Parameter pairs (K, 2) of the middle double normals (G = 0 to round-off).

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.bspline import Contour
+from symgrasp.planner.bspline import Contour
 
 
 @dataclass(frozen=True)

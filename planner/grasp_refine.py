@@ -1,6 +1,6 @@
 """Candidate grasps on the ordered branches of A or S: seeds, then Newton refinement.
 
-The branches (`planner.antisymmetry`, `planner.symmetry`) are polylines of parameter pairs
+The branches (`symgrasp.planner.antisymmetry`, `symgrasp.planner.symmetry`) are polylines of parameter pairs
 (u1, u2). On them, the critical points of section 6 are seeded at the sampled vertices and
 refined by Newton's method in the spline parameters (u1, u2) (the conditions are invariant
 under reparameterisation):
@@ -30,17 +30,17 @@ and is dropped (`sign_condition`); every survivor is then verified by a local se
 `MIN_PROMINENCE` in F along their branch: ripples of a fitted spline (its curvature is
 only piecewise linear) make shallow local minima. Rows that do not converge are dropped;
 the survivors are parameter pairs, not yet grasps (validity, merging and ranking:
-`planner.grasps`).
+`symgrasp.planner.grasps`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from planner.bspline import Contour
-from planner.grasp_map import GraspGeometry, frame_pair
-from planner.periodic import periodic_difference, wrap_angle
-from planner.symmetry import sigma
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.grasp_map import GraspGeometry, frame_pair
+from symgrasp.planner.periodic import periodic_difference, wrap_angle
+from symgrasp.planner.symmetry import sigma
 
 MIN_PROMINENCE = 0.01  # least rise of F around a type 2 minimum [sin of an angle]
 SIGN_TOLERANCE = 1e-6  # R trace J may have the wrong sign by this much (dimensionless)

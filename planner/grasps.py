@@ -1,10 +1,10 @@
 """Optimal two-finger grasps of a contour (paper section 6, theorem 1) and their ranking.
 
 `find_grasps` runs the pipeline: the ordered branches of A (anti-symmetry set, by default
-`planner.antisymmetry`; any function of the contour returning an `AntiSymmetrySet` can
-stand in, e.g. the grid reference `planner.antisymmetry_brute.antisymmetry_set_brute`)
-and, on request, S (symmetry set, `planner.symmetry`) give seeds, refined by Newton's
-method (`planner.grasp_refine`) to
+`symgrasp.planner.antisymmetry`; any function of the contour returning an `AntiSymmetrySet` can
+stand in, e.g. the grid reference `symgrasp.planner.antisymmetry_brute.antisymmetry_set_brute`)
+and, on request, S (symmetry set, `symgrasp.planner.symmetry`) give seeds, refined by Newton's
+method (`symgrasp.planner.grasp_refine`) to
 
     type 1   zeros of G = (sin a1, sin a2) (A and S meet);
     type 2a  critical points of G on A (det J = 0, a1 = a2), F > 0, meeting appendix A's
@@ -15,7 +15,7 @@ method (`planner.grasp_refine`) to
              S grasps are for thin fingers.
 
 Type 1 grasps across two parallel flat sides are then centred on their overlap
-(`planner.flat_stretch`). Finger-exchange copies (s1, s2) ~ (s2, s1) are merged, and a
+(`symgrasp.planner.flat_stretch`). Finger-exchange copies (s1, s2) ~ (s2, s1) are merged, and a
 grasp whose contacts both lie within `SUPPRESSION_RADIUS` of the perimeter of a better one
 is dropped (a circle's continuum of diameters, or the ripples of a fitted spline, would
 otherwise give hundreds of near-copies). Every returned grasp is valid (cos a1 cos a2 > 0)
@@ -25,7 +25,7 @@ Stability (type 1, parallel jaws): the squeeze stability of the width function w
 At a double normal of width w with contact curvatures kappa_i (radius rho_i = 1/kappa_i,
 infinite at a flat contact), w'' = e (rho1 + rho2) - w, with e = +1 for a compressive and
 -1 for an expansive grasp; w'' > 0 is a local minimum of width. Squeezing jaws settle at a
-minimum of width, opening jaws (an expansive grasp, pushing outwards, `planner.holes`) at a
+minimum of width, opening jaws (an expansive grasp, pushing outwards, `symgrasp.planner.holes`) at a
 maximum. The ranking index is dimensionless and bounded:
 
     stability = (2 / pi) * arctan(e w'' / w),   w'' / w = e (1 / (kappa1 w) + 1 / (kappa2 w)) - 1,
@@ -36,7 +36,7 @@ curvature of a flat face is ripple of either sign, and 1 / kappa would decide at
 For the same reason a grasp centred across two flat stretches has index 1.
 
 Ranking: accessible grasps (the pads rest on the planned contacts) first, then grasps
-with a pad bridging a concavity (`planner.gripper`: the pad rests on the contour's
+with a pad bridging a concavity (`symgrasp.planner.gripper`: the pad rests on the contour's
 supporting line, short of its planned contact; inaccessible as planned, executable on the
 bridge, ``executable``), then the blocked ones; within each
 group type 1 by stability descending, then type 2 (2a and 2s together) by mu_required
@@ -54,20 +54,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.antisymmetry import AntiSymmetrySet, antisymmetry_set
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.flat_stretch import (
+from symgrasp.planner.antisymmetry import AntiSymmetrySet, antisymmetry_set
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.flat_stretch import (
     centre_on_flat_stretches,
     on_straight_side_pairs,
     straight_side_pairs,
 )
-from planner.grasp_map import GraspGeometry, frame_pair
-from planner.grasp_refine import refine_type1, refine_type2, seeds
-from planner.gripper import Access, ParallelJawGripper
-from planner.periodic import periodic_gap
-from planner.quality import GraspQuality
-from planner.symmetry import symmetry_set
+from symgrasp.planner.grasp_map import GraspGeometry, frame_pair
+from symgrasp.planner.grasp_refine import refine_type1, refine_type2, seeds
+from symgrasp.planner.gripper import Access, ParallelJawGripper
+from symgrasp.planner.periodic import periodic_gap
+from symgrasp.planner.quality import GraspQuality
+from symgrasp.planner.symmetry import symmetry_set
 
 A_SAMPLES_PER_SPAN = 4  # samples per span for the A set (seeds only: refined after)
 FLAT_CURVATURE = 1e-2  # |kappa w| below this (radius > 100 widths) is flat: rho = infinity
@@ -101,8 +101,8 @@ class Grasp:
         pad_contacts: None when the pads rest on p1 and p2 (or unchecked); for a grasp
             whose pad bridges a concavity (`bridging`), per jaw the points it rests on:
             its planned contact (1, 2), or the two ends of the bridge (2, 2) [units].
-        quality: the grip it needs under the object's weight (`planner.quality`), once
-            rated by `planner.quality.rank_by_weight`; None before.
+        quality: the grip it needs under the object's weight (`symgrasp.planner.quality`), once
+            rated by `symgrasp.planner.quality.rank_by_weight`; None before.
     """
 
     kind: str
@@ -167,7 +167,7 @@ def find_grasps(
         antisymmetry: the A set of a contour, ``antisymmetry(contour) -> AntiSymmetrySet``
             (only its ordered branches are used); None is `default_antisymmetry`. The
             "brute" planner of the evaluation passes
-            `planner.antisymmetry_brute.antisymmetry_set_brute` (the N x N grid, a
+            `symgrasp.planner.antisymmetry_brute.antisymmetry_set_brute` (the N x N grid, a
             reference: O(N^2)); seeds, refinement and ranking are the same.
 
     Returns:

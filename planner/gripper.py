@@ -28,7 +28,7 @@ not overlap the object, and each closing pad comes to rest on the contour either
   then NOT accessible (the paper's smile, figure 9a: its axis grasp is blocked by the
   concavity), and the verdict says so with a reason starting "bridging:"; but the grasp is
   executable as a different, three- or four-point grasp on the bridge (the banana's
-  concave side), so ``pad_contacts`` records where the pads rest and `planner.grasps` ranks
+  concave side), so ``pad_contacts`` records where the pads rest and `symgrasp.planner.grasps` ranks
   such grasps after the accessible ones and before the blocked ones.
 
 A pad that meets the contour first on one side of its contact only (a corner of the object
@@ -42,12 +42,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.errors import PlannerError
-from planner.shapes import point_in_polygon
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.shapes import point_in_polygon
 
 if TYPE_CHECKING:
-    from planner.bspline import Contour
-    from planner.grasps import Grasp
+    from symgrasp.planner.bspline import Contour
+    from symgrasp.planner.grasps import Grasp
 
 CONTACT_TOLERANCE_OF_DEPTH = 0.02  # default contact_tolerance, as a fraction of jaw_depth
 TORSION_OF_DEPTH = 0.2  # default torsion_length, as a fraction of jaw_depth
@@ -137,7 +137,7 @@ class ParallelJawGripper(Opening):
             resolved at construction, so the attribute is always a number.
         torsion_length: torsional friction of a pad contact per unit sliding friction
             [units], > 0: the pad resists a torque mu x torsion_length x N about its normal
-            (`planner.quality`). Default (None): `TORSION_OF_DEPTH` x jaw_depth (5 mm for the
+            (`symgrasp.planner.quality`). Default (None): `TORSION_OF_DEPTH` x jaw_depth (5 mm for the
             25 mm pads: (2/3) of the 7.5 mm radius of the pressed patch, the simulated
             pads' torsional coefficient per mu).
     """

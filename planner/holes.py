@@ -2,7 +2,7 @@
 
 A hole is planned on as its own counter-clockwise `Contour` (the hole as a region; its
 inward normal points into the hole, away from the material; `Contour.fit` turns the
-clockwise hole boundary of a `planner.silhouette.Silhouette` into it). The optimal grasps
+clockwise hole boundary of a `symgrasp.planner.silhouette.Silhouette` into it). The optimal grasps
 of that region that squeeze it (both cos a_i > 0 in its frame) are exactly the valid
 grasps of the material whose normals point away from the other finger: seen from the
 material (normal n' = -n, tangent t' = -t) both cos a_i change sign, so cos a1 cos a2 > 0
@@ -12,7 +12,7 @@ both frames. Grasps of the region with cos a_i < 0 would need jaws outside the h
 the material) and are dropped; type 2s grasps (thin fingers, on S) are not planned.
 
 Stability (type 1). The width function of the double normals has w'' = rho1 + rho2 - w
-(radii of curvature of the hole region, `planner.grasps.squeeze_stability` with the
+(radii of curvature of the hole region, `symgrasp.planner.grasps.squeeze_stability` with the
 material's curvatures and e = -1 gives the same w''). Jaws that open push outwards: the
 grasp settles where the width is a local maximum (w'' < 0), the opposite of squeezing,
 so the index is (2 / pi) arctan(-w'' / w), > 0 iff stable: an elliptic hole is held
@@ -31,10 +31,10 @@ first meets the hole boundary within its depth: at its planned contact (within
 ``contact_tolerance``: accessible), or bridging, resting on boundary points on both sides
 of the contact across the face (a flat pad in a round hole rests on its two edges: the
 sagitta jaw_depth^2 / (8 R) exceeds the tolerance unless R > 6 jaw_depth; executable, with
-``pad_contacts`` as for a squeezing pad bridging a concavity, `planner.gripper`), or
+``pad_contacts`` as for a squeezing pad bridging a concavity, `symgrasp.planner.gripper`), or
 blocked (it meets the boundary on one side of its contact only).
 
-Ranking is `planner.grasps`' order: accessible, then bridging, then blocked; type 1 by
+Ranking is `symgrasp.planner.grasps`' order: accessible, then bridging, then blocked; type 1 by
 stability, then 2a by ``mu_required``.
 """
 
@@ -44,11 +44,11 @@ import dataclasses
 
 import numpy as np
 
-from planner.bspline import Contour
-from planner.grasp_map import curve_frames
-from planner.grasps import ACCESS_SAMPLES, Grasp, _rank_key, find_grasps, squeeze_stability
-from planner.gripper import Access, ParallelJawGripper
-from planner.shapes import point_in_polygon
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.grasp_map import curve_frames
+from symgrasp.planner.grasps import ACCESS_SAMPLES, Grasp, _rank_key, find_grasps, squeeze_stability
+from symgrasp.planner.gripper import Access, ParallelJawGripper
+from symgrasp.planner.shapes import point_in_polygon
 
 
 def find_hole_grasps(

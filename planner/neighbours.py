@@ -23,10 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.errors import PlannerError
-from planner.grasps import Grasp
-from planner.gripper import ParallelJawGripper
-from planner.shapes import point_in_polygon
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.grasps import Grasp
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.shapes import point_in_polygon
 
 # Nearest a jaw may pass a neighbour's outline, as a fraction of the jaw thickness (3 mm for
 # the simulated 15 mm pads): above the wrist camera's outline error (about 0.5 mm) and the

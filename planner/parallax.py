@@ -29,9 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.camera import PinholeCamera
-from planner.errors import PlannerError
-from planner.shapes import signed_area
+from symgrasp.planner.camera import PinholeCamera
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.shapes import signed_area
 
 
 @dataclass(frozen=True)

@@ -1,12 +1,12 @@
 """Image -> outline -> B-spline -> ranked parallel-jaw grasps (the planner end to end).
 
-Outline: `planner.silhouette.find_silhouettes` (default), or the imploding snake
-(`planner.snake.implode`, ``use_snake=True``), which starts at the image periphery and
+Outline: `symgrasp.planner.silhouette.find_silhouettes` (default), or the imploding snake
+(`symgrasp.planner.snake.implode`, ``use_snake=True``), which starts at the image periphery and
 assumes a single object in view (around several it fails, "off the edges"), or, with
 ``all_objects``, starts around each silhouette's bounding box.
 
 Objects: ordered as the silhouettes are (area, largest first); touching objects are cut
-apart by `planner.segmentation` (inside `find_silhouettes`, optionally helped by depth).
+apart by `symgrasp.planner.segmentation` (inside `find_silhouettes`, optionally helped by depth).
 With ``all_objects`` every object is returned and every fully visible one is planned on;
 otherwise only the largest fully visible object is. An object touching the image border
 is partly visible: it is reported (``partly_visible``) with no grasps, never planned on.
@@ -14,7 +14,7 @@ is partly visible: it is reported (``partly_visible``) with no grasps, never pla
 Units. Without a camera the plan is in pixels: the contour is the pixel contour, the
 gripper (if any) is in pixels, and grasps are in pixels. Given a camera and the height
 of the object's planar contour (``plane_height``, world z [m], e.g. from
-`planner.parallax`), the plan is metric: the pixel contour is sampled densely,
+`symgrasp.planner.parallax`), the plan is metric: the pixel contour is sampled densely,
 back-projected onto the plane z = plane_height, re-fitted as a `Contour` in world (x, y)
 metres with the same number of spans, and the grasps are found on that contour with the
 gripper in metres. This is exact under perspective (a tilted camera distorts angles, so
@@ -23,14 +23,14 @@ contacts are also given in pixels (projected back through the camera when metric
 `ObjectPlan.contacts_px` always lines up with the image.
 
 Holes: each hole of a planned object's silhouette (`Silhouette.holes`) is fitted as its
-own contour and planned on by `planner.holes.find_hole_grasps`: expansive grasps, the jaws
+own contour and planned on by `symgrasp.planner.holes.find_hole_grasps`: expansive grasps, the jaws
 opening inside it (``ObjectPlan.holes``, one `HolePlan` per hole, largest first). They are
 a separate list: ``ObjectPlan.grasps`` stays the compressive parallel-jaw plan of the
 outer outline. The snake path has no holes.
 
 Gripper and grasp mode: flat pads (`ParallelJawGripper`, or None: no accessibility check)
-get the grasps on A (`planner.grasps.find_grasps`); thin fingers (`ThinFingerGripper`) the
-grasps on A and S, type 2s included (`planner.fingers.find_finger_grasps`). ``grasp_mode``
+get the grasps on A (`symgrasp.planner.grasps.find_grasps`); thin fingers (`ThinFingerGripper`) the
+grasps on A and S, type 2s included (`symgrasp.planner.fingers.find_finger_grasps`). ``grasp_mode``
 (`GRASP_MODES`) says which lists are planned: "external" the outer outline's only (no hole
 plans), "internal" the holes' only (``grasps`` empty), "any" both. Holes are planned for
 flat pads only (the hole planner models two pads back to back).
@@ -42,15 +42,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.bspline import SMOOTHING_IMAGE, Contour
-from planner.camera import PinholeCamera
-from planner.errors import PlannerError
-from planner.fingers import ThinFingerGripper, find_finger_grasps
-from planner.grasps import Grasp, find_grasps
-from planner.gripper import ParallelJawGripper
-from planner.holes import find_hole_grasps
-from planner.silhouette import Silhouette, as_rgb, find_silhouettes
-from planner.snake import implode
+from symgrasp.planner.bspline import SMOOTHING_IMAGE, Contour
+from symgrasp.planner.camera import PinholeCamera
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.fingers import ThinFingerGripper, find_finger_grasps
+from symgrasp.planner.grasps import Grasp, find_grasps
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.holes import find_hole_grasps
+from symgrasp.planner.silhouette import Silhouette, as_rgb, find_silhouettes
+from symgrasp.planner.snake import implode
 
 BORDER_MARGIN_PX = 2.0  # a snake this close to the image edge is cut by it
 SNAKE_BOX_MARGIN = 0.15  # snake start box: silhouette box grown by this fraction ...
@@ -64,7 +64,7 @@ class HolePlan:
 
     Attributes:
         contour: the hole's boundary as its own counter-clockwise B-spline in pixels (u, v)
-            (the hole as a region, `planner.holes`).
+            (the hole as a region, `symgrasp.planner.holes`).
         grasps: ranked expansive grasps (``compressive`` False), in pixels, or in world
             metres when the plan is metric.
         contacts_px: each grasp's contacts (p1, p2) in pixels, shape (K, 2, 2).
@@ -204,7 +204,7 @@ def _plan_arrays(contour_px, camera, plane_height, gripper, mu, find):
     return grasps, contacts_px, contour_world, contacts_world.reshape(-1, 2, 3)
 
 
-def plan_from_image(
+def plan_image(
     image: np.ndarray,
     camera: PinholeCamera | None = None,
     gripper: ParallelJawGripper | ThinFingerGripper | None = None,
@@ -228,7 +228,7 @@ def plan_from_image(
         all_objects: plan on every fully visible object, not only the largest.
         plane_height: world z of the object's planar contour [m] (needs ``camera``).
         depth: the view's depth along the optical axis [m], (H, W), or None: one more cue
-            for cutting touching objects apart (`planner.segmentation`).
+            for cutting touching objects apart (`symgrasp.planner.segmentation`).
         grasp_mode: one of `GRASP_MODES`: the outer outline's grasps, the holes', or both.
 
     Returns:

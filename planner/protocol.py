@@ -3,18 +3,18 @@
 A `Planner` is any object with ``plan(observation) -> Sequence[PlanarGrasp]``:
 
 - the `Observation`: the wrist camera's RGB image (H, W, 3) uint8, optionally its depth
-  (H, W) [m], the camera (`planner.camera.PinholeCamera`: intrinsics K and pose
-  T_world_cam), the gripper (`planner.gripper.ParallelJawGripper` in metres), the height
+  (H, W) [m], the camera (`symgrasp.planner.camera.PinholeCamera`: intrinsics K and pose
+  T_world_cam), the gripper (`symgrasp.planner.gripper.ParallelJawGripper` in metres), the height
   of the table top (world z [m]) and the pad friction mu if known (None otherwise);
 - the answer: `PlanarGrasp` values in the table frame (world x, y [m]: the table top is
   the plane z = table_height), best first; an empty list when there is no grasp.
 
 The built-in planners implement it through `ContourPlanner`: the silhouette of the
-largest fully visible object (`planner.silhouette`) back-projected onto the horizontal
+largest fully visible object (`symgrasp.planner.silhouette`) back-projected onto the horizontal
 plane of its outline (`contour_height`: from the depth when there is one, else the table
-top) and fitted as a world `Contour`, as `planner.pipeline` plans in metres, then any
-contour-level ranking of `planner.grasps.Grasp`
-(`scripts.experiments.planners.protocol_planner` makes the named ones). The other way
+top) and fitted as a world `Contour`, as `symgrasp.planner.pipeline` plans in metres, then any
+contour-level ranking of `symgrasp.planner.grasps.Grasp`
+(`symgrasp.tasks.planners.protocol_planner` makes the named ones). The other way
 round, `grasp_on_contour` turns a `PlanarGrasp` into the planner's `Grasp` on a contour
 (access verdict, mu_required), which is how an episode executes a plug-in's grasp.
 
@@ -30,13 +30,13 @@ from typing import Protocol, runtime_checkable
 import cv2
 import numpy as np
 
-from planner.baselines import line_crossings
-from planner.bspline import SMOOTHING_IMAGE, Contour
-from planner.camera import PinholeCamera
-from planner.errors import PlannerError
-from planner.grasps import ACCESS_SAMPLES, Grasp
-from planner.gripper import Access, ParallelJawGripper
-from planner.silhouette import Silhouette, find_silhouettes
+from symgrasp.planner.baselines import line_crossings
+from symgrasp.planner.bspline import SMOOTHING_IMAGE, Contour
+from symgrasp.planner.camera import PinholeCamera
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.grasps import ACCESS_SAMPLES, Grasp
+from symgrasp.planner.gripper import Access, ParallelJawGripper
+from symgrasp.planner.silhouette import Silhouette, find_silhouettes
 
 RIM_INSET_PX = 3  # the depth of an outline is read this far inside the silhouette [px]
 
@@ -154,7 +154,7 @@ class PlanarGrasp:
     def pose(self) -> np.ndarray:
         """(x, y, yaw, width): centre [m], closing yaw wrapped into [-pi, pi) [rad], width [m].
 
-        The Gymnasium environment's action (`scripts.experiments.gym_env`); `from_pose`
+        The Gymnasium environment's action (`symgrasp.tasks.gym_env`); `from_pose`
         inverts it up to the contacts' offset across the jaws (same motion of the robot).
         """
         yaw = (self.closing_angle + np.pi) % (2 * np.pi) - np.pi
@@ -214,8 +214,8 @@ def contour_height(observation: Observation, silhouette: Silhouette) -> float:
 def observation_contour(observation: Observation) -> Contour:
     """The outline of the largest fully visible object as a world contour (x, y) [m].
 
-    As `planner.pipeline` plans in metres: the silhouette boundary fitted in pixels (with
-    `planner.bspline.SMOOTHING_IMAGE`, whatever the camera's resolution), sampled densely,
+    As `symgrasp.planner.pipeline` plans in metres: the silhouette boundary fitted in pixels (with
+    `symgrasp.planner.bspline.SMOOTHING_IMAGE`, whatever the camera's resolution), sampled densely,
     back-projected onto the plane z = `contour_height` and re-fitted in metres with the
     same number of spans (exact under perspective).
 

@@ -44,12 +44,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.bspline import Contour
-from planner.gripper import ParallelJawGripper
-from planner.shapes import polygon_centroid
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.shapes import polygon_centroid
 
 if TYPE_CHECKING:
-    from planner.grasps import Grasp
+    from symgrasp.planner.grasps import Grasp
 
 MU_UNKNOWN = 0.5  # the friction assumed when the planner is not told mu
 POSE_ERROR = 0.02  # pose error for the robust grip, as a fraction of the contour's size
@@ -163,7 +163,7 @@ def rank_by_weight(
 
     Args:
         contour: the contour the grasps were planned on.
-        grasps: grasps of `planner.grasps.find_grasps` (any order).
+        grasps: grasps of `symgrasp.planner.grasps.find_grasps` (any order).
         gripper: the parallel-jaw gripper (its ``torsion_length``).
         mu: the pad friction, or None for `MU_UNKNOWN`.
     """

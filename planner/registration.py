@@ -12,10 +12,10 @@ from dataclasses import replace
 import numpy as np
 from scipy.spatial import cKDTree
 
-from planner.baselines import minor_axis
-from planner.bspline import Contour
-from planner.grasps import Grasp
-from planner.periodic import wrap_angle
+from symgrasp.planner.baselines import minor_axis
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.grasps import Grasp
+from symgrasp.planner.periodic import wrap_angle
 
 ICP_ITERATIONS = 30
 ICP_STARTS = 8  # initial rotations: the principal-axis alignment plus multiples of pi / 4

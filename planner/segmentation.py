@@ -1,6 +1,6 @@
 """Touching objects separated: one foreground mask split into one region per object.
 
-A plain threshold against the table (`planner.silhouette`) merges objects that touch. This
+A plain threshold against the table (`symgrasp.planner.silhouette`) merges objects that touch. This
 module cuts each connected foreground region along the lines where two objects meet,
 from what one image (and, optionally, its depth) offers:
 

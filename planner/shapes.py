@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.errors import PlannerError
+from symgrasp.planner.errors import PlannerError
 
 
 @dataclass(frozen=True)
@@ -252,7 +252,7 @@ def ring_inner(n: int = 256) -> np.ndarray:
 
 
 # The washer's hole radius as a fraction of its outer radius. At the catalogue's 78 mm
-# (`sim.objects`) the hole is 62.4 mm across: the closed jaws (outer faces 30 mm apart,
+# (`symgrasp.sim.objects`) the hole is 62.4 mm across: the closed jaws (outer faces 30 mm apart,
 # plus 10 mm clearance each side, 25 mm deep: a 50 x 25 mm rectangle, corners 27.95 mm
 # from its centre) fit into it with 3.2 mm to spare at the corners; the ring's 42 mm hole
 # takes no closed jaws.

@@ -33,9 +33,9 @@ counter-clockwise in the (u, v) coordinates taken as a right-handed frame (shoel
 > 0), which looks clockwise on screen; this is the orientation `Contour.fit` keeps, so the
 inward normal n = (-t2, t1) of the fitted contour points into the object in (u, v).
 Holes run the other way, clockwise in (u, v) (shoelace area < 0), as the holes of
-`planner.shapes.Outline` do: the material is on the left of both. `Contour.fit` turns a
+`symgrasp.planner.shapes.Outline` do: the material is on the left of both. `Contour.fit` turns a
 hole into its own counter-clockwise contour (the hole as a region, its inward normal
-pointing into the hole, away from the material), which is what `planner.holes` plans on.
+pointing into the hole, away from the material), which is what `symgrasp.planner.holes` plans on.
 
 Masks are kept cropped to the silhouette's bounding box (``box_mask``, ``box``): 500
 objects in a 10000 x 10000 image would otherwise hold 500 full-size masks. The
@@ -53,10 +53,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from planner.errors import PlannerError
-from planner.segmentation import SegmentationConfig, separated_mask
-from planner.shapes import polygon_centroid, signed_area
-from planner.table_model import table_distance
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.segmentation import SegmentationConfig, separated_mask
+from symgrasp.planner.shapes import polygon_centroid, signed_area
+from symgrasp.planner.table_model import table_distance
 
 DEFAULT_SEGMENTATION = SegmentationConfig()
 
@@ -79,7 +79,7 @@ class SilhouetteConfig:
             border's median colour [grey levels].
         refine_radius_px: half length of the sub-pixel search profile [px].
         refine_sigma_px: Gaussian smoothing of the image for the sub-pixel search [px].
-        segmentation: how touching objects are cut apart (`planner.segmentation`, in
+        segmentation: how touching objects are cut apart (`symgrasp.planner.segmentation`, in
             pixels of the working resolution), or None to keep every connected region
             whole.
     """
@@ -330,7 +330,7 @@ def find_silhouettes(
     depth: np.ndarray | None = None,
 ) -> list[Silhouette]:
     """Every object in an image of a table, largest first, with its holes; touching
-    objects cut apart (`planner.segmentation`, unless ``config.segmentation`` is None).
+    objects cut apart (`symgrasp.planner.segmentation`, unless ``config.segmentation`` is None).
 
     Args:
         image: RGB (H, W, 3) or grey (H, W) uint8 image, row 0 at the top.

@@ -47,10 +47,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from planner.bspline import Contour, design_matrix
-from planner.errors import PlannerError
-from planner.shapes import signed_area
-from planner.silhouette import as_rgb
+from symgrasp.planner.bspline import Contour, design_matrix
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.shapes import signed_area
+from symgrasp.planner.silhouette import as_rgb
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ S is the set of finger pairs whose friction angles are equal and opposite, a1 = 
 (figure 2a): the two points lie on a circle tangent to the curve at both (consistently
 oriented), i.e. sin a1 = -sin a2 with cos a1 = cos a2. In terms of the chord direction
 phi and the tangent directions theta_i, a1 + a2 = 2 phi - theta1 - theta2 (see
-`planner.grasp_map`), so S is the zero set of
+`symgrasp.planner.grasp_map`), so S is the zero set of
 
     sigma(s1, s2) = arg( R^2 conj(t(s1)) conj(t(s2)) ),   R = r(s1) - r(s2) as a complex number.
 
@@ -30,10 +30,10 @@ from dataclasses import dataclass
 import contourpy
 import numpy as np
 
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.grasp_map import CurveFrames, GraspGeometry, curve_frames
-from planner.periodic import periodic_gap
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.grasp_map import CurveFrames, GraspGeometry, curve_frames
+from symgrasp.planner.periodic import periodic_gap
 
 _NEWTON_ITERATIONS = 4
 SIGMA_FLOOR = 1e-4  # grid points with |sin(a1 + a2)| below this all round are not contoured

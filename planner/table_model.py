@@ -3,7 +3,7 @@
 A quadratic colour per channel over the image (a table lit unevenly, a broad shadow), fitted
 on the image border and then on every pixel it classifies as table; the distance of a pixel
 to it tolerates shadows and highlights (the pixel may be the table colour scaled by a ratio
-in ``config.shadow_ratio``). `planner.silhouette` thresholds this distance.
+in ``config.shadow_ratio``). `symgrasp.planner.silhouette` thresholds this distance.
 """
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ from typing import TYPE_CHECKING
 import cv2
 import numpy as np
 
-from planner.errors import PlannerError
+from symgrasp.planner.errors import PlannerError
 
 if TYPE_CHECKING:
-    from planner.silhouette import SilhouetteConfig
+    from symgrasp.planner.silhouette import SilhouetteConfig
 
 
 def _table_model(x: np.ndarray, y: np.ndarray, model: np.ndarray) -> list[np.ndarray]:

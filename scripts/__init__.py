@@ -1,7 +1,7 @@
-"""Command lines (`scripts.commands`) and experiments over the robot (`scripts.experiments`).
+"""Command lines (`symgrasp.scripts.commands`) and experiments over the robot (`symgrasp`).
 
 Importing this package imports `sim` first, which sets ``MUJOCO_GL=egl`` (its one home)
 before anything here imports mujoco; `sim` itself never imports mujoco on import.
 """
 
-import sim  # noqa: F401
+import symgrasp.sim  # noqa: F401

@@ -18,15 +18,15 @@ import sys
 
 # subcommand -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "figures": ("scripts.commands.figures", "draw the paper's figures under out/figures/"),
-    "bench": ("scripts.commands.bench", "run the benchmarks and print medians and ratios"),
-    "plan": ("scripts.commands.plan", "plan parallel-jaw grasps from a photo of an object"),
-    "episode": ("scripts.commands.episode", "run one headless grasp episode in simulation"),
-    "evaluate": ("scripts.commands.evaluate", "grasp-success evaluation over objects, poses, mu"),
-    "clear": ("scripts.commands.clear", "clear a cluttered table into the bin, pick by pick"),
-    "video": ("scripts.commands.video", "record an episode (or a batch) to H.264 MP4"),
-    "report": ("scripts.commands.report", "an evaluation's HTML report with a failure gallery"),
-    "contact-sheet": ("scripts.commands.contact_sheet", "render every built-in object (PNG)"),
+    "figures": ("symgrasp.scripts.commands.figures", "draw the paper's figures under out/figures/"),
+    "bench": ("symgrasp.scripts.commands.bench", "run the benchmarks and print medians and ratios"),
+    "plan": ("symgrasp.scripts.commands.plan", "plan parallel-jaw grasps from a photo of an object"),
+    "episode": ("symgrasp.scripts.commands.episode", "run one headless grasp episode in simulation"),
+    "evaluate": ("symgrasp.scripts.commands.evaluate", "grasp-success evaluation over objects, poses, mu"),
+    "clear": ("symgrasp.scripts.commands.clear", "clear a cluttered table into the bin, pick by pick"),
+    "video": ("symgrasp.scripts.commands.video", "record an episode (or a batch) to H.264 MP4"),
+    "report": ("symgrasp.scripts.commands.report", "an evaluation's HTML report with a failure gallery"),
+    "contact-sheet": ("symgrasp.scripts.commands.contact_sheet", "render every built-in object (PNG)"),
 }
 
 
@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     sub_parser = argparse.ArgumentParser(prog=f"symgrasp {name}", description=help_text)
     module.add_arguments(sub_parser)
     args = sub_parser.parse_args(argv[1:])
-    from planner.errors import SymgraspError
+    from symgrasp.planner.errors import SymgraspError
 
     try:
         previous = signal.signal(signal.SIGTERM, _terminate)

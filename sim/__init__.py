@@ -1,7 +1,7 @@
 """symgrasp.sim: composes the MuJoCo world, steps it and renders it.
 
 Importing this package sets ``MUJOCO_GL`` to `GL_BACKEND` (unless already set) before
-mujoco loads: the one place the GL backend is chosen (`sim.render` only reports it).
+mujoco loads: the one place the GL backend is chosen (`symgrasp.sim.render` only reports it).
 """
 
 import os

@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from planner.camera import PinholeCamera
-from sim.errors import SimError
+from symgrasp.planner.camera import PinholeCamera
+from symgrasp.sim.errors import SimError
 
 CAMERA_STREAM = 11  # second seed word of the camera-error draws
 

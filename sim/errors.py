@@ -1,6 +1,6 @@
 """Errors the simulation raises on purpose (bad object names, unreadable meshes, ...)."""
 
-from planner.errors import SymgraspError
+from symgrasp.planner.errors import SymgraspError
 
 
 class SimError(SymgraspError):

@@ -2,7 +2,7 @@
 
 MuJoCo collides every mesh geom as its convex hull, so a non-convex solid must be built
 from convex pieces for its concavities to be real in collision (extrusions are partitioned
-exactly instead, `sim.polygon_partition`). CoACD's results are cached on disk by a content
+exactly instead, `symgrasp.sim.polygon_partition`). CoACD's results are cached on disk by a content
 hash of the mesh and the CoACD parameters, in ``$SYMGRASP_CACHE`` or, when that is not
 set, ``~/.cache/symgrasp`` (files ``coacd-<hash>.npz``), so a second load is fast. A cache
 file is written atomically (temporary file, then rename); one that does not load (cut
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import SimError
+from symgrasp.sim.errors import SimError
 
 # Above this many faces CoACD always remeshes first (its voxel pre-processing at
 # ``preprocess_resolution``; by default it does only for non-manifold input): a manifold

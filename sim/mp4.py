@@ -19,7 +19,7 @@ import cv2
 import imageio_ffmpeg
 import numpy as np
 
-from sim.errors import SimError
+from symgrasp.sim.errors import SimError
 
 
 class VideoError(SimError):

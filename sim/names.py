@@ -10,7 +10,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from sim.errors import SimError
+from symgrasp.sim.errors import SimError
 
 KINDS = {
     "body": mujoco.mjtObj.mjOBJ_BODY,

@@ -25,8 +25,8 @@ import cv2
 import numpy as np
 import trimesh
 
-from planner import shapes
-from sim.errors import SimError
+from symgrasp.planner import shapes
+from symgrasp.sim.errors import SimError
 
 NOVEL_PREFIX = "novel:"
 NOVEL_STREAM = 11  # second seed word of the generator (independent of pose seeds)
@@ -56,7 +56,7 @@ def novel_seed(name: str) -> int:
 def novel_spec(k: int) -> dict:
     """The recipe of novel object K: family, size, height and shape parameters (JSON-able).
 
-    The object is a deterministic function of this recipe; building it is `sim.objects`.
+    The object is a deterministic function of this recipe; building it is `symgrasp.sim.objects`.
     """
     rng = np.random.default_rng([int(k), NOVEL_STREAM])
     family = FAMILIES[int(rng.integers(len(FAMILIES)))]

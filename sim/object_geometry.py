@@ -5,9 +5,9 @@ computed by MuJoCo from the density and the exact geometry (primitive formulas, 
 closed triangle mesh with ``inertia="exact"``); *collision* geoms (group 3, mass 0) are
 convex: the primitive itself, or convex pieces, because MuJoCo collides every mesh as its
 convex hull. Extrusions are split by the exact convex partition of their outline
-(`sim.polygon_partition`), non-convex meshes by CoACD (`sim.mesh_decompose`, cached on
+(`symgrasp.sim.polygon_partition`), non-convex meshes by CoACD (`symgrasp.sim.mesh_decompose`, cached on
 disk). Collision geoms keep the table's plain friction; the pads' priority decides pad
-contacts (`sim.scene`).
+contacts (`symgrasp.sim.scene`).
 
 Object frame: origin at the centre of mass. An extrusion's outline lies in the x-y plane,
 extruded over z in [-h/2, h/2].
@@ -21,9 +21,9 @@ import numpy as np
 import trimesh
 from dm_control import mjcf
 
-from planner import shapes
-from sim import mesh_decompose, polygon_partition, triangulation
-from sim.errors import SimError
+from symgrasp.planner import shapes
+from symgrasp.sim import mesh_decompose, polygon_partition, triangulation
+from symgrasp.sim.errors import SimError
 
 DEFAULT_DENSITY = 500.0  # [kg/m^3], a light wood or a dense fruit
 OUTLINE_SAMPLES = 256  # samples of a smooth outline (visual mesh, `SimObject.outline`)
@@ -50,7 +50,7 @@ class ObjectGeometry:
         exact_inertia: the mesh is closed: MuJoCo computes its exact inertia.
         pieces: vertices of each convex collision piece, arrays (K, 3) [m].
         concave: the collision is in several pieces (or the outline has holes).
-        outline, holes, height: extrusions only, see `sim.objects.SimObject`.
+        outline, holes, height: extrusions only, see `symgrasp.sim.objects.SimObject`.
         rest_quats: stable rest orientations (w, x, y, z), shape (K, 4).
     """
 
@@ -76,7 +76,7 @@ class ObjectGeometry:
 
 
 def extrusion_geometry(name: str, size: float, height: float) -> ObjectGeometry:
-    """An outline of `planner.shapes` scaled to `size` [m] (largest extent), extruded."""
+    """An outline of `symgrasp.planner.shapes` scaled to `size` [m] (largest extent), extruded."""
     return outline_extrusion(shapes.get_outline(name, OUTLINE_SAMPLES), size, height)
 
 
@@ -184,8 +184,8 @@ def mesh_geometry(mesh: trimesh.Trimesh, kind: str, label: str) -> ObjectGeometr
     """Geometry of a solid or loaded mesh: centred on its centre of mass, decomposed.
 
     A closed mesh whose hull is at most `CONVEX_TOL` larger collides as its hull; any
-    other goes through CoACD (`sim.mesh_decompose`). The rest orientation is the
-    identity: the caller finds the stable ones (`sim.objects`).
+    other goes through CoACD (`symgrasp.sim.mesh_decompose`). The rest orientation is the
+    identity: the caller finds the stable ones (`symgrasp.sim.objects`).
 
     Args:
         mesh: the surface [m] (copied, not modified).

@@ -1,14 +1,14 @@
 """Objects to grasp: built-in extrusions and solids by name, or any mesh file, as MJCF bodies.
 
 `load_object` returns a `SimObject` whose ``mjcf_model`` holds one body named ``object``
-with no joint: `sim.scene` attaches it and adds the free joint. Attach each model once;
+with no joint: `symgrasp.sim.scene` attaches it and adds the free joint. Attach each model once;
 load the object again for a second copy (built geometry is memoised, so that is cheap).
-What the geometry and its geoms are made of: `sim.object_geometry`.
+What the geometry and its geoms are made of: `symgrasp.sim.object_geometry`.
 
 Object frame: origin at the centre of mass. An extrusion's outline lies in the x-y plane
 (its exact outline is ``SimObject.outline``), extruded over z in [-h/2, h/2]; it rests
 flat on the table. A solid's rest poses are the stable ones that MuJoCo holds
-(``SimObject.rest_quats``, from `sim.rest_poses` and `sim.poses`).
+(``SimObject.rest_quats``, from `symgrasp.sim.rest_poses` and `symgrasp.sim.poses`).
 """
 
 from __future__ import annotations
@@ -23,11 +23,11 @@ import numpy as np
 import trimesh
 from dm_control import mjcf
 
-from planner import shapes
-from sim import mesh_decompose, novel, poses, rest_poses, solids
-from sim.errors import SimError
-from sim.frames import quat_axis_angle
-from sim.object_geometry import (
+from symgrasp.planner import shapes
+from symgrasp.sim import mesh_decompose, novel, poses, rest_poses, solids
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.frames import quat_axis_angle
+from symgrasp.sim.object_geometry import (
     DEFAULT_DENSITY,
     ObjectGeometry,
     extrusion_geometry,
@@ -41,7 +41,7 @@ DEFAULT_OBJECT = "egg"  # the paper's generic egg: what `make run` grasps
 EXTRUSION_SIZE = 0.07  # default largest extent of an extrusion's outline [m]
 EXTRUSION_HEIGHT = 0.04  # default extrusion height [m]
 # Extrusions of their own size and height: name -> (largest extent, height) [m]. The
-# washer: 78 mm across (its 62.4 mm hole takes the closed jaws, `planner.shapes.WASHER_INNER`;
+# washer: 78 mm across (its 62.4 mm hole takes the closed jaws, `symgrasp.planner.shapes.WASHER_INNER`;
 # squeezed from outside it needs an opening of 98 mm of the jaws' 100), 16 mm thick (the
 # catalogue's thinnest: every built-in is over 15 mm thick, tests/test_objects).
 _EXTRUSION_SIZES: dict[str, tuple[float, float]] = {"washer": (0.078, 0.016)}
@@ -142,7 +142,7 @@ _COLOURS = {
 
 
 def list_objects() -> tuple[str, ...]:
-    """Names of the built-in objects: the extrusions of `planner.shapes`, then the solids."""
+    """Names of the built-in objects: the extrusions of `symgrasp.planner.shapes`, then the solids."""
     return tuple(shapes.OUTLINE_NAMES) + tuple(_SOLIDS)
 
 
@@ -171,7 +171,7 @@ def clear_cache(disk: bool = True) -> int:
 
     For timing builds: ``clear_cache()`` makes the next load cold; ``clear_cache(False)``
     makes it what a fresh process sees, decompositions read from the disk cache
-    (`sim.mesh_decompose.cache_dir` says where it is; point ``$SYMGRASP_CACHE`` at a scratch
+    (`symgrasp.sim.mesh_decompose.cache_dir` says where it is; point ``$SYMGRASP_CACHE`` at a scratch
     directory to keep the user's).
 
     Returns:
@@ -239,7 +239,7 @@ def load_object(
 
     Args:
         name_or_path: one of `list_objects()`, ``novel:K`` (procedural object K of
-            `sim.novel`), or a path to an OBJ/STL/PLY/GLB file.
+            `symgrasp.sim.novel`), or a path to an OBJ/STL/PLY/GLB file.
         size: largest extent of the object [m] (a built-in's outline for extrusions).
         scale: factor on the built-in's default size, or on a mesh file's own units (which
             are taken as metres). Give at most one of ``size`` and ``scale``.

@@ -3,18 +3,18 @@
 MuJoCo collides every mesh geom as its convex hull, so a non-convex object must be built
 from convex pieces for its concavities to be real in collision. A polygon (the outline of
 an extrusion, optionally with holes) is partitioned exactly: ear-clipping triangulation
-made constrained-Delaunay (`sim.triangulation`), then Hertel-Mehlhorn: remove diagonals
+made constrained-Delaunay (`symgrasp.sim.triangulation`), then Hertel-Mehlhorn: remove diagonals
 greedily, longest first, while the union of the two pieces on either side stays convex.
 The pieces are convex, do not overlap and cover the polygon exactly; there are at most
 four times as many as in an optimal partition. General meshes go through CoACD instead
-(`sim.mesh_decompose`).
+(`symgrasp.sim.mesh_decompose`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from sim.triangulation import triangulate
+from symgrasp.sim.triangulation import triangulate
 
 
 def simplify_polygon(points: np.ndarray, tol: float) -> np.ndarray:
@@ -94,7 +94,7 @@ def convex_partition(outer: np.ndarray, holes: tuple[np.ndarray, ...] = ()) -> l
         overlap and their union is the polygon.
 
     Raises:
-        SimError: as `sim.triangulation.triangulate`.
+        SimError: as `symgrasp.sim.triangulation.triangulate`.
     """
     poly, tris = triangulate(outer, holes, delaunay=True)
     pieces: dict[int, list[int]] = {t: list(tri) for t, tri in enumerate(tris.tolist())}

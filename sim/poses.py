@@ -2,7 +2,7 @@
 
 `rest_poses.stable_quats` finds the statically stable orientations from the convex hull;
 `settling_quats` keeps those that MuJoCo's soft contacts actually hold, checked in a
-scratch world stepped with the ADEPT-1 scene's physics options (`sim.robot.physics_options`,
+scratch world stepped with the ADEPT-1 scene's physics options (`symgrasp.sim.robot.physics_options`,
 read from the XML). `sample_pose` draws a pose in a workspace region from a seed.
 """
 
@@ -14,12 +14,17 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from sim import robot
-from sim.frames import lowest_offset, quat_axis_angle, rotation_matrix
-from sim.object_geometry import DEFAULT_DENSITY, OBJECT_FRICTION, ObjectGeometry, object_mjcf
+from symgrasp.sim import robot
+from symgrasp.sim.frames import lowest_offset, quat_axis_angle, rotation_matrix
+from symgrasp.sim.object_geometry import (
+    DEFAULT_DENSITY,
+    OBJECT_FRICTION,
+    ObjectGeometry,
+    object_mjcf,
+)
 
 if TYPE_CHECKING:
-    from sim.objects import SimObject
+    from symgrasp.sim.objects import SimObject
 
 DROP_CLEARANCE = 0.0001  # gap below the lowest point of a freshly placed object [m]
 SETTLE_CHECK_TIME = 0.4  # simulated time a candidate rest pose must hold [s]
@@ -79,7 +84,7 @@ def sample_pose(
     Args:
         obj: the object.
         rng_or_seed: a seed or a NumPy generator (the only source of randomness).
-        region: the workspace region (`sim.scene.WORKSPACE`): ``x_range`` and ``y_range``
+        region: the workspace region (`symgrasp.sim.scene.WORKSPACE`): ``x_range`` and ``y_range``
             [m] and ``table_height`` [m].
 
     Returns:

@@ -34,13 +34,13 @@ import cv2
 import mujoco
 import numpy as np
 
-from planner.camera import PinholeCamera
-from sim import GL_BACKEND
-from sim.errors import SimError
-from sim.frames import pose_matrix
-from sim.names import name_to_id
-from sim.robot import WRIST_CAMERA
-from sim.scene import Scene
+from symgrasp.planner.camera import PinholeCamera
+from symgrasp.sim import GL_BACKEND
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.frames import pose_matrix
+from symgrasp.sim.names import name_to_id
+from symgrasp.sim.robot import WRIST_CAMERA
+from symgrasp.sim.scene import Scene
 
 SCENE_RESOLUTION = (1280, 720)  # (width, height) of scene-camera frames for videos [px]
 NOISE_STREAM = 17  # second seed word of a sensor's noise generator

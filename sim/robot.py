@@ -9,6 +9,7 @@ the planner always sees the gripper the physics simulates.
 from __future__ import annotations
 
 import functools
+import importlib.resources
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,10 +17,13 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from sim.errors import SimError
-from sim.names import name_to_id
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.names import name_to_id
 
-ASSET_DIR = Path(__file__).resolve().parent.parent / "assets" / "adept1"
+# The package data of `symgrasp.assets` (in a wheel, beside the code in site-packages; in
+# an editable install, the checkout's assets/ folder): MuJoCo reads the files by path.
+ASSETS = Path(str(importlib.resources.files("symgrasp.assets")))
+ASSET_DIR = ASSETS / "adept1"
 MODEL_PATH = ASSET_DIR / "adept1.xml"  # the robot alone
 SCENE_PATH = ASSET_DIR / "scene.xml"  # robot, table, floor, lights, scene camera
 
@@ -36,7 +40,7 @@ GRIPPER_ACTUATOR = "gripper"  # ctrl = commanded opening [m], force limited
 PAD_GEOMS = ("left_pad", "right_pad")
 FINGER_GEOMS = ("left_finger_col", "right_finger_col")  # the jaws' boxes behind the pads
 # Every jaw geom that touches objects, all of the model's "pad" class (priority 1): their
-# sliding friction is the episode's mu (sim.scene), the pads' faces for a squeeze and the
+# sliding friction is the episode's mu (symgrasp.sim.scene), the pads' faces for a squeeze and the
 # finger boxes' outer faces for an internal grasp.
 JAW_CONTACT_GEOMS = PAD_GEOMS + FINGER_GEOMS
 WRIST_BODY = "wrist"
@@ -51,7 +55,7 @@ GRIPPERS = ("jaws", "fingers")
 FINGER_RADIUS = 0.003  # default radius of the thin fingers [m]
 FINGER_RADIUS_RANGE = (0.0005, 0.0125)  # a finger radius outside it is refused [m]
 # Torsional friction of a finger contact per unit mu [m], per metre of finger radius: the
-# planner's default (`planner.fingers.TORSION_OF_RADIUS`), a contact strip about r / 3 wide.
+# planner's default (`symgrasp.planner.fingers.TORSION_OF_RADIUS`), a contact strip about r / 3 wide.
 FINGER_TORSION_OF_RADIUS = 0.1
 
 
@@ -64,7 +68,7 @@ def physics_options() -> dict[str, object]:
     """The ``<option>`` attributes of the ADEPT-1 scene, as written in its XML.
 
     The XML (``adept1.xml``) is the one place they are written; a scratch model that must
-    step like the scene (the rest-pose check of `sim.poses`) sets these on its own
+    step like the scene (the rest-pose check of `symgrasp.sim.poses`) sets these on its own
     ``<option>``. The scene sets no ``<flag>``, so none is returned.
 
     Returns:
@@ -240,12 +244,12 @@ def gripper_from_model(model: mujoco.MjModel, clearance: float = GRIPPER_CLEARAN
         clearance: stand-off of each open pad from its contact before closing [m].
 
     Returns:
-        planner.gripper.ParallelJawGripper in metres, or planner.fingers.ThinFingerGripper
+        symgrasp.planner.gripper.ParallelJawGripper in metres, or symgrasp.planner.fingers.ThinFingerGripper
         when the pads are cylinders (`fit_fingers`: radius and torsional friction per mu
         read from the pad geom).
     """
-    from planner.fingers import ThinFingerGripper
-    from planner.gripper import ParallelJawGripper
+    from symgrasp.planner.fingers import ThinFingerGripper
+    from symgrasp.planner.gripper import ParallelJawGripper
 
     g = gripper_geometry(model)
     pad = name_to_id(model, "geom", PAD_GEOMS[0])

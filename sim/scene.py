@@ -23,13 +23,13 @@ import numpy as np
 from dm_control import mjcf
 from mink.utils import get_subtree_geom_ids
 
-from sim import robot
-from sim.drop_bin import DropBin
-from sim.errors import SimError
-from sim.names import name_to_id, names_to_ids
-from sim.objects import SimObject
-from sim.poses import sample_pose
-from sim.visual import VisualSpec
+from symgrasp.sim import robot
+from symgrasp.sim.drop_bin import DropBin
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.names import name_to_id, names_to_ids
+from symgrasp.sim.objects import SimObject
+from symgrasp.sim.poses import sample_pose
+from symgrasp.sim.visual import VisualSpec
 
 # Height of the table top above the floor [m] (table_top geom in scene.xml).
 TABLE_HEIGHT = 0.5
@@ -129,7 +129,7 @@ class SceneIds:
 
     @staticmethod
     def resolve(model: mujoco.MjModel, object_bodies: Sequence[int]) -> SceneIds:
-        """Look every name up once (`sim.names`: an unknown name is a `SimError`).
+        """Look every name up once (`symgrasp.sim.names`: an unknown name is a `SimError`).
 
         Args:
             model: the compiled scene.
@@ -328,7 +328,7 @@ def build_scene(
     """Compose the ADEPT-1 scene with `objects` and compile it.
 
     Each object gets a free joint and a rest pose in `WORKSPACE` drawn by
-    `sim.poses.sample_pose` from one generator seeded with `seed`; several objects are
+    `symgrasp.sim.poses.sample_pose` from one generator seeded with `seed`; several objects are
     redrawn until their bounding cylinders do not overlap. The pads' sliding friction is
     mu (torsional friction mu * PAD_TORSION_PER_MU); the objects keep their own friction,
     which decides their contact with the table.
@@ -340,8 +340,8 @@ def build_scene(
         grip_force: squeeze force limit of each pad [N] (`robot.grip_force_limit`), or
             None for the model's own (30 N).
         visual: lights, table and object colours written into the MJCF before compiling
-            (`sim.visual`), or None for the look of scene.xml.
-        drop_bin: a bin beside the workspace (`sim.drop_bin`, clearing a table), or None.
+            (`symgrasp.sim.visual`), or None for the look of scene.xml.
+        drop_bin: a bin beside the workspace (`symgrasp.sim.drop_bin`, clearing a table), or None.
         gripper: ``"jaws"`` (the model's flat pads) or ``"fingers"`` (thin cylinders of
             ``finger_radius`` [m] in their place, `robot.fit_fingers`, torsional friction
             mu x `robot.FINGER_TORSION_OF_RADIUS` x r).

@@ -1,7 +1,7 @@
 """Triangle meshes of the fruit-like built-in solids: an egg, an apple, a pear, a banana.
 
 Profiles are (r, z) polylines of solids of revolution about z, about unit size; the
-banana is a swept tube. `sim.objects` scales, centres and decomposes them.
+banana is a swept tube. `symgrasp.sim.objects` scales, centres and decomposes them.
 """
 
 from __future__ import annotations

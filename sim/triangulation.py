@@ -3,7 +3,7 @@
 Holes are joined to the counter-clockwise outer boundary by zero-width bridges (Eberly,
 "Triangulation by ear clipping", 2008); the best-shaped ear is cut first. The visual
 meshes of the extrusions use the ear-clipping triangles; the exact convex partition
-(`sim.polygon_partition`) starts from the same triangles made constrained-Delaunay by edge
+(`symgrasp.sim.polygon_partition`) starts from the same triangles made constrained-Delaunay by edge
 flips.
 """
 
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.shapes import point_in_polygon, signed_area
-from sim.errors import SimError
+from symgrasp.planner.shapes import point_in_polygon, signed_area
+from symgrasp.sim.errors import SimError
 
 
 def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:

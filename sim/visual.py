@@ -2,13 +2,13 @@
 
 `random_visual(seed)` draws a `VisualSpec` from ``np.random.default_rng([seed,
 VISUAL_STREAM])`` (a stream of its own, independent of the pose draws); `VisualSpec.apply`
-writes it into the scene's MJCF before it is compiled (`sim.scene.build_scene(...,
+writes it into the scene's MJCF before it is compiled (`symgrasp.sim.scene.build_scene(...,
 visual=spec)`). No spec (``visual=None``) is the look of ``assets/adept1/scene.xml``. The
 sensor part (noise, defocus blur) is a post-process of the wrist image, not of the scene:
-`sim.render.Sensor` with this spec's ``noise_sigma`` and ``blur_sigma``.
+`symgrasp.sim.render.Sensor` with this spec's ``noise_sigma`` and ``blur_sigma``.
 
 What is drawn, and the constraints that keep the object visible to
-`planner.silhouette.find_silhouettes` (each measured over random seeds, see the README):
+`symgrasp.planner.silhouette.find_silhouettes` (each measured over random seeds, see the README):
 
 - Lights: the two spotlights of scene.xml (``key``, ``fill``) aimed at the middle of the
   workspace from a random direction (tilt from the vertical up to `MAX_TILT`, any
@@ -59,11 +59,11 @@ from typing import Any
 import numpy as np
 from dm_control import mjcf
 
-from planner.silhouette import SilhouetteConfig
-from sim.errors import SimError
+from symgrasp.planner.silhouette import SilhouetteConfig
+from symgrasp.sim.errors import SimError
 
 VISUAL_STREAM = 13  # second seed word of the visual draws (independent of the pose seed)
-# Where the lights aim (the middle of sim.scene.WORKSPACE on the table top) [m].
+# Where the lights aim (the middle of symgrasp.sim.scene.WORKSPACE on the table top) [m].
 LIGHT_TARGET = (0.51, 0.0, 0.5)
 LIGHT_DISTANCE = 1.7  # [m] (scene.xml's key light is 1.7 m above the table)
 MAX_TILT = np.deg2rad(40.0)  # largest angle of a light from the vertical [rad]
@@ -86,7 +86,7 @@ TABLE_SPECULAR = 0.0
 TABLE_SIZE = (0.8, 1.2)  # the table top's extent (table_top geom in scene.xml) [m]
 MIN_CONTRAST = 0.25  # object-table contrast (reflectance units; x 255 grey levels)
 COLOUR_ATTEMPTS = 1000
-# The sensor of `--visual random` (sim.render.Sensor): Gaussian noise and defocus blur.
+# The sensor of `--visual random` (symgrasp.sim.render.Sensor): Gaussian noise and defocus blur.
 NOISE_SIGMA = 3.0  # [grey levels]
 BLUR_SIGMA = 0.7  # [px]
 

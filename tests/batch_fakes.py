@@ -13,7 +13,7 @@ import os
 import signal
 import time
 
-from scripts.experiments.batch import EpisodeSpec, evaluation_keys
+from symgrasp.tasks.spec import EpisodeSpec, evaluation_keys
 
 SLOW_S = 0.25
 
@@ -37,11 +37,11 @@ def cli_main(argv: list[str]) -> int:
     given (``evaluate --objects slow,ok``), for the tests that signal a real process."""
     import functools
 
-    from scripts.cli import main
-    from scripts.experiments import batch
+    from symgrasp.running import batch, plan
+    from symgrasp.scripts.cli import main
 
     batch.run_batch = functools.partial(batch.run_batch, runner=misbehaving_runner)
-    batch.resolve_objects = lambda text: [(name, False) for name in text.split(",")]
+    plan.resolve_objects = lambda text: [(name, False) for name in text.split(",")]
     return main(argv)
 
 

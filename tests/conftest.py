@@ -3,7 +3,7 @@ single-threaded BLAS; property tests with a fixed seed."""
 
 import os
 
-import sim  # noqa: F401  (sets MUJOCO_GL=egl, its one home, before anything imports mujoco)
+import symgrasp.sim  # noqa: F401  (sets MUJOCO_GL=egl, its one home, before anything imports mujoco)
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 

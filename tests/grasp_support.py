@@ -1,13 +1,13 @@
 """Test support: the grasp geometry of finger pairs given by arc length.
 
-The planner works in spline parameters u (`planner.grasp_map.frame_pair`); the paper, and
+The planner works in spline parameters u (`symgrasp.planner.grasp_map.frame_pair`); the paper, and
 so the tests' independent checks, speak in arc length s.
 """
 
 import numpy as np
 
-from planner.bspline import Contour
-from planner.grasp_map import GraspGeometry, curve_frames
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.grasp_map import GraspGeometry, curve_frames
 
 
 def grasp_geometry(contour: Contour, s1: np.ndarray, s2: np.ndarray) -> GraspGeometry:

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.baselines import pca_grasp
-from planner.protocol import Observation, PlanarGrasp
-from planner.silhouette import find_silhouettes
+from symgrasp.planner.baselines import pca_grasp
+from symgrasp.planner.protocol import Observation, PlanarGrasp
+from symgrasp.planner.silhouette import find_silhouettes
 
 PLANNED: list = []  # every grasp a plug-in here returned, in order
 NOT_A_PLANNER = 42

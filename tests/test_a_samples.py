@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.a_samples import sampled_a_grasps
-from planner.bspline import SMOOTHING_WORLD, Contour
-from planner.grasp_map import frame_pair
-from planner.grasps import default_antisymmetry, find_grasps
-from planner.gripper import ParallelJawGripper
-from sim.novel import novel_outline, novel_spec
+from symgrasp.planner.a_samples import sampled_a_grasps
+from symgrasp.planner.bspline import SMOOTHING_WORLD, Contour
+from symgrasp.planner.grasp_map import frame_pair
+from symgrasp.planner.grasps import default_antisymmetry, find_grasps
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.sim.novel import novel_outline, novel_spec
 
 MU = 0.36
 
@@ -49,7 +49,7 @@ def test_no_sample_passes_without_friction_to_spare():
 def test_the_symmetry_planner_falls_back_to_samples_only_when_no_optimal_grasp_is_executable():
     from dataclasses import replace
 
-    from scripts.experiments.planners import for_lifting
+    from symgrasp.tasks.planners import for_lifting
 
     contour = _union_30()
     gripper = ParallelJawGripper(0.015, 0.025, 0.1, 0.01)

@@ -6,16 +6,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
-from planner.antisymmetry import antisymmetry_set, cusps
-from planner.antisymmetry_brute import (
+from symgrasp.planner.antisymmetry import antisymmetry_set, cusps
+from symgrasp.planner.antisymmetry_brute import (
     antisymmetry_points_brute,
     cusp_census,
     random_fourier_contour,
     reference_distances,
 )
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.periodic import periodic_gap
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.periodic import periodic_gap
 
 
 def ellipse_contour(a: float, b: float, n_spans: int = 32) -> Contour:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner.baselines import (
+from symgrasp.planner.baselines import (
     area_moments,
     line_crossings,
     minor_axis,
@@ -14,10 +14,10 @@ from planner.baselines import (
     random_antipodal_grasp,
     sample_antipodal_contacts,
 )
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.gripper import ParallelJawGripper
-from planner.shapes import ellipse, get_outline
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.shapes import ellipse, get_outline
 
 
 def _rotation(theta: float) -> np.ndarray:

@@ -13,9 +13,11 @@ from pathlib import Path
 
 import pytest
 
-from scripts.experiments.batch import EvaluationPlan, evaluation_keys, load_records, run_batch
-from scripts.experiments.errors import EvaluationError
-from scripts.experiments.results_file import ResultsFile
+from symgrasp.running.batch import load_records, run_batch
+from symgrasp.running.plan import EvaluationPlan
+from symgrasp.running.results_file import ResultsFile
+from symgrasp.tasks.errors import EvaluationError
+from symgrasp.tasks.spec import evaluation_keys
 from tests.batch_fakes import misbehaving_runner
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -86,7 +88,7 @@ def test_lines_of_another_evaluation_are_refused_and_kept(tmp_path):
 
 
 def test_a_second_evaluation_on_the_same_file_is_refused_at_once(tmp_path, capsys):
-    from scripts.cli import main
+    from symgrasp.scripts.cli import main
 
     out = tmp_path / "r.jsonl"
     runner = _Runner()
@@ -219,7 +221,7 @@ def test_ctrl_c_exits_130_and_sigkill_loses_only_the_running_episodes(tmp_path):
 def test_a_second_imap_on_a_pool_runs_on_its_warm_workers():
     """The pool's workers stay for the next `imap` (the benchmark warms them first): the
     second call's items run on the same two processes, in order."""
-    from scripts.experiments.workers import WorkerPool
+    from symgrasp.running.workers import WorkerPool
 
     specs = _plan(6).episodes()
     with WorkerPool(misbehaving_runner, 2, timeout=30) as pool:

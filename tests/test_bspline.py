@@ -1,4 +1,4 @@
-"""Tests of planner.bspline against analytic circles and ellipses and finite differences."""
+"""Tests of symgrasp.planner.bspline against analytic circles and ellipses and finite differences."""
 
 import numpy as np
 import pytest
@@ -7,14 +7,14 @@ from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 from scipy.special import ellipe
 
-from planner import shapes
-from planner.bspline import (
+from symgrasp.planner import shapes
+from symgrasp.planner.bspline import (
     Contour,
     default_n_spans,
     design_matrix,
 )
-from planner.corner_fit import CORNER_ANGLE, CORNER_ROUNDING
-from planner.errors import PlannerError
+from symgrasp.planner.corner_fit import CORNER_ANGLE, CORNER_ROUNDING
+from symgrasp.planner.errors import PlannerError
 
 
 def ellipse_points(a: float, b: float, n: int = 2000, clockwise: bool = False) -> np.ndarray:

@@ -4,12 +4,12 @@ planned grasp of a whole episode."""
 import numpy as np
 import pytest
 
-from planner.camera import PinholeCamera, look_at
-from planner.errors import SymgraspError
-from scripts.experiments.batch import EvaluationPlan
-from scripts.experiments.episode import EpisodeConfig, GraspEpisode
-from sim.calibration import CameraError, parse_camera_error
-from sim.errors import SimError
+from symgrasp.planner.camera import PinholeCamera, look_at
+from symgrasp.planner.errors import SymgraspError
+from symgrasp.running.plan import EvaluationPlan
+from symgrasp.sim.calibration import CameraError, parse_camera_error
+from symgrasp.sim.errors import SimError
+from symgrasp.tasks.episode import EpisodeConfig, GraspEpisode
 
 
 def _camera(T_world_cam):
@@ -172,7 +172,7 @@ def test_an_episode_with_camera_error_and_random_visuals_is_deterministic(ellips
 def _evaluate_args(*argv):
     import argparse
 
-    from scripts.commands import evaluate
+    from symgrasp.scripts.commands import evaluate
 
     parser = argparse.ArgumentParser()
     evaluate.add_arguments(parser)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from planner.camera import PinholeCamera, look_at
-from planner.errors import PlannerError
+from symgrasp.planner.camera import PinholeCamera, look_at
+from symgrasp.planner.errors import PlannerError
 
 
 def _down_camera(width=640, height=480, fovy=60.0, eye=(0.0, 0.0, 0.3)):

@@ -1,19 +1,19 @@
-"""The clear evaluation (scripts.experiments.clear_batch, evaluate --task clear)."""
+"""The clear evaluation (symgrasp.running.clear_batch, evaluate --task clear)."""
 
 import json
 
 import pytest
 
-from scripts.cli import main
-from scripts.experiments.batch import EvaluationError, run_batch
-from scripts.experiments.clear_batch import (
+from symgrasp.reporting.statistics import wilson_interval
+from symgrasp.running.batch import EvaluationError, run_batch
+from symgrasp.running.clear_batch import (
     ClearPlan,
     ClearSpec,
     clear_summary,
     load_clear_records,
     planner_rows,
 )
-from scripts.experiments.statistics import wilson_interval
+from symgrasp.scripts.cli import main
 
 
 def test_every_planner_clears_the_same_reproducible_tables():

@@ -1,12 +1,15 @@
-"""Clearing a table (controllers.clearing, scripts.experiments.clearing, symgrasp clear)."""
+"""Clearing a table (symgrasp.controllers.clearing, symgrasp.tasks.clearing, symgrasp clear)."""
 
 import json
 
 import numpy as np
 import pytest
 
-from scripts.cli import main
-from scripts.experiments.clearing import (
+from symgrasp.scripts.cli import main
+from symgrasp.sim.drop_bin import DEFAULT_BIN
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.scene import TABLE_HEIGHT
+from symgrasp.tasks.clearing import (
     ClearConfig,
     ClearEpisode,
     PickRecord,
@@ -14,9 +17,6 @@ from scripts.experiments.clearing import (
     random_objects,
     run_clear,
 )
-from sim.drop_bin import DEFAULT_BIN
-from sim.errors import SimError
-from sim.scene import TABLE_HEIGHT
 
 
 def test_a_clear_episode_on_three_objects_empties_the_table():

@@ -2,7 +2,7 @@
 
 import pytest
 
-from scripts.cli import main
+from symgrasp.scripts.cli import main
 
 
 def test_help_exits_zero(capsys):
@@ -50,7 +50,7 @@ def test_sigterm_exits_143_and_ctrl_c_130(monkeypatch, capsys):
     import os
     import signal
 
-    from scripts.commands import evaluate
+    from symgrasp.scripts.commands import evaluate
 
     def killed(args):
         os.kill(os.getpid(), signal.SIGTERM)  # delivered to the handler main installed

@@ -1,14 +1,14 @@
-"""Outlines with corners, fitted by default with the corner-keeping fit (planner.corner_fit):
+"""Outlines with corners, fitted by default with the corner-keeping fit (symgrasp.planner.corner_fit):
 exact against the polygons' own geometry, against the smooth ring fit on smooth curves, and
 the corners' normal cones checked at every corner contact."""
 
 import numpy as np
 import pytest
 
-from planner import shapes
-from planner.bspline import Contour
-from planner.corner_fit import CORNER_ANGLE, CORNER_ROUNDING, corner_samples
-from planner.grasps import find_grasps
+from symgrasp.planner import shapes
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.corner_fit import CORNER_ANGLE, CORNER_ROUNDING, corner_samples
+from symgrasp.planner.grasps import find_grasps
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

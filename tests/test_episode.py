@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from controllers.failures import FailureKind
-from planner.errors import SymgraspError
-from planner.flat_stretch import FLAT_SIN
-from scripts.experiments.episode import LIFT_SUCCESS, SLIP_SUCCESS, EpisodeConfig, run_episode
-from sim.objects import load_object
+from symgrasp.controllers.failures import FailureKind
+from symgrasp.planner.errors import SymgraspError
+from symgrasp.planner.flat_stretch import FLAT_SIN
+from symgrasp.sim.objects import load_object
+from symgrasp.tasks.episode import LIFT_SUCCESS, SLIP_SUCCESS, EpisodeConfig, run_episode
 
 BOX = EpisodeConfig(object="box", seed=0, mu=1.0)
 
@@ -110,7 +110,7 @@ def test_jaws_landing_on_the_object_are_named():
     """The principal-minor-axis baseline on the T: its outer contacts put a jaw over the
     T's bar, so the jaws come down on the object instead of beside it (on the pose of the
     evaluation's first trial)."""
-    from scripts.experiments.batch import trial_seed
+    from symgrasp.tasks.spec import trial_seed
 
     record = run_episode(EpisodeConfig("t_shape", seed=trial_seed(0, 0), planner="pca"))
     assert not record.success
@@ -161,7 +161,7 @@ def test_unknown_object_is_a_clear_error():
 
 
 def test_command_line_prints_the_record_and_exits_0(capsys):
-    from scripts.cli import main
+    from symgrasp.scripts.cli import main
 
     assert main(["episode", "--object", "box", "--seed", "0", "--json"]) == 0
     out, err = capsys.readouterr()
@@ -187,7 +187,7 @@ def test_coulomb_limit_of_the_lift_decides_drop_or_hold():
     (measured: left behind at 0.97, held at 1.03)."""
     import mujoco
 
-    from sim.robot import SCENE_PATH, grip_force_limit
+    from symgrasp.sim.robot import SCENE_PATH, grip_force_limit
 
     squeeze = grip_force_limit(mujoco.MjModel.from_xml_path(str(SCENE_PATH)))
     assert squeeze == pytest.approx(30.0)
@@ -208,7 +208,7 @@ def test_an_object_that_never_settled_is_not_scored(monkeypatch):
     # record fails with its own kind instead of scoring a grasp on a moving object.
     import dataclasses
 
-    from sim import scene as sim_scene
+    from symgrasp.sim import scene as sim_scene
 
     settle = sim_scene.Scene.settle
     monkeypatch.setattr(

@@ -13,18 +13,12 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from scripts.experiments.batch import (
-    EpisodeSpec,
-    EvaluationPlan,
-    evaluation_keys,
-    load_records,
-    run_batch,
-    run_spec,
-    trial_seed,
-)
-from scripts.experiments.errors import EvaluationError
-from scripts.experiments.report import summary_text, write_summary
-from scripts.experiments.statistics import success_rates, wilson_interval
+from symgrasp.reporting.report import summary_text, write_summary
+from symgrasp.reporting.statistics import success_rates, wilson_interval
+from symgrasp.running.batch import load_records, run_batch
+from symgrasp.running.plan import EvaluationPlan
+from symgrasp.tasks.errors import EvaluationError
+from symgrasp.tasks.spec import EpisodeSpec, evaluation_keys, run_spec, trial_seed
 
 
 @pytest.mark.parametrize(
@@ -231,10 +225,10 @@ def test_crashing_episode_is_a_failure_and_the_batch_goes_on(tmp_path, monkeypat
             raise RuntimeError("physics exploded\nsecond line")
         return types.SimpleNamespace(to_dict=lambda: {"success": True, "failure_reason": None})
 
-    from scripts.experiments import batch
+    from symgrasp.tasks import spec
 
-    monkeypatch.setattr(batch, "EpisodeConfig", Config)
-    monkeypatch.setattr(batch, "run_episode", run_episode)
+    monkeypatch.setattr(spec, "EpisodeConfig", Config)
+    monkeypatch.setattr(spec, "run_episode", run_episode)
     plan = EvaluationPlan(("bad", "good"), (False, False), 1, (1.0,), ("symmetry",), 0)
     records = run_batch(plan.episodes(), tmp_path / "r.jsonl", progress=io.StringIO())
     assert [r["success"] for r in records] == [False, True]
@@ -259,24 +253,25 @@ def test_load_records_names_the_bad_line(tmp_path):
 
 
 def test_sweep_specs_set_mu_to_ratio_times_the_reference(monkeypatch):
-    from scripts.experiments import friction as fx
+    from symgrasp.running import friction_sweep as sweep
+    from symgrasp.tasks import friction as fx
 
     reference = types.SimpleNamespace(mu_required=0.25)
     monkeypatch.setattr(fx, "reference_grasp", lambda name: reference)
-    monkeypatch.setattr(fx, "load_object", lambda name: types.SimpleNamespace(concave=True))
-    specs = fx.sweep_specs(["smile", "bell"], (0.5, 1.0, 2.0), trials=2, seed=3)
+    monkeypatch.setattr(sweep, "load_object", lambda name: types.SimpleNamespace(concave=True))
+    specs = sweep.sweep_specs(["smile", "bell"], (0.5, 1.0, 2.0), trials=2, seed=3)
     assert len(specs) == 2 * 2 * 3
     assert [s.mu for s in specs[:3]] == [0.125, 0.25, 0.5]
     assert all(s.seed == trial_seed(3, s.trial) for s in specs)
     assert {s.planner for s in specs} == {"type2a"}
     with pytest.raises(EvaluationError, match="ratio"):
-        fx.sweep_specs(["smile"], (1.0, 0.0), trials=1, seed=0)
+        sweep.sweep_specs(["smile"], (1.0, 0.0), trials=1, seed=0)
 
 
 def test_register_outline_recovers_a_known_rigid_motion():
-    from planner.bspline import Contour
-    from planner.registration import register_outline
-    from planner.shapes import get_outline
+    from symgrasp.planner.bspline import Contour
+    from symgrasp.planner.registration import register_outline
+    from symgrasp.planner.shapes import get_outline
 
     outline = 0.035 * get_outline("smile").points
     rng = np.random.default_rng(4)
@@ -293,10 +288,10 @@ def test_register_outline_recovers_a_known_rigid_motion():
 def test_friction_episode_executes_the_registered_reference_grasp(monkeypatch):
     # A stand-in for run_episode that plans like the real one: it applies the planner it is
     # handed to the smile as seen at a known pose.
-    from planner.bspline import Contour
-    from planner.gripper import ParallelJawGripper
-    from planner.shapes import get_outline
-    from scripts.experiments import friction as fx
+    from symgrasp.planner.bspline import Contour
+    from symgrasp.planner.gripper import ParallelJawGripper
+    from symgrasp.planner.shapes import get_outline
+    from symgrasp.tasks import friction as fx
 
     outline = 0.035 * get_outline("smile").points
     gripper = ParallelJawGripper(0.015, 0.025, 0.1, 0.01)
@@ -332,7 +327,7 @@ def test_friction_episode_executes_the_registered_reference_grasp(monkeypatch):
 
 
 def test_friction_report_matches_the_lines(tmp_path):
-    from scripts.experiments.friction_report import report_text, write_report
+    from symgrasp.reporting.friction_report import report_text, write_report
 
     rng = np.random.default_rng(2)
     records = []

@@ -5,11 +5,11 @@ is carried onto the other view's by the affine map between them, the symmetry se
 import numpy as np
 import pytest
 
-from planner import shapes
-from planner.antisymmetry import antisymmetry_set
-from planner.bspline import Contour
-from planner.symmetry import symmetry_set
-from scripts.experiments.affine_views import affine_views, polyline_distance, set_discrepancy
+from symgrasp.planner import shapes
+from symgrasp.planner.antisymmetry import antisymmetry_set
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.symmetry import symmetry_set
+from symgrasp.tasks.affine_views import affine_views, polyline_distance, set_discrepancy
 
 
 def test_an_exact_affine_map_carries_a_onto_a_and_not_s_onto_s():

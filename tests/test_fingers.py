@@ -1,4 +1,4 @@
-"""Thin fingers (planner.fingers): the disc geometry against brute force, the closing line
+"""Thin fingers (symgrasp.planner.fingers): the disc geometry against brute force, the closing line
 of a symmetric grasp against its closed form, and a type 2s grasp of the Gaussian bell
 that the fingers take and flat pads cannot."""
 
@@ -7,11 +7,11 @@ import itertools
 import numpy as np
 import pytest
 
-from planner.bspline import Contour
-from planner.fingers import ThinFingerGripper, find_finger_grasps
-from planner.grasps import find_grasps
-from planner.gripper import ParallelJawGripper
-from planner.shapes import gaussian_bell
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.fingers import ThinFingerGripper, find_finger_grasps
+from symgrasp.planner.grasps import find_grasps
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.shapes import gaussian_bell
 
 SIZE = 0.035  # half-extent of the test outlines [m]
 FINGERS = ThinFingerGripper(finger_radius=0.003, max_opening=0.1, clearance=0.01)
@@ -99,8 +99,8 @@ def test_scaled_fingers_scale_every_length():
 
 @pytest.mark.slow
 def test_thin_fingers_execute_a_type_2s_grasp_of_the_gaussian_bell():
-    from planner.quality import rank_by_weight
-    from scripts.experiments.episode import EpisodeConfig, run_episode
+    from symgrasp.planner.quality import rank_by_weight
+    from symgrasp.tasks.episode import EpisodeConfig, run_episode
 
     planned = []
 
@@ -131,8 +131,8 @@ def test_plan_command_plans_type_2s_grasps_for_fingers_only(tmp_path, capsys):
 
     import cv2
 
-    from scripts.cli import main
-    from sim import synthetic as syn
+    from symgrasp.scripts.cli import main
+    from symgrasp.sim import synthetic as syn
 
     outline = gaussian_bell(1000) * [100.0, -100.0] + [320.0, 240.0]  # y down in the image
     image = syn.render([outline[::-1]], [(30, 30, 200)])
@@ -156,9 +156,9 @@ def test_plan_command_plans_type_2s_grasps_for_fingers_only(tmp_path, capsys):
 
 
 def test_friction_reference_for_fingers_is_the_2s_grasp_nearest_the_centre_of_mass():
-    from planner.quality import centre_of_mass
-    from scripts.experiments.friction import best_type2
-    from sim.objects import load_object
+    from symgrasp.planner.quality import centre_of_mass
+    from symgrasp.sim.objects import load_object
+    from symgrasp.tasks.friction import best_type2
 
     contour = Contour.fit(load_object("gaussian_bell").outline)  # the simulated one, 256 points
     chosen = best_type2(contour, FINGERS)
@@ -182,9 +182,9 @@ def test_the_bells_exact_outline_registers_onto_its_seen_copy_within_0_1_mm():
     limit): the corner fit of the exact outline cut the bump's apex by 1.25 mm (24 spans);
     with the curved pieces at the smooth fit's span density (33 spans) it follows the
     outline within 0.07 mm and the seen contours register at 0.23 to 0.32 mm."""
-    from planner.bspline import SMOOTHING_WORLD
-    from planner.registration import register_outline
-    from sim.objects import load_object
+    from symgrasp.planner.bspline import SMOOTHING_WORLD
+    from symgrasp.planner.registration import register_outline
+    from symgrasp.sim.objects import load_object
 
     outline = load_object("gaussian_bell").outline
     theta, t = 0.7, np.array([0.4, 0.2])

@@ -4,9 +4,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim import robot
-from sim.frames import lowest_offset, lowest_point, pose_matrix, quat_axis_angle, rotation_matrix
-from sim.names import name_to_id
+from symgrasp.sim import robot
+from symgrasp.sim.frames import (
+    lowest_offset,
+    lowest_point,
+    pose_matrix,
+    quat_axis_angle,
+    rotation_matrix,
+)
+from symgrasp.sim.names import name_to_id
 
 
 @pytest.fixture(scope="module")

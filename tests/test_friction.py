@@ -15,7 +15,7 @@ options before issue 13, without the no-slip post-solver, creep 0.008 to 3 mm/s 
 import numpy as np
 import pytest
 
-from scripts.experiments import bench_friction as bf
+from symgrasp.bench import friction as bf
 
 MU = bf.MU
 NO_CREEP = 1e-6  # [m/s] on the plane: 0.001 mm/s

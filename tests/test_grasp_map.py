@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from planner import shapes
-from planner.bspline import Contour
-from planner.grasp_map import mu_from_friction
+from symgrasp.planner import shapes
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.grasp_map import mu_from_friction
 from tests.grasp_support import grasp_geometry
 
 

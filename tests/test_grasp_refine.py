@@ -1,16 +1,16 @@
-"""Refinement of grasp seeds (planner.grasp_refine): Newton against the ellipse's axes, the
+"""Refinement of grasp seeds (symgrasp.planner.grasp_refine): Newton against the ellipse's axes, the
 sign condition of appendix A against direct evaluations of F, convergence with resolution."""
 
 import numpy as np
 import pytest
 
-from planner import grasp_refine, shapes
-from planner.antisymmetry_brute import random_fourier_contour
-from planner.bspline import Contour
-from planner.grasp_refine import refine_type1, refine_type2
-from planner.grasps import default_antisymmetry, find_grasps
-from planner.periodic import periodic_gap
-from planner.symmetry import symmetry_set
+from symgrasp.planner import grasp_refine, shapes
+from symgrasp.planner.antisymmetry_brute import random_fourier_contour
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.grasp_refine import refine_type1, refine_type2
+from symgrasp.planner.grasps import default_antisymmetry, find_grasps
+from symgrasp.planner.periodic import periodic_gap
+from symgrasp.planner.symmetry import symmetry_set
 from tests.grasp_support import grasp_geometry
 from tests.test_grasps import _exact_friction_minimum, _on_s
 

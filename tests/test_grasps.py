@@ -5,15 +5,15 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from planner import shapes
-from planner.antisymmetry import antisymmetry_set
-from planner.bspline import Contour
-from planner.corner_fit import CORNER_ANGLE
-from planner.errors import PlannerError, SymgraspError
-from planner.grasps import find_grasps, squeeze_stability
-from planner.gripper import ParallelJawGripper
-from planner.periodic import periodic_gap
-from planner.symmetry import symmetry_set
+from symgrasp.planner import shapes
+from symgrasp.planner.antisymmetry import antisymmetry_set
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.corner_fit import CORNER_ANGLE
+from symgrasp.planner.errors import PlannerError, SymgraspError
+from symgrasp.planner.grasps import find_grasps, squeeze_stability
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.periodic import periodic_gap
+from symgrasp.planner.symmetry import symmetry_set
 from tests.grasp_support import grasp_geometry
 
 # pads half as deep as a unit-size object: contacts of a 2a grasp may be offset across them
@@ -566,7 +566,7 @@ def test_brute_force_planner_finds_the_fast_planners_type1_grasps(name):
     ordered (neighbours within a grid step) and lie within a grid step of the fast set, and
     after Newton refinement its type 1 grasps are the fast ones, well within the grid step
     h = length / N."""
-    from planner.antisymmetry_brute import (
+    from symgrasp.planner.antisymmetry_brute import (
         BRUTE_SAMPLES_PER_SPAN,
         antisymmetry_set_brute,
         reference_distances,
@@ -601,7 +601,7 @@ def test_grasp_across_two_flat_sides_is_centred_on_their_overlap(seed):
     planner returns one grasp there, on the vertical line through the overlap's middle
     x = 0 (half way between the sides' centres -0.2 and 0.2), flat (index 1), needing only
     the ripple's friction."""
-    from planner.flat_stretch import FLAT_SIN
+    from symgrasp.planner.flat_stretch import FLAT_SIN
 
     corners = np.array([(-0.6, -0.5), (1.0, -0.5), (0.6, 0.5), (-1.0, 0.5)])
     side = np.linspace(0, 1, 80, endpoint=False)[:, None]
@@ -641,9 +641,9 @@ def test_world_smoothing_keeps_the_bells_flat_base_from_reading_concave(seed):
     the corners' ripple makes the base concave at the contact, the same grasp reads
     unstable (index < -0.5) and a wider one ranks first; the default corner fit reads it
     stable (> 0.9) with either smoothing. A box (60 x 45 mm) keeps its grasp across the
-    45 mm sides either way: parallel flat sides are centred by `planner.flat_stretch`,
+    45 mm sides either way: parallel flat sides are centred by `symgrasp.planner.flat_stretch`,
     whatever the ripple."""
-    from planner.bspline import SMOOTHING_DEFAULT, SMOOTHING_WORLD
+    from symgrasp.planner.bspline import SMOOTHING_DEFAULT, SMOOTHING_WORLD
 
     jaws = ParallelJawGripper(jaw_thickness=0.015, jaw_depth=0.025, max_opening=0.1,
                               clearance=0.01)  # the simulated gripper  # fmt: skip

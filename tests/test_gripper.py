@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from planner import shapes
-from planner.errors import PlannerError
-from planner.gripper import ParallelJawGripper
+from symgrasp.planner import shapes
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.gripper import ParallelJawGripper
 
 GRIPPER = ParallelJawGripper(jaw_thickness=0.1, jaw_depth=0.3, max_opening=3.0, clearance=0.05)
 

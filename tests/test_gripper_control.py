@@ -4,10 +4,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from controllers.errors import ControlError
-from controllers.gripper import GripperControl
-from controllers.scara import tcp_yaw
-from sim.robot import HOME_KEY, JAW_TENDON, SCENE_PATH
+from symgrasp.controllers.errors import ControlError
+from symgrasp.controllers.gripper import GripperControl
+from symgrasp.controllers.scara import tcp_yaw
+from symgrasp.sim.robot import HOME_KEY, JAW_TENDON, SCENE_PATH
 
 # A 50 mm wide box fixed in the world (no joint) between the open jaws of the home pose.
 BOX_SCENE = f"""

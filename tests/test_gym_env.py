@@ -8,12 +8,12 @@ import gymnasium
 import numpy as np
 import pytest
 
-from planner.errors import SymgraspError
-from planner.protocol import contour_height, largest_visible
-from scripts.experiments import gym_env
-from scripts.experiments.gym_env import ENV_ID, GraspEnv
-from scripts.experiments.planners import protocol_planner
-from sim.scene import TABLE_HEIGHT, WORKSPACE
+from symgrasp.planner.errors import SymgraspError
+from symgrasp.planner.protocol import contour_height, largest_visible
+from symgrasp.sim.scene import TABLE_HEIGHT, WORKSPACE
+from symgrasp.tasks import ENV_ID, gym_env
+from symgrasp.tasks.gym_env import GraspEnv
+from symgrasp.tasks.planners import protocol_planner
 
 
 def test_importing_the_module_registers_the_environment():
@@ -22,11 +22,35 @@ def test_importing_the_module_registers_the_environment():
         assert isinstance(env.unwrapped, GraspEnv)
         c = env.unwrapped.config
         assert (c.object, c.mu, c.mass, c.grip_force) == ("cylinder_standing", 0.6, 0.2, 12.0)
-        assert gymnasium.spec(ENV_ID).entry_point == "scripts.experiments.gym_env:GraspEnv"
+        assert gymnasium.spec(ENV_ID).entry_point == "symgrasp.tasks.gym_env:GraspEnv"
     finally:
         env.close()
     # the module:id form imports the module on the way
     assert isinstance(gymnasium.make(f"{gym_env.__name__}:{ENV_ID}").unwrapped, GraspEnv)
+
+
+@pytest.mark.parametrize(
+    "code",
+    [
+        "import gymnasium\nenv = gymnasium.make('symgrasp:symgrasp/Grasp-v0', object='box')",
+        "import gymnasium, symgrasp\ngymnasium.register_envs(symgrasp)\n"
+        "env = gymnasium.make('symgrasp/Grasp-v0', object='box')",
+        "import symgrasp, gymnasium\nsymgrasp.register_envs()\n"
+        "env = gymnasium.make('symgrasp/Grasp-v0', object='box')",
+    ],
+)
+def test_a_fresh_interpreter_makes_the_env_the_gymnasium_way(code):
+    """Gymnasium 1.x's conventions, each in a new process: ``make("symgrasp:...")``
+    imports symgrasp on the way, ``register_envs(symgrasp)`` after importing both, or
+    `symgrasp.register_envs` when symgrasp was imported first."""
+    import subprocess
+    import sys
+
+    check = "\nassert type(env.unwrapped).__name__ == 'GraspEnv'\nprint(env.spec.id)"
+    out = subprocess.run(
+        [sys.executable, "-c", code + check], capture_output=True, text=True, check=True
+    )
+    assert out.stdout.strip() == "symgrasp/Grasp-v0"
 
 
 def test_spaces_are_the_wrist_view_and_a_grasp_in_the_workspace():
@@ -104,7 +128,7 @@ def _angle_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
 
 
 def test_camera_error_and_visual_are_keyword_arguments():
-    from sim.render import wrist_camera
+    from symgrasp.sim.render import wrist_camera
 
     env = GraspEnv(object="box", camera_error=(0.002, np.deg2rad(1.0)), visual="random")
     assert env.config.camera_error == (0.002, np.deg2rad(1.0))

@@ -1,16 +1,16 @@
-"""Expansive grasps inside holes (planner.holes) against exact circles and ellipses."""
+"""Expansive grasps inside holes (symgrasp.planner.holes) against exact circles and ellipses."""
 
 import numpy as np
 import pytest
 
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.grasps import find_grasps
-from planner.gripper import ParallelJawGripper
-from planner.holes import find_hole_grasps
-from planner.shapes import ellipse, ring_inner
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.grasps import find_grasps
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.holes import find_hole_grasps
+from symgrasp.planner.shapes import ellipse, ring_inner
 
-HOLE_RADIUS = 0.6  # planner.shapes.ring_inner
+HOLE_RADIUS = 0.6  # symgrasp.planner.shapes.ring_inner
 
 
 def _ring_hole() -> Contour:

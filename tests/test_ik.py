@@ -4,9 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from controllers.ik import JOINT_SPEED, POSITION_TOL, ArmIK
-from controllers.rig import CONTROL_DT
-from sim.robot import SCENE_PATH
+from symgrasp.controllers.ik import JOINT_SPEED, POSITION_TOL, ArmIK
+from symgrasp.controllers.rig import CONTROL_DT
+from symgrasp.sim.robot import SCENE_PATH
 
 
 @pytest.fixture(scope="module")

@@ -8,11 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from planner.bspline import Contour
-from planner.holes import find_hole_grasps
-from planner.shapes import WASHER_INNER
-from sim import robot
-from sim.objects import load_object
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.holes import find_hole_grasps
+from symgrasp.planner.shapes import WASHER_INNER
+from symgrasp.sim import robot
+from symgrasp.sim.objects import load_object
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +59,7 @@ def test_the_washers_hole_takes_the_closed_jaws_and_the_rings_does_not(jaws):
 
 @pytest.mark.slow
 def test_an_episode_grasps_the_washer_from_inside():
-    from scripts.experiments.episode import EpisodeConfig, run_episode
+    from symgrasp.tasks.episode import EpisodeConfig, run_episode
 
     record = run_episode(EpisodeConfig(object="washer", seed=0, grasp_mode="internal"))
     assert record.success, record.failure_reason
@@ -84,7 +84,7 @@ def test_an_episode_grasps_the_washer_from_inside():
 def test_the_outward_push_holds_the_washer_exactly_at_the_coulomb_limit(ratio, holds):
     """0.2 kg hang on two jaws, each pushing with N = 30 N / cos(theta) on the hole's
     boundary: they hold it when 2 mu N > m g (measured: mu 0.027 drops it, 0.033 holds)."""
-    from scripts.experiments.episode import EpisodeConfig, run_episode
+    from symgrasp.tasks.episode import EpisodeConfig, run_episode
 
     mass = 0.2
     sin_theta = 0.0125 / (WASHER_INNER * 0.039)
@@ -101,7 +101,7 @@ def test_the_outward_push_holds_the_washer_exactly_at_the_coulomb_limit(ratio, h
 def _ring_png(tmp_path, outer=150.0, hole=90.0):
     import cv2
 
-    from sim import synthetic as syn
+    from symgrasp.sim import synthetic as syn
 
     outlines = [syn.ellipse_outline((320.0, 240.0), (r, r), 0.0) for r in (outer, hole)]
     image = syn.render(outlines, [(30, 30, 200), syn.SceneStyle().table_rgb])
@@ -117,7 +117,7 @@ def _ring_png(tmp_path, outer=150.0, hole=90.0):
 def test_plan_grasp_mode_picks_the_outline_the_holes_or_both(tmp_path, capsys, mode, outer, holes):
     import json
 
-    from scripts.cli import main
+    from symgrasp.scripts.cli import main
 
     argv = ["plan", str(_ring_png(tmp_path)), "--json", "--jaw-depth", "8", "--grasp-mode", mode]
     assert main(argv) == 0
@@ -131,7 +131,7 @@ def test_plan_grasp_mode_picks_the_outline_the_holes_or_both(tmp_path, capsys, m
 
 
 def test_plan_internal_grasps_are_for_flat_pads_only(tmp_path, capsys):
-    from scripts.cli import main
+    from symgrasp.scripts.cli import main
 
     argv = ["plan", str(_ring_png(tmp_path)), "--gripper", "fingers", "--grasp-mode", "internal"]
     assert main(argv) == 2
@@ -141,7 +141,9 @@ def test_plan_internal_grasps_are_for_flat_pads_only(tmp_path, capsys):
 def test_evaluation_plan_carries_the_gripper_and_grasp_mode_to_each_record(monkeypatch):
     import types
 
-    from scripts.experiments import batch
+    from symgrasp.running.plan import EvaluationPlan
+    from symgrasp.tasks import spec as one
+    from symgrasp.tasks.errors import EvaluationError
 
     configs = []
 
@@ -149,33 +151,33 @@ def test_evaluation_plan_carries_the_gripper_and_grasp_mode_to_each_record(monke
         configs.append(config)
         return types.SimpleNamespace(to_dict=lambda: {"success": True, "failure_reason": None})
 
-    monkeypatch.setattr(batch, "run_episode", run_episode)
-    default = batch.EvaluationPlan(("washer",), (True,), 1, (1.0,), ("symmetry",))
+    monkeypatch.setattr(one, "run_episode", run_episode)
+    default = EvaluationPlan(("washer",), (True,), 1, (1.0,), ("symmetry",))
     kinds = {}
     for fields in (
         {"grasp_mode": "internal"},
         {"grasp_mode": "any"},
         {"gripper": "fingers", "finger_radius": 0.004},
     ):
-        plan = batch.EvaluationPlan(("washer",), (True,), 1, (1.0,), ("symmetry",), **fields)
+        plan = EvaluationPlan(("washer",), (True,), 1, (1.0,), ("symmetry",), **fields)
         (spec,) = plan.episodes()
-        record = batch.run_spec(spec)
+        record = one.run_spec(spec)
         for name, value in fields.items():
             assert getattr(configs[-1], name) == value
-        assert record["spec_key"] != batch.spec_key(default.episodes()[0])
+        assert record["spec_key"] != one.spec_key(default.episodes()[0])
         kinds[record["spec_key"]] = fields
     assert len(kinds) == 3  # each setting its own key: a results file resumes the right ones
     # the defaults keep the keys of results files written before these options
-    seed = batch.trial_seed(0, 0)
-    assert batch.spec_key(default.episodes()[0]) == f"0|washer|0|{seed}|1.0|symmetry|None|None"
-    with pytest.raises(batch.EvaluationError, match="jaws only"):
-        batch.EvaluationPlan(
+    seed = one.trial_seed(0, 0)
+    assert one.spec_key(default.episodes()[0]) == f"0|washer|0|{seed}|1.0|symmetry|None|None"
+    with pytest.raises(EvaluationError, match="jaws only"):
+        EvaluationPlan(
             ("washer",), (True,), 1, (1.0,), ("symmetry",), gripper="fingers", grasp_mode="any"
         )
 
 
 def test_evaluate_command_takes_the_gripper_options(tmp_path, capsys):
-    from scripts.cli import main
+    from symgrasp.scripts.cli import main
 
     out = str(tmp_path / "r.jsonl")
     argv = ["evaluate", "--objects", "washer", "--trials", "1", "--out", out]
@@ -189,7 +191,7 @@ def test_evaluate_command_takes_the_gripper_options(tmp_path, capsys):
 def test_evaluate_grasps_the_washer_from_inside(tmp_path, capsys):
     import json
 
-    from scripts.cli import main
+    from symgrasp.scripts.cli import main
 
     out = tmp_path / "r.jsonl"
     argv = ["evaluate", "--objects", "washer", "--trials", "1", "--grasp-mode", "internal"]

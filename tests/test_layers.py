@@ -1,4 +1,5 @@
-"""The import rule: planner < sim < controllers < scripts.experiments < scripts.commands.
+"""The import rule: planner < sim < controllers < tasks < reporting < running < bench <
+scripts (the command lines) and the package's API (symgrasp/__init__.py).
 
 Every module's import statements (top level and inside functions) are read with `ast`;
 a module may import its own layer and the layers below it, never one above. planner/
@@ -18,12 +19,23 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 # Layer of a module, by its dotted name's longest matching prefix; higher imports lower.
 LAYERS = {
-    "planner": 0,
-    "sim": 1,
-    "controllers": 2,
-    "scripts.experiments": 3,
-    "scripts.commands": 4,
-    "scripts": 4,  # scripts/__init__.py and the dispatcher scripts/cli.py
+    "symgrasp.planner": 0,
+    "symgrasp.sim": 1,
+    "symgrasp.controllers": 2,
+    "symgrasp.tasks": 3,
+    "symgrasp.reporting": 4,
+    "symgrasp.running": 5,
+    "symgrasp.bench": 6,
+    "symgrasp.scripts": 7,
+    "symgrasp": 7,  # symgrasp/__init__.py: the public API, imported lazily
+}
+# Where each package's sources are in the checkout (the wheel maps them into symgrasp).
+SOURCES = {
+    "symgrasp.planner": "planner",
+    "symgrasp.sim": "sim",
+    "symgrasp.controllers": "controllers",
+    "symgrasp.scripts": "scripts",
+    "symgrasp": "symgrasp",
 }
 SIMULATORS = ("mujoco", "dm_control", "mink")
 
@@ -77,26 +89,26 @@ def violations(module: str, source: str) -> list[str]:
 
 
 def project_modules() -> list[tuple[str, Path]]:
-    """(dotted name, path) of every module of the four packages."""
+    """(dotted name, path) of every module of the package, named as installed."""
     modules = []
-    for package in ("planner", "sim", "controllers", "scripts"):
-        for path in sorted((ROOT / package).rglob("*.py")):
-            rel = path.relative_to(ROOT).with_suffix("")
+    for package, folder in SOURCES.items():
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            rel = path.relative_to(ROOT / folder).with_suffix("")
             parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
-            modules.append((".".join(parts), path))
+            modules.append((".".join([package, *parts]), path))
     return modules
 
 
 def test_the_walk_sees_every_package_and_module():
     names = {name for name, _ in project_modules()}
     for expected in (
-        "planner.grasps",
-        "planner.baselines",
-        "sim.scene",
-        "controllers.sequence",
-        "scripts.experiments.episode",
-        "scripts.commands.plan",
-        "scripts.cli",
+        "symgrasp.planner.grasps",
+        "symgrasp.planner.baselines",
+        "symgrasp.sim.scene",
+        "symgrasp.controllers.sequence",
+        "symgrasp.tasks.episode",
+        "symgrasp.scripts.commands.plan",
+        "symgrasp.scripts.cli",
     ):
         assert expected in names
     assert all(layer_of(name) is not None for name in names)
@@ -106,20 +118,23 @@ def test_the_check_catches_an_upward_import():
     # The rule is only worth something if it can fail: imports written the ways they occur.
     upward = (
         "import numpy\n"
-        "from controllers.rig import Rig\n"
+        "from symgrasp.controllers.rig import Rig\n"
         "def f():\n"
-        "    import scripts.experiments.episode\n"
-        "    from scripts import commands\n"
+        "    import symgrasp.tasks.episode\n"
+        "    from symgrasp.scripts import commands\n"
     )
-    found = violations("sim.scene", upward)
+    found = violations("symgrasp.sim.scene", upward)
     assert found == [
-        "sim.scene:2 imports controllers.rig",
-        "sim.scene:4 imports scripts.experiments.episode",
-        "sim.scene:5 imports scripts.commands",
+        "symgrasp.sim.scene:2 imports symgrasp.controllers.rig",
+        "symgrasp.sim.scene:4 imports symgrasp.tasks.episode",
+        "symgrasp.sim.scene:5 imports symgrasp.scripts",
     ]
-    assert violations("scripts.commands.plan", upward) == []
-    assert violations("scripts.experiments.x", "from scripts.commands import plan\n") == [
-        "scripts.experiments.x:1 imports scripts.commands",
+    assert violations("symgrasp.scripts.commands.plan", upward) == []
+    assert violations("symgrasp.tasks.x", "from symgrasp.scripts.commands import plan\n") == [
+        "symgrasp.tasks.x:1 imports symgrasp.scripts.commands",
+    ]
+    assert violations("symgrasp.tasks.x", "from symgrasp.running import batch\n") == [
+        "symgrasp.tasks.x:1 imports symgrasp.running",
     ]
 
 
@@ -133,7 +148,7 @@ def test_no_layer_imports_a_higher_one():
 def test_planner_sources_never_name_a_simulator():
     found = []
     for name, path in project_modules():
-        if name.split(".")[0] != "planner":
+        if not name.startswith("symgrasp.planner"):
             continue
         for line, module in imported_modules(path.read_text(encoding="utf-8")):
             if module.split(".")[0] in SIMULATORS:
@@ -142,11 +157,11 @@ def test_planner_sources_never_name_a_simulator():
 
 
 def test_importing_every_planner_module_and_the_plan_command_loads_no_mujoco():
-    planner = [name for name, _ in project_modules() if name.split(".")[0] == "planner"]
-    assert "planner.baselines" in planner and "planner.registration" in planner
+    planner = [name for name, _ in project_modules() if name.startswith("symgrasp.planner")]
+    assert "symgrasp.planner.baselines" in planner and "symgrasp.planner.registration" in planner
     code = (
         "import importlib, sys\n"
-        f"for name in {[*planner, 'scripts.commands.plan']!r}:\n"
+        f"for name in {[*planner, 'symgrasp.scripts.commands.plan']!r}:\n"
         "    importlib.import_module(name)\n"
         f"bad = [m for m in {SIMULATORS!r} if m in sys.modules]\n"
         "assert not bad, f'imported {bad}'\n"
@@ -154,6 +169,28 @@ def test_importing_every_planner_module_and_the_plan_command_loads_no_mujoco():
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 
 
-@pytest.mark.parametrize("name", ["scripts.experiments.episode", "scripts.commands.evaluate"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "symgrasp.tasks.episode",
+        "symgrasp.reporting.html_report",
+        "symgrasp.running.batch",
+        "symgrasp.bench.episode",
+        "symgrasp.scripts.commands.evaluate",
+    ],
+)
 def test_the_top_layers_import(name):
     assert importlib.import_module(name) is not None
+
+
+def test_import_symgrasp_is_light():
+    """The package's API is imported on first use: ``import symgrasp`` loads no simulator,
+    no planner and no gymnasium (a command line pays only for what it uses)."""
+    code = (
+        "import sys, symgrasp\n"
+        "heavy = [m for m in ('mujoco', 'dm_control', 'mink', 'cv2', 'scipy', 'gymnasium',"
+        " 'symgrasp.planner.grasps') if m in sys.modules]\n"
+        "assert not heavy, heavy\n"
+        "assert callable(symgrasp.plan_image) and 'mujoco' not in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)

@@ -1,13 +1,13 @@
-"""Cluttered layouts (sim.layout): deterministic, touching pairs touching before and after
+"""Cluttered layouts (symgrasp.sim.layout): deterministic, touching pairs touching before and after
 settling, nothing interpenetrating, everything in the region."""
 
 import numpy as np
 import pytest
 
-from sim.errors import SimError
-from sim.layout import CLEARANCE, TOUCH_GAP, layout_scene, pair_distance, touching_pairs
-from sim.objects import load_object
-from sim.scene import Workspace
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.layout import CLEARANCE, TOUCH_GAP, layout_scene, pair_distance, touching_pairs
+from symgrasp.sim.objects import load_object
+from symgrasp.sim.scene import Workspace
 
 REGION = Workspace(x_min=0.425, x_max=0.595, y_min=-0.12, y_max=0.12)
 NAMES = ["circle", "box", "star", "l_shape", "novel:3"]

@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from planner import shapes
-from sim import mesh_decompose
-from sim.triangulation import triangulate
+from symgrasp.planner import shapes
+from symgrasp.sim import mesh_decompose
+from symgrasp.sim.triangulation import triangulate
 
 
 def _l_prism():

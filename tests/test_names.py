@@ -3,13 +3,13 @@
 import mujoco
 import pytest
 
-from controllers.gripper import GripperControl
-from controllers.rig import Rig
-from controllers.scara import ScaraKinematics
-from sim import robot
-from sim.errors import SimError
-from sim.names import name_to_id, names_of, names_to_ids
-from sim.scene import SceneIds
+from symgrasp.controllers.gripper import GripperControl
+from symgrasp.controllers.rig import Rig
+from symgrasp.controllers.scara import ScaraKinematics
+from symgrasp.sim import robot
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.names import name_to_id, names_of, names_to_ids
+from symgrasp.sim.scene import SceneIds
 
 
 @pytest.fixture(scope="module")

@@ -1,23 +1,23 @@
-"""Grasps among neighbours (planner.neighbours): the jaws' sweeps, polygon distances against
+"""Grasps among neighbours (symgrasp.planner.neighbours): the jaws' sweeps, polygon distances against
 a brute-force reference, and a grasp blocked by a neighbour."""
 
 import numpy as np
 import pytest
 
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.grasps import find_grasps
-from planner.gripper import ParallelJawGripper
-from planner.neighbours import (
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.grasps import find_grasps
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.neighbours import (
     Neighbour,
     among_neighbours,
     jaw_sweeps,
     neighbour_distances,
     polygon_distance,
 )
-from planner.shapes import point_in_polygon
+from symgrasp.planner.shapes import point_in_polygon
 
-# the simulated jaws [m] (sim.robot.gripper_from_model)
+# the simulated jaws [m] (symgrasp.sim.robot.gripper_from_model)
 JAWS = ParallelJawGripper(jaw_thickness=0.015, jaw_depth=0.025, max_opening=0.1, clearance=0.01)
 
 

@@ -1,5 +1,5 @@
 """Objects: every built-in compiles and settles in a minimal world of our own, masses match
-analytic volumes, outlines match planner.shapes, concavities are real, mesh files load or
+analytic volumes, outlines match symgrasp.planner.shapes, concavities are real, mesh files load or
 fail with a one-line error naming the file, and CoACD results come from the disk cache."""
 
 from dataclasses import dataclass
@@ -10,11 +10,11 @@ import pytest
 import trimesh
 from dm_control import mjcf
 
-from planner import shapes
-from sim import object_geometry, objects, poses, robot
-from sim.errors import SimError
-from sim.objects import load_object
-from sim.poses import sample_pose
+from symgrasp.planner import shapes
+from symgrasp.sim import object_geometry, objects, poses, robot
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.objects import load_object
+from symgrasp.sim.poses import sample_pose
 
 ASSETS = objects.__file__.rsplit("/sim/", 1)[0] + "/assets/objects/"
 
@@ -444,7 +444,7 @@ def _box_file(tmp_path, extents, name="box.stl"):
 
 @pytest.mark.parametrize("name", ["box", "smile", "egg_solid", "novel:1000"])
 def test_a_size_below_5_mm_is_refused_naming_the_smallest(name):
-    from sim.objects import MIN_SIZE
+    from symgrasp.sim.objects import MIN_SIZE
 
     assert MIN_SIZE == 0.005
     with pytest.raises(SimError, match=r"would be 0\.001 m across: below the smallest object, 5"):

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from planner.bspline import Contour
-from planner.camera import PinholeCamera, look_at
-from planner.errors import PlannerError
-from planner.parallax import ParallaxConfig, height_from_parallax
-from planner.silhouette import find_silhouettes
-from sim import synthetic as syn
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.camera import PinholeCamera, look_at
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.parallax import ParallaxConfig, height_from_parallax
+from symgrasp.planner.silhouette import find_silhouettes
+from symgrasp.sim import synthetic as syn
 
 EYE = np.array([0.0, 0.0, 0.3])
 

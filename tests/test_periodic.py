@@ -1,9 +1,9 @@
-"""planner.periodic: angle wrapping and shortest differences on a circle, by hand."""
+"""symgrasp.planner.periodic: angle wrapping and shortest differences on a circle, by hand."""
 
 import numpy as np
 import pytest
 
-from planner.periodic import periodic_difference, periodic_gap, wrap_angle
+from symgrasp.planner.periodic import periodic_difference, periodic_gap, wrap_angle
 
 
 def test_wrap_angle_range_and_types():

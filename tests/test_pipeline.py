@@ -1,13 +1,13 @@
-"""plan_from_image end to end on synthetic images of known ellipses (pixels and metres)."""
+"""plan_image end to end on synthetic images of known ellipses (pixels and metres)."""
 
 import numpy as np
 import pytest
 
-from planner.camera import PinholeCamera, look_at
-from planner.errors import PlannerError
-from planner.gripper import ParallelJawGripper
-from planner.pipeline import plan_from_image
-from sim import synthetic as syn
+from symgrasp.planner.camera import PinholeCamera, look_at
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.pipeline import plan_image
+from symgrasp.sim import synthetic as syn
 
 CENTRE = np.array([310.0, 235.0])
 AXES = (130.0, 80.0)
@@ -40,7 +40,7 @@ def _ellipse_image(seed=0):
 
 @pytest.mark.parametrize("use_snake", [False, True], ids=["silhouette", "snake"])
 def test_ellipse_gives_the_two_axis_grasps_within_1px(use_snake):
-    result = plan_from_image(_ellipse_image(), use_snake=use_snake)
+    result = plan_image(_ellipse_image(), use_snake=use_snake)
     assert result.method == ("snake" if use_snake else "silhouette")
     assert not result.metric and (result.width, result.height) == (640, 480)
     (obj,) = result.objects
@@ -66,7 +66,7 @@ def test_metric_plan_under_an_oblique_camera():
     world_xy = syn.ellipse_outline(centre, axes, angle, n=3000)
     world = np.column_stack([world_xy, np.full(len(world_xy), height)])
     image = syn.render([camera.project(world)], [(220, 200, 40)], syn.SceneStyle(noise_sigma=4))
-    result = plan_from_image(image, camera=camera, plane_height=height)
+    result = plan_image(image, camera=camera, plane_height=height)
     assert result.metric and result.plane_height == height
     (obj,) = result.objects
     type1 = [k for k, g in enumerate(obj.grasps) if g.kind == "1"]
@@ -84,14 +84,14 @@ def test_metric_plan_under_an_oblique_camera():
 def test_gripper_and_friction_filter():
     image = _ellipse_image()
     narrow = ParallelJawGripper(jaw_thickness=10, jaw_depth=30, max_opening=120, clearance=5)
-    (obj,) = plan_from_image(image, gripper=narrow).objects
+    (obj,) = plan_image(image, gripper=narrow).objects
     assert obj.grasps and not any(g.accessible for g in obj.grasps)
     assert all("too wide" in g.reason for g in obj.grasps)
     wide = ParallelJawGripper(jaw_thickness=10, jaw_depth=30, max_opening=400, clearance=5)
-    (obj,) = plan_from_image(image, gripper=wide).objects
+    (obj,) = plan_image(image, gripper=wide).objects
     assert obj.grasps[0].accessible
     # mu = 0: not even the frictionless axis grasps are strictly inside the friction cone.
-    (obj,) = plan_from_image(image, mu=0.0).objects
+    (obj,) = plan_image(image, mu=0.0).objects
     assert obj.grasps == ()
 
 
@@ -102,14 +102,14 @@ def test_several_objects_and_the_border():
         syn.ellipse_outline((630.0, 60.0), (45.0, 35.0), 0.0),  # cut by the border
     ]
     image = syn.render(outlines, [(200, 40, 40), (40, 160, 60), (20, 20, 90)], seed=3)
-    single = plan_from_image(image)
+    single = plan_image(image)
     assert len(single.objects) == 1 and single.objects[0].index == 0
     assert np.linalg.norm(single.objects[0].silhouette.centroid - [430.0, 300.0]) < 3.0
-    every = plan_from_image(image, all_objects=True)
+    every = plan_image(image, all_objects=True)
     assert [o.index for o in every.objects] == [0, 1, 2]
     assert [o.partly_visible for o in every.objects] == [False, False, True]
     assert every.objects[2].grasps == () and every.objects[1].grasps
-    snakes = plan_from_image(image, all_objects=True, use_snake=True)
+    snakes = plan_image(image, all_objects=True, use_snake=True)
     for plan, truth in zip(snakes.objects[:2], outlines[1::-1], strict=True):
         _, points = plan.contour.sample(300)
         assert syn.distance_to_outline(points, truth).mean() < 1.0
@@ -119,29 +119,29 @@ def test_errors():
     image = _ellipse_image()
     camera = PinholeCamera.from_fovy(640, 480, 60.0, look_at((0, 0, 0.3), (0, 0, 0)))
     with pytest.raises(PlannerError, match="both a camera and a plane_height"):
-        plan_from_image(image, camera=camera)
+        plan_image(image, camera=camera)
     small = PinholeCamera.from_fovy(320, 240, 60.0, look_at((0, 0, 0.3), (0, 0, 0)))
     with pytest.raises(PlannerError, match="320x240"):
-        plan_from_image(image, camera=small, plane_height=0.0)
+        plan_image(image, camera=small, plane_height=0.0)
     table = syn.render([], [], syn.SceneStyle(noise_sigma=5.0))
     with pytest.raises(PlannerError, match="no object found"):
-        plan_from_image(table)
+        plan_image(table)
     with pytest.raises(PlannerError, match="no object found"):
-        plan_from_image(table, use_snake=True)
+        plan_image(table, use_snake=True)
     cut = syn.render([syn.ellipse_outline((20.0, 240.0), (80.0, 50.0), 0.0)], [(250, 250, 250)])
     with pytest.raises(PlannerError, match="touches the image border"):
-        plan_from_image(cut)
+        plan_image(cut)
 
 
 @pytest.mark.slow
 def test_rendered_wrist_image_of_an_extruded_ellipse():
     """MuJoCo wrist-camera image from the inspection pose -> metric plan on the top face."""
-    from controllers.rig import Rig
-    from controllers.sequence import GraspSequence, SequenceSetup
-    from sim.objects import load_object
-    from sim.render import SceneRenderer, wrist_camera
-    from sim.robot import gripper_from_model, gripper_geometry
-    from sim.scene import TABLE_HEIGHT, build_scene
+    from symgrasp.controllers.rig import Rig
+    from symgrasp.controllers.sequence import GraspSequence, SequenceSetup
+    from symgrasp.sim.objects import load_object
+    from symgrasp.sim.render import SceneRenderer, wrist_camera
+    from symgrasp.sim.robot import gripper_from_model, gripper_geometry
+    from symgrasp.sim.scene import TABLE_HEIGHT, build_scene
 
     obj = load_object("ellipse")
     scene = build_scene([obj], 0.5, 3)
@@ -163,7 +163,7 @@ def test_rendered_wrist_image_of_an_extruded_ellipse():
     renderer.close()
     R, p = scene.data.xmat[body].reshape(3, 3), scene.data.xpos[body]
     top = np.column_stack([obj.outline, np.full(len(obj.outline), obj.height / 2)]) @ R.T + p
-    result = plan_from_image(image, camera=camera, plane_height=float(top[:, 2].mean()))
+    result = plan_image(image, camera=camera, plane_height=float(top[:, 2].mean()))
     (plan,) = result.objects
     _, points = plan.contour_world.sample(400)
     assert syn.distance_to_outline(points, top[:, :2]).mean() < 0.2e-3
@@ -187,7 +187,7 @@ def _ring_image(centre=(320.0, 240.0), outer=150.0, hole=90.0):
 
 def test_ring_hole_is_planned_with_expansive_grasps():
     gripper = ParallelJawGripper(jaw_thickness=8, jaw_depth=24, max_opening=640, clearance=3)
-    (obj,) = plan_from_image(_ring_image(), gripper=gripper).objects
+    (obj,) = plan_image(_ring_image(), gripper=gripper).objects
     # the outer plan is the compressive one, as without holes: diameters of the 300 px disc
     assert obj.grasps and all(g.compressive for g in obj.grasps)
     assert all(g.width == pytest.approx(300.0, abs=0.5) for g in obj.grasps if g.kind == "1")
@@ -206,9 +206,9 @@ def test_ring_hole_is_planned_with_expansive_grasps():
 
 
 def test_no_holes_no_hole_plans():
-    (obj,) = plan_from_image(_ellipse_image()).objects
+    (obj,) = plan_image(_ellipse_image()).objects
     assert obj.holes == ()
-    (obj,) = plan_from_image(_ring_image(), use_snake=True).objects
+    (obj,) = plan_image(_ring_image(), use_snake=True).objects
     assert obj.holes == ()
 
 
@@ -223,7 +223,7 @@ def test_metric_hole_plan():
         xy = syn.ellipse_outline(centre, (radius, radius), 0.0, n=3000)
         outlines.append(camera.project(np.column_stack([xy, np.full(len(xy), height)])))
     image = syn.render(outlines, [(30, 30, 200), syn.SceneStyle().table_rgb])
-    (obj,) = plan_from_image(image, camera=camera, plane_height=height).objects
+    (obj,) = plan_image(image, camera=camera, plane_height=height).objects
     (hole,) = obj.holes
     assert hole.grasps
     for g, world in zip(hole.grasps, hole.contacts_world, strict=True):
@@ -237,5 +237,5 @@ def test_thin_bar_plans():
     """A 400 x 4 px bar (issue 12: it vanished with a message about 150 px^2)."""
     c, s = np.cos(0.3), np.sin(0.3)
     bar = np.array([[-200, -2], [200, -2], [200, 2], [-200, 2]]) @ [[c, s], [-s, c]] + [320, 240]
-    (obj,) = plan_from_image(syn.render([bar], [(30, 30, 200)])).objects
+    (obj,) = plan_image(syn.render([bar], [(30, 30, 200)])).objects
     assert obj.grasps[0].width == pytest.approx(4.0, abs=0.5)  # 4.31 measured with noise 3

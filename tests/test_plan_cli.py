@@ -6,8 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
-from scripts.cli import main
-from sim import synthetic as syn
+from symgrasp.scripts.cli import main
+from symgrasp.sim import synthetic as syn
 
 GRASP_FIELDS = {
     "rank": int,
@@ -199,7 +199,7 @@ def test_plan_loads_no_simulator_scipy_or_matplotlib(ellipse_png):
 
     code = (
         "import sys\n"
-        "from scripts.cli import main\n"
+        "from symgrasp.scripts.cli import main\n"
         f"assert main(['plan', {str(ellipse_png)!r}]) == 0\n"
         "heavy = ('mujoco', 'dm_control', 'matplotlib', 'scipy')\n"
         "print(sorted(m for m in heavy if m in sys.modules))\n"

@@ -15,14 +15,14 @@ import sys
 import numpy as np
 import pytest
 
-from controllers.failures import FailureKind
-from planner.bspline import Contour
-from planner.errors import PlannerError, SymgraspError
-from planner.protocol import Observation, PlanarGrasp
-from scripts.cli import main
-from scripts.experiments import planners
-from scripts.experiments.episode import EpisodeConfig, run_episode
-from scripts.experiments.planners import (
+from symgrasp.controllers.failures import FailureKind
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError, SymgraspError
+from symgrasp.planner.protocol import Observation, PlanarGrasp
+from symgrasp.scripts.cli import main
+from symgrasp.tasks import planners
+from symgrasp.tasks.episode import EpisodeConfig, run_episode
+from symgrasp.tasks.planners import (
     ContourPlugin,
     ViewPlanner,
     check_planner,
@@ -67,8 +67,8 @@ def test_a_contour_level_plug_in_class_gets_the_episode_seed():
 
 def test_a_plug_in_that_raises_is_a_planner_error_the_plan_phase_records():
     # a PlannerError in the plan phase is the episode's "planning failed", never a
-    # traceback (controllers.sequence.classify)
-    from controllers.sequence import classify
+    # traceback (symgrasp.controllers.sequence.classify)
+    from symgrasp.controllers.sequence import classify
 
     planner = make_planner("tests.plugin_planner:broken", seed=0)
     circle = Contour.fit(np.column_stack([np.cos(t := np.linspace(0, 6.28, 200)), np.sin(t)]))

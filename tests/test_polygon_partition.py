@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 from matplotlib.path import Path as MplPath
 
-from planner import shapes
-from planner.shapes import signed_area
-from sim.errors import SimError
-from sim.polygon_partition import convex_partition, is_convex, simplify_polygon
-from sim.triangulation import triangulate
+from symgrasp.planner import shapes
+from symgrasp.planner.shapes import signed_area
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.polygon_partition import convex_partition, is_convex, simplify_polygon
+from symgrasp.sim.triangulation import triangulate
 
 
 def _outlines():

@@ -1,4 +1,4 @@
-"""planner.protocol: observations, planar grasps, the built-in planners behind the protocol.
+"""symgrasp.planner.protocol: observations, planar grasps, the built-in planners behind the protocol.
 
 The image-level tests look straight down from 0.3 m at a synthetic ellipse whose outline
 lies 20 mm above the table (a flat-topped extrusion seen from above), with and without
@@ -12,11 +12,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner.bspline import Contour
-from planner.camera import PinholeCamera, look_at
-from planner.errors import PlannerError
-from planner.gripper import ParallelJawGripper
-from planner.protocol import (
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.camera import PinholeCamera, look_at
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.protocol import (
     ContourPlanner,
     Observation,
     PlanarGrasp,
@@ -26,8 +26,8 @@ from planner.protocol import (
     largest_visible,
     observation_contour,
 )
-from scripts.experiments.planners import PLANNERS, protocol_planner
-from sim import synthetic as syn
+from symgrasp.sim import synthetic as syn
+from symgrasp.tasks.planners import PLANNERS, protocol_planner
 
 GRIPPER = ParallelJawGripper(jaw_thickness=0.015, jaw_depth=0.025, max_opening=0.1, clearance=0.01)
 TABLE = 0.0

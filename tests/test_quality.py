@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from planner import shapes
-from planner.bspline import Contour
-from planner.grasps import find_grasps
-from planner.gripper import ParallelJawGripper
-from planner.quality import (
+from symgrasp.planner import shapes
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.grasps import find_grasps
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.quality import (
     MU_UNKNOWN,
     WIDTH_PREFERENCE,
     centre_of_mass,

@@ -12,8 +12,9 @@ import sys
 
 import pytest
 
-from scripts.experiments.batch import EvaluationPlan, load_records, run_batch
-from scripts.experiments.errors import EvaluationError
+from symgrasp.running.batch import load_records, run_batch
+from symgrasp.running.plan import EvaluationPlan
+from symgrasp.tasks.errors import EvaluationError
 from tests.batch_fakes import misbehaving_runner
 from tests.test_evaluation import _fake_runner
 
@@ -31,7 +32,7 @@ def ray_runtime():
 
 
 def test_without_ray_the_backend_says_how_to_install_it(tmp_path, capsys, monkeypatch):
-    from scripts.cli import main
+    from symgrasp.scripts.cli import main
 
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
     plan = EvaluationPlan(("egg",), (False,), 2, (1.0,), ("symmetry",))
@@ -45,7 +46,7 @@ def test_without_ray_the_backend_says_how_to_install_it(tmp_path, capsys, monkey
 
 
 def test_address_needs_the_ray_backend(tmp_path, capsys):
-    from scripts.cli import main
+    from symgrasp.scripts.cli import main
 
     args = ["evaluate", "--objects", "box", "--trials", "1", "--address", "auto"]
     assert main([*args, "--out", str(tmp_path / "c.jsonl")]) == 2

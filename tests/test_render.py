@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from matplotlib.path import Path
 
-from planner.silhouette import find_silhouettes
-from sim import render
-from sim.errors import SimError
-from sim.objects import list_objects, load_object
-from sim.scene import TABLE_HEIGHT, build_scene
+from symgrasp.planner.silhouette import find_silhouettes
+from symgrasp.sim import render
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.objects import list_objects, load_object
+from symgrasp.sim.scene import TABLE_HEIGHT, build_scene
 
 ARM_Q = np.array([-0.4, 1.1, 0.0, 0.5])  # quill raised: the inspection height
 MARKER_RADIUS = 0.004  # [m]
@@ -27,7 +27,7 @@ def _pose_arm(scene, q):
 def _table_point_in_view(scene, fx, fy):
     """World point on the table seen at fractions (fx, fy) of the half field of view.
 
-    Computed from MuJoCo's camera pose and fovy alone (not from planner.camera).
+    Computed from MuJoCo's camera pose and fovy alone (not from symgrasp.planner.camera).
     """
     m, d = scene.model, scene.data
     cam = scene.ids.wrist_cam
@@ -180,7 +180,7 @@ def test_silhouette_agrees_with_the_segmentation_for_every_object(name):
 
 
 def test_camera_over_a_point_sees_it_at_the_image_centre():
-    from scripts.commands.contact_sheet import camera_over
+    from symgrasp.scripts.commands.contact_sheet import camera_over
 
     scene = build_scene([load_object("box")], mu=0.5, seed=5)
     for p in ([0.45, -0.2, TABLE_HEIGHT], [0.6, 0.22, TABLE_HEIGHT], scene.object_position(0)):

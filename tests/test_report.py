@@ -11,8 +11,9 @@ import cv2
 import numpy as np
 import pytest
 
-from scripts.cli import main
-from scripts.experiments.gallery import (
+from symgrasp.reporting.html_report import write_html_report
+from symgrasp.scripts.cli import main
+from symgrasp.tasks.gallery import (
     THUMB_WIDTH,
     FailureGallery,
     decode_jpeg,
@@ -20,7 +21,6 @@ from scripts.experiments.gallery import (
     gallery_images,
     grasp_pixels,
 )
-from scripts.experiments.html_report import write_html_report
 
 Z = 1.959963984540054
 
@@ -199,8 +199,8 @@ def test_a_corrupt_gallery_image_is_noted_not_fatal(tmp_path):
 
 
 def test_grasp_pixels_against_the_pinhole_formula():
-    from controllers.state import WorldGrasp
-    from planner.camera import PinholeCamera
+    from symgrasp.controllers.state import WorldGrasp
+    from symgrasp.planner.camera import PinholeCamera
 
     # A camera 0.3 m above the table looking straight down (MuJoCo convention: -z forward,
     # +y up in the image), its x axis along the world x axis.
@@ -220,8 +220,8 @@ def test_grasp_pixels_against_the_pinhole_formula():
 
 
 def test_a_failed_episode_keeps_its_pictures_in_its_record():
-    from scripts.experiments.episode import EpisodeConfig, GraspEpisode
-    from sim.overlay import CONTACT_RGB
+    from symgrasp.sim.overlay import CONTACT_RGB
+    from symgrasp.tasks.episode import EpisodeConfig, GraspEpisode
 
     # A 1 N grip cannot close the jaws on a 0.5 kg egg: the episode fails after planning.
     episode = GraspEpisode(EpisodeConfig(object="egg", seed=0, mass=0.5, grip_force=1.0))

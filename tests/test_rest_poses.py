@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from sim import rest_poses
+from symgrasp.sim import rest_poses
 
 
 def _down(quats: np.ndarray) -> np.ndarray:
@@ -56,7 +56,7 @@ def test_an_82k_face_sphere_rests_once():
 
 @pytest.mark.slow
 def test_a_327k_face_mesh_loads_in_seconds(tmp_path, monkeypatch):
-    from sim.objects import load_object
+    from symgrasp.sim.objects import load_object
 
     monkeypatch.setenv("SYMGRASP_CACHE", str(tmp_path / "cache"))
     mesh = trimesh.creation.icosphere(7, 0.03)

@@ -3,9 +3,9 @@
 import mujoco
 import pytest
 
-from controllers.errors import ControlError
-from controllers.rig import CONTROL_DT, Rig, control_substeps
-from sim import robot
+from symgrasp.controllers.errors import ControlError
+from symgrasp.controllers.rig import CONTROL_DT, Rig, control_substeps
+from symgrasp.sim import robot
 
 
 def test_substeps_are_the_whole_ratio():

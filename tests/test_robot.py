@@ -4,9 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from planner.periodic import wrap_angle
-from sim import robot
-from sim.errors import SimError
+from symgrasp.planner.periodic import wrap_angle
+from symgrasp.sim import robot
+from symgrasp.sim.errors import SimError
 
 L1, L2 = 0.425, 0.375  # link lengths of the ADEPT One [m] (issue 4)
 
@@ -198,10 +198,10 @@ def test_physics_options_are_those_the_scene_compiles_with():
 
 
 def test_the_planner_gripper_has_the_simulated_pads_torsional_friction():
-    # planner.quality's torsion length is what sim/scene.py gives the pads per unit mu
+    # symgrasp.planner.quality's torsion length is what sim/scene.py gives the pads per unit mu
     import mujoco
 
-    from sim.scene import PAD_TORSION_PER_MU
+    from symgrasp.sim.scene import PAD_TORSION_PER_MU
 
     gripper = robot.gripper_from_model(mujoco.MjModel.from_xml_path(str(robot.SCENE_PATH)))
     assert gripper.torsion_length == pytest.approx(PAD_TORSION_PER_MU)

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from controllers.errors import ControlError
-from controllers.scara import ScaraKinematics, tcp_yaw
-from planner.periodic import wrap_angle
-from sim.names import name_to_id, names_to_ids
-from sim.robot import ARM_JOINTS, SCENE_PATH, TCP_SITE
+from symgrasp.controllers.errors import ControlError
+from symgrasp.controllers.scara import ScaraKinematics, tcp_yaw
+from symgrasp.planner.periodic import wrap_angle
+from symgrasp.sim.names import name_to_id, names_to_ids
+from symgrasp.sim.robot import ARM_JOINTS, SCENE_PATH, TCP_SITE
 
 ELBOW_UP, ELBOW_DOWN = (np.array([0.0, b, 0.0, 0.0]) for b in (1.2, -1.2))  # the two branches
 

@@ -8,10 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim import robot
-from sim.errors import SimError
-from sim.objects import load_object
-from sim.scene import TABLE_HEIGHT, TABLE_TOP, WORKSPACE, build_scene
+from symgrasp.sim import robot
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.objects import load_object
+from symgrasp.sim.scene import TABLE_HEIGHT, TABLE_TOP, WORKSPACE, build_scene
 
 TCP_Z_RAISED = 0.69  # tcp height with the quill raised [m] (checked below)
 
@@ -215,7 +215,7 @@ def test_bad_mu_is_a_clear_error(mu):
 
 
 def test_grip_force_sets_the_squeeze_limit_of_each_pad():
-    from sim.robot import grip_force_limit
+    from symgrasp.sim.robot import grip_force_limit
 
     obj = load_object("box")
     assert grip_force_limit(build_scene([obj], 0.5, 0).model) == pytest.approx(30.0)

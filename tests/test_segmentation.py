@@ -1,4 +1,4 @@
-"""Touching objects cut apart (planner.segmentation inside find_silhouettes): synthetic
+"""Touching objects cut apart (symgrasp.planner.segmentation inside find_silhouettes): synthetic
 images with exactly known outlines, and rendered scenes against the renderer's
 segmentation."""
 
@@ -6,16 +6,16 @@ import cv2
 import numpy as np
 import pytest
 
-from planner import shapes
-from planner.segmentation import (
+from symgrasp.planner import shapes
+from symgrasp.planner.segmentation import (
     PixelMaps,
     cut_apart,
     pair_features,
     separated_mask,
     split_regions,
 )
-from planner.silhouette import SilhouetteConfig, find_silhouettes
-from sim import synthetic as syn
+from symgrasp.planner.silhouette import SilhouetteConfig, find_silhouettes
+from symgrasp.sim import synthetic as syn
 
 STYLE = syn.SceneStyle(noise_sigma=3.0, blur_sigma=0.7)
 RED, BLUE, GREEN = (200.0, 60.0, 40.0), (40.0, 90.0, 210.0), (60.0, 180.0, 60.0)
@@ -225,12 +225,12 @@ def test_cut_apart_clears_only_contacts():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["cylinder_standing", "box"])
 def test_rendered_touching_pair_separated(name):
-    """Two touching cylinders (or boxes) of two colours, placed by sim.layout and seen
+    """Two touching cylinders (or boxes) of two colours, placed by symgrasp.sim.layout and seen
     from above: two silhouettes, IoU >= 0.95 against the renderer's segmentation."""
-    from scripts.experiments.bench_segmentation import VIEW_REGION, look_down
-    from sim.layout import layout_scene, touching_pairs
-    from sim.objects import load_object
-    from sim.render import SceneRenderer
+    from symgrasp.bench.segmentation import VIEW_REGION, look_down
+    from symgrasp.sim.layout import layout_scene, touching_pairs
+    from symgrasp.sim.objects import load_object
+    from symgrasp.sim.render import SceneRenderer
 
     colours = [(0.85, 0.2, 0.2, 1), (0.9, 0.8, 0.2, 1)]
     objects = [load_object(name, size=0.05, rgba=c) for c in colours]

@@ -13,17 +13,17 @@ import mujoco
 import numpy as np
 import pytest
 
-from controllers import grasping
-from controllers import sequence as seq
-from controllers.errors import ControlError
-from controllers.failures import FailureKind
-from controllers.rig import CONTROL_DT, Rig
-from controllers.sequence import GraspSequence, SequenceSetup, WorldGrasp
-from planner.camera import PinholeCamera
-from planner.grasps import find_grasps
-from sim.objects import load_object
-from sim.robot import WRIST_CAMERA, gripper_from_model, gripper_geometry
-from sim.scene import TABLE_HEIGHT, build_scene
+from symgrasp.controllers import grasping
+from symgrasp.controllers import sequence as seq
+from symgrasp.controllers.errors import ControlError
+from symgrasp.controllers.failures import FailureKind
+from symgrasp.controllers.rig import CONTROL_DT, Rig
+from symgrasp.controllers.sequence import GraspSequence, SequenceSetup, WorldGrasp
+from symgrasp.planner.camera import PinholeCamera
+from symgrasp.planner.grasps import find_grasps
+from symgrasp.sim.objects import load_object
+from symgrasp.sim.robot import WRIST_CAMERA, gripper_from_model, gripper_geometry
+from symgrasp.sim.scene import TABLE_HEIGHT, build_scene
 
 TABLE_RGB = (140, 153, 140)
 OBJECT_RGB = (217, 115, 51)

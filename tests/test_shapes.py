@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from planner.errors import PlannerError
-from planner.shapes import OUTLINE_NAMES, egg, get_outline, point_in_polygon, signed_area
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.shapes import OUTLINE_NAMES, egg, get_outline, point_in_polygon, signed_area
 
 
 def _segments_cross(points: np.ndarray) -> bool:

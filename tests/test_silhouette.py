@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.silhouette import SilhouetteConfig, find_silhouettes
-from sim import synthetic as syn
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.silhouette import SilhouetteConfig, find_silhouettes
+from symgrasp.sim import synthetic as syn
 
 STYLES = {
     "clean": syn.SceneStyle(),

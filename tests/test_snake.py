@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.snake import SnakeConfig, implode
-from sim import synthetic as syn
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.snake import SnakeConfig, implode
+from symgrasp.sim import synthetic as syn
 
 
 def _mean_error(result, outline):

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from planner import shapes
-from planner.bspline import Contour
-from planner.errors import PlannerError
-from planner.periodic import periodic_gap
-from planner.symmetry import symmetry_set
+from symgrasp.planner import shapes
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.periodic import periodic_gap
+from symgrasp.planner.symmetry import symmetry_set
 from tests.grasp_support import grasp_geometry
 
 
@@ -147,7 +147,7 @@ def test_max_of_neighbours_is_the_wrapped_3x3_maximum_filter():
     scipy.ndimage.maximum_filter(size=3, mode="wrap"), which it replaces."""
     from scipy.ndimage import maximum_filter
 
-    from planner.symmetry import _max_of_neighbours
+    from symgrasp.planner.symmetry import _max_of_neighbours
 
     rng = np.random.default_rng(5)
     for shape in ((1, 1), (2, 3), (5, 5), (7, 4), (64, 64)):

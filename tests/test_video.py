@@ -9,8 +9,8 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from sim.mp4 import Mp4Writer, VideoError, thumbnail_path, write_thumbnail
-from sim.overlay import (
+from symgrasp.sim.mp4 import Mp4Writer, VideoError, thumbnail_path, write_thumbnail
+from symgrasp.sim.overlay import (
     CONTACT_RGB,
     GRASP_RGB,
     FrameLayout,
@@ -130,8 +130,8 @@ def test_pad_bars_are_drawn_across_the_closing_direction():
 
 
 def test_small_videos_are_refused(tmp_path):
-    from scripts.experiments.episode import EpisodeConfig
-    from scripts.experiments.video import record_episode
+    from symgrasp.tasks.episode import EpisodeConfig
+    from symgrasp.tasks.video import record_episode
 
     with pytest.raises(VideoError, match="at least 320x240"):
         record_episode(EpisodeConfig(object="egg"), tmp_path / "x.mp4", size=(160, 120))
@@ -140,8 +140,8 @@ def test_small_videos_are_refused(tmp_path):
 
 @pytest.mark.slow
 def test_recorded_episode_is_h264_with_thumbnail(tmp_path):
-    from scripts.experiments.episode import EpisodeConfig
-    from scripts.experiments.video import record_episode
+    from symgrasp.tasks.episode import EpisodeConfig
+    from symgrasp.tasks.video import record_episode
 
     out = tmp_path / "egg.mp4"
     record = record_episode(EpisodeConfig(object="egg", seed=1), out, size=(320, 240))

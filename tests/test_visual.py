@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from matplotlib.path import Path
 
-from planner.errors import PlannerError
-from planner.silhouette import SilhouetteConfig, find_silhouettes
-from sim import render, visual
-from sim.objects import load_object
-from sim.scene import TABLE_HEIGHT, build_scene
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.silhouette import SilhouetteConfig, find_silhouettes
+from symgrasp.sim import render, visual
+from symgrasp.sim.objects import load_object
+from symgrasp.sim.scene import TABLE_HEIGHT, build_scene
 
 ARM_Q = np.array([-0.4, 1.1, 0.0, 0.5])  # quill raised: the inspection height
 

@@ -10,15 +10,15 @@ import argparse
 import importlib
 
 SECTIONS: dict[str, str] = {
-    "planar": "scripts.experiments.bench_planar",
-    "grasps": "scripts.experiments.bench_grasps",
-    "vision": "scripts.experiments.bench_vision",
-    "sim": "scripts.experiments.bench_sim",
-    "friction": "scripts.experiments.bench_friction",
-    "episode": "scripts.experiments.bench_episode",
-    "segmentation": "scripts.experiments.bench_segmentation",
-    "ranking": "scripts.experiments.bench_ranking",
-    "scale": "scripts.experiments.bench_scale",
+    "planar": "symgrasp.bench.planar",
+    "grasps": "symgrasp.bench.grasps",
+    "vision": "symgrasp.bench.vision",
+    "sim": "symgrasp.bench.sim",
+    "friction": "symgrasp.bench.friction",
+    "episode": "symgrasp.bench.episode",
+    "segmentation": "symgrasp.bench.segmentation",
+    "ranking": "symgrasp.bench.ranking",
+    "scale": "symgrasp.bench.scale",
 }
 
 

@@ -13,8 +13,8 @@ import json
 import sys
 from pathlib import Path
 
-from scripts.experiments.clearing import ClearConfig, ClearRecord, random_objects, run_clear
-from scripts.experiments.planners import add_planner_option
+from symgrasp.tasks.clearing import ClearConfig, ClearRecord, random_objects, run_clear
+from symgrasp.tasks.planners import add_planner_option
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -93,7 +93,7 @@ def summary(record: ClearRecord) -> str:
 def run(args: argparse.Namespace) -> int:
     config = config_of(args)
     if args.video:
-        from scripts.experiments.clear_video import record_clear
+        from symgrasp.tasks.clear_video import record_clear
 
         record = record_clear(config, args.video)
     else:

@@ -2,7 +2,7 @@
 
 Each object gets its own scene (seeded pose in the workspace, settled); the arm is then
 posed with the quill raised so that the wrist camera is straight above the object's
-centre of mass (closed-form SCARA inverse kinematics, `controllers.scara`), and the wrist
+centre of mass (closed-form SCARA inverse kinematics, `symgrasp.controllers.scara`), and the wrist
 camera's 640 x 480 image is shrunk into a labelled grid cell. Output: one PNG.
 """
 
@@ -15,12 +15,12 @@ import cv2
 import mujoco
 import numpy as np
 
-from controllers.scara import ScaraKinematics
-from controllers.wrist import Wrist
-from sim.errors import SimError
-from sim.objects import list_objects, load_object
-from sim.render import SceneRenderer
-from sim.scene import Scene, build_scene
+from symgrasp.controllers.scara import ScaraKinematics
+from symgrasp.controllers.wrist import Wrist
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.objects import list_objects, load_object
+from symgrasp.sim.render import SceneRenderer
+from symgrasp.sim.scene import Scene, build_scene
 
 COLUMNS = 6
 CELL = (320, 240)  # (width, height) of one grid cell [px]

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from scripts.experiments.episode import EpisodeConfig, EpisodeRecord, run_episode
-from scripts.experiments.planners import add_planner_option
-from sim.objects import DEFAULT_OBJECT
+from symgrasp.sim.objects import DEFAULT_OBJECT
+from symgrasp.tasks.episode import EpisodeConfig, EpisodeRecord, run_episode
+from symgrasp.tasks.planners import add_planner_option
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -92,7 +92,7 @@ def add_adversity_options(parser: argparse.ArgumentParser) -> None:
 
 def adversity(args: argparse.Namespace) -> dict:
     """The `EpisodeConfig` fields of `add_adversity_options`' options."""
-    from sim.calibration import parse_camera_error
+    from symgrasp.sim.calibration import parse_camera_error
 
     error = None if args.camera_error is None else parse_camera_error(args.camera_error)
     return {
@@ -138,8 +138,8 @@ def run(args: argparse.Namespace) -> int:
         **gripper_fields(args),
     )
     if args.video:
-        from scripts.experiments.video import record_episode
-        from sim.mp4 import mp4_path
+        from symgrasp.sim.mp4 import mp4_path
+        from symgrasp.tasks.video import record_episode
 
         record = record_episode(config, mp4_path(args.video))
     else:

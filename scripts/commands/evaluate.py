@@ -5,7 +5,7 @@ bar runs on stderr; at the end the summary (success with 95 % Wilson intervals p
 overall, on concave and convex objects, per object) is printed and written beside the
 results with two plots (``<out>.summary.md``, ``<out>.success_vs_mu.png``,
 ``<out>.per_object.png``), and the HTML report with the failure gallery in ``<out>.report/``
-(`scripts.experiments.html_report`, as ``symgrasp report`` writes it).
+(`symgrasp.reporting.html_report`, as ``symgrasp report`` writes it).
 
 ``--summary-of RESULTS.jsonl`` runs nothing: it rewrites the summary and plots of an
 existing results file (plain evaluation or friction sweep) from its lines.
@@ -24,7 +24,7 @@ carries them).
 
 ``--friction-sweep`` runs the friction experiment instead: type 2 grasps of known
 mu_required executed at mu = ratio x mu_required for each ``--ratios`` value (see
-`scripts.experiments.friction`; with ``--gripper jaws`` the type 2a grasps, with
+`symgrasp.tasks.friction`; with ``--gripper jaws`` the type 2a grasps, with
 ``--gripper fingers`` the type 2s ones; squeezed from outside only); ``--objects all``
 means its default objects there.
 """
@@ -35,7 +35,8 @@ import argparse
 from pathlib import Path
 from typing import NamedTuple
 
-from scripts.commands.episode import add_gripper_options, gripper_fields
+from symgrasp.scripts.commands.episode import add_gripper_options, gripper_fields
+from symgrasp.tasks.errors import EvaluationError
 
 
 def _floats(text: str) -> tuple[float, ...]:
@@ -105,7 +106,7 @@ def _camera_errors(text: str | None) -> tuple[tuple[float, float] | None, ...]:
     """``--camera-error``: ``MM,DEG`` or several separated by ';', as (m, rad) pairs."""
     if text is None:
         return (None,)
-    from sim.calibration import parse_camera_error
+    from symgrasp.sim.calibration import parse_camera_error
 
     return tuple(parse_camera_error(item.strip()) for item in text.split(";"))
 
@@ -241,11 +242,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _run_options(args: argparse.Namespace) -> dict:
     """The `run_batch` options of the command line: resume, isolation, time limit, backend."""
-    from scripts.experiments import batch, report
+    from symgrasp.reporting import report
 
     report.discard_summary(args.out)  # the old summary no longer describes --out
     if args.address and args.backend != "ray":
-        raise batch.EvaluationError("--address needs --backend ray")
+        raise EvaluationError("--address needs --backend ray")
     return {
         "restart": args.restart,
         "isolate": True,
@@ -257,22 +258,23 @@ def _run_options(args: argparse.Namespace) -> dict:
 
 def run_clear(args: argparse.Namespace) -> int:
     """``--task clear``: clear tables over scenes and planners; the summary beside --out."""
-    from scripts.experiments import batch
-    from scripts.experiments.clear_batch import (
+    from symgrasp.running import batch
+    from symgrasp.running.clear_batch import (
         ClearPlan,
         load_clear_records,
         run_clear_spec,
         write_clear_summary,
     )
+    from symgrasp.tasks.planners import PLANNERS
 
     if args.summary_of is not None:
         records = load_clear_records(args.summary_of)
         paths = write_clear_summary(records, args.summary_of)
     else:
-        planners = batch.PLANNERS if args.planner == ("all",) else args.planner
+        planners = PLANNERS if args.planner == ("all",) else args.planner
         mus = (1.0,) if args.mu is None else args.mu
         if isinstance(mus, MuRange) or len(mus) != 1:
-            raise batch.EvaluationError("--task clear takes one --mu value")
+            raise EvaluationError("--task clear takes one --mu value")
         objects = None if args.objects in (None, "random") else _names(args.objects)
         plan = ClearPlan(
             scenes=args.scenes,
@@ -295,8 +297,11 @@ def run_clear(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from scripts.experiments import batch, friction, friction_report, report
-    from scripts.experiments.clear_batch import is_clear_results
+    from symgrasp.reporting import friction_report, report
+    from symgrasp.running import batch, friction_sweep
+    from symgrasp.running import plan as planning
+    from symgrasp.running.clear_batch import is_clear_results
+    from symgrasp.tasks.planners import PLANNERS
 
     if args.task == "clear" or (args.summary_of is not None and is_clear_results(args.summary_of)):
         return run_clear(args)
@@ -308,9 +313,9 @@ def run(args: argparse.Namespace) -> int:
         paths = write(records, args.summary_of)
     elif args.friction_sweep:
         if args.grasp_mode != "external":
-            raise batch.EvaluationError("--friction-sweep squeezes from outside: no --grasp-mode")
+            raise EvaluationError("--friction-sweep squeezes from outside: no --grasp-mode")
         names = None if args.objects.strip() == "all" else args.objects.split(",")
-        records = friction.run_sweep(
+        records = friction_sweep.run_sweep(
             objects=None if names is None else [n.strip() for n in names if n.strip()],
             ratios=args.ratios,
             trials=args.trials,
@@ -323,9 +328,9 @@ def run(args: argparse.Namespace) -> int:
         )
         paths = friction_report.write_report(records, args.out)
     else:
-        objects = batch.resolve_objects(args.objects)
-        planners = batch.PLANNERS if args.planner == ("all",) else args.planner
-        plan = batch.EvaluationPlan(
+        objects = planning.resolve_objects(args.objects)
+        planners = PLANNERS if args.planner == ("all",) else args.planner
+        plan = planning.EvaluationPlan(
             objects=tuple(name for name, _ in objects),
             concave=tuple(concave for _, concave in objects),
             trials=args.trials,
@@ -341,7 +346,7 @@ def run(args: argparse.Namespace) -> int:
         )
         records = batch.run_batch(plan.episodes(), args.out, jobs=args.jobs, **_run_options(args))
         paths = report.write_summary(records, args.out)
-    from scripts.experiments.html_report import report_dir, write_html_report
+    from symgrasp.reporting.html_report import report_dir, write_html_report
 
     results = args.summary_of or args.out
     paths["report"] = write_html_report(records, results, report_dir(results))

@@ -15,7 +15,7 @@ cutter it writes:
 
 and figure 4, ``figure4_rendered.png``: the bell cookie cutter, as a 0.2 mm plate, rendered
 by MuJoCo from two cameras with the wrist camera's intrinsics 0.3 m away, one straight
-down, one tilted by 35 deg (`scripts.experiments.affine_views`, which measures it): each
+down, one tilted by 35 deg (`symgrasp.tasks.affine_views`, which measures it): each
 view's silhouette with its A and S midpoints, and in view 2 view 1's carried over by the
 affine map between the views. The planar figures import no mujoco; figure 4 imports its
 experiment (and so the renderer, EGL) only when it is drawn.
@@ -30,12 +30,12 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon, Rectangle
 
-from planner import shapes
-from planner.antisymmetry import AntiSymmetrySet, antisymmetry_set
-from planner.bspline import Contour
-from planner.grasps import Grasp, find_grasps
-from planner.gripper import ParallelJawGripper
-from planner.symmetry import SymmetrySet, symmetry_set
+from symgrasp.planner import shapes
+from symgrasp.planner.antisymmetry import AntiSymmetrySet, antisymmetry_set
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.grasps import Grasp, find_grasps
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.symmetry import SymmetrySet, symmetry_set
 
 SHAPES = ("egg", "ellipse", "smile", "gaussian_bell", "cookie_cutter_bell")
 GRIPPER = ParallelJawGripper(jaw_thickness=0.08, jaw_depth=0.5, max_opening=2.6, clearance=0.05)
@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
             path = out / f"{name}_{kind}.png"
             fig.savefig(path, dpi=110)
             print(path)
-    from scripts.experiments.affine_views import affine_views  # renders: only when drawn
+    from symgrasp.tasks.affine_views import affine_views  # renders: only when drawn
 
     views = affine_views()
     fig = Figure(figsize=(12.0, 5.4), layout="constrained")

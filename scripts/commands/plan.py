@@ -2,7 +2,7 @@
 expansive grasps inside their holes).
 
 Prints the ranked grasps of the largest fully visible object (every fully visible object
-with ``--all-objects``; touching objects are cut apart first, `planner.segmentation`), or
+with ``--all-objects``; touching objects are cut apart first, `symgrasp.planner.segmentation`), or
 one JSON document with ``--json``::
 
     {"image": {"path", "width", "height"}, "method": "silhouette" | "snake",
@@ -26,7 +26,7 @@ along the hole's contour, width the opening of the pads' outer faces). The overl
 the best accessible squeezing grasps in yellow and the best executable expansive ones
 (accessible or bridging) in magenta.
 
-``--gripper fingers`` plans for thin fingers (`planner.fingers`: grasps on A and S, type
+``--gripper fingers`` plans for thin fingers (`symgrasp.planner.fingers`: grasps on A and S, type
 2s included; each grasp's width is the gap between the fingers along their closing line);
 ``--grasp-mode`` lists the outer outline's grasps (external: every ``holes`` list empty),
 the holes' (internal, flat pads only: every ``grasps`` list empty) or both (any, the
@@ -49,13 +49,13 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from planner.antisymmetry import antisymmetry_set
-from planner.errors import PlannerError
-from planner.fingers import ThinFingerGripper
-from planner.gripper import ParallelJawGripper
-from planner.pipeline import GRASP_MODES, HolePlan, ObjectPlan, PlanResult, plan_from_image
-from planner.shapes import polygon_centroid, signed_area
-from planner.symmetry import symmetry_set
+from symgrasp.planner.antisymmetry import antisymmetry_set
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.fingers import ThinFingerGripper
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.pipeline import GRASP_MODES, HolePlan, ObjectPlan, PlanResult, plan_image
+from symgrasp.planner.shapes import polygon_centroid, signed_area
+from symgrasp.planner.symmetry import symmetry_set
 
 DEFAULT_JAW_THICKNESS_PX = 8.0
 DEFAULT_JAW_DEPTH_PX = 24.0
@@ -357,7 +357,7 @@ def draw_cspace(result: PlanResult, path: Path) -> None:
     """A and S in C-space with the grasps, one panel per planned object (PNG)."""
     from matplotlib.figure import Figure
 
-    from scripts.commands.figures import draw_cspace_axes
+    from symgrasp.scripts.commands.figures import draw_cspace_axes
 
     planned = [o for o in result.objects if not o.partly_visible]
     fig = Figure(figsize=(7.6 * len(planned), 6.4), layout="constrained")
@@ -372,7 +372,7 @@ def run(args: argparse.Namespace) -> int:
     image = read_image(args.image)
     height, width = image.shape[:2]
     gripper = _gripper(args, width, height)
-    result = plan_from_image(
+    result = plan_image(
         image,
         gripper=gripper,
         mu=args.mu,

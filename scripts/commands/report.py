@@ -3,7 +3,7 @@
 Writes ``index.html`` into ``--out`` with the summary tables (95 % Wilson intervals), the
 plots and the failure gallery (each failure's wrist thumbnail with the planned grasp and
 the frame where it failed, kept in its record), images beside it in the folder
-(`scripts.experiments.html_report`). ``--videos DIR`` links each failure to its video
+(`symgrasp.reporting.html_report`). ``--videos DIR`` links each failure to its video
 there (``<object>_seed<N>.mp4``, as ``symgrasp video --objects`` names them). A missing or
 corrupt results file is one line and exit 2.
 """
@@ -25,9 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from scripts.experiments.batch import load_records
-    from scripts.experiments.errors import EvaluationError
-    from scripts.experiments.html_report import report_dir, write_html_report
+    from symgrasp.reporting.html_report import report_dir, write_html_report
+    from symgrasp.running.batch import load_records
+    from symgrasp.tasks.errors import EvaluationError
 
     try:
         records = load_records(args.results)

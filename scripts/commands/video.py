@@ -15,9 +15,9 @@ import argparse
 import json
 from pathlib import Path
 
-from scripts.commands.episode import add_adversity_options, adversity
-from scripts.experiments.planners import add_planner_option
-from sim.errors import SimError
+from symgrasp.scripts.commands.episode import add_adversity_options, adversity
+from symgrasp.sim.errors import SimError
+from symgrasp.tasks.planners import add_planner_option
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -51,10 +51,10 @@ def _resolution(text: str) -> tuple[int, int]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from scripts.experiments.episode import EpisodeConfig
-    from scripts.experiments.video import record_episode
-    from sim.mp4 import mp4_path, thumbnail_path
-    from sim.objects import list_objects
+    from symgrasp.sim.mp4 import mp4_path, thumbnail_path
+    from symgrasp.sim.objects import list_objects
+    from symgrasp.tasks.episode import EpisodeConfig
+    from symgrasp.tasks.video import record_episode
 
     size = _resolution(args.resolution)
     if args.object is not None:

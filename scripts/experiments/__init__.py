@@ -1,1 +1,0 @@
-"""Experiments over the robot: episodes, scoring, evaluations, videos, benchmarks."""

@@ -1,0 +1,157 @@
+"""Benchmark section `episode`: wall time of headless episodes (no video), where it goes.
+
+In this process, after one warm-up episode (imports, GL context: a warm worker): the
+symmetry planner on a few objects and seeds, the median episode wall and CPU time (target
+in a warm worker: at most 0.3 s) with the median wall and simulated time of each phase and
+the scene build and settle time outside the phases; then a profile of a few more warm
+episodes (`PROFILED`: the inclusive time of the functions the time goes to, per episode);
+then the hard suite (``symgrasp evaluate --suite hard`` on `HARD_OBJECTS` at 0.3 kg)
+beside the default suite on the same objects, both in one warm worker (its first episode
+dropped); then the cold load time of a mesh file (`symgrasp.sim.objects.load_object`: rest poses,
+CoACD into an empty cache, MJCF) and of its rest-pose search alone, by face count (noisy
+icospheres of 5k to 327k faces).
+"""
+
+from __future__ import annotations
+
+import cProfile
+import json
+import os
+import pstats
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from symgrasp.controllers.sequence import PHASES
+from symgrasp.tasks.episode import EpisodeConfig, run_episode
+
+OBJECTS = ("box", "ellipse", "smile", "sphere", "apple")
+HARD_OBJECTS = "box,ellipse,smile,sphere,apple,novel:2"
+WARM_SEED = 99  # the warm-up episode's seed
+# (file suffix, function) -> what it stands for; inclusive times (mj_step is also inside
+# settling and the phases)
+PROFILED = {
+    ("sim/scene.py", "build_scene"): "scene build (MJCF, compile)",
+    ("sim/scene.py", "settle"): "settling before the robot moves",
+    ("sim/render.py", "_render"): "rendering the wrist images",
+    ("planner/silhouette.py", "find_silhouettes"): "silhouettes",
+    ("controllers/ik.py", "path"): "IK paths (mink)",
+    ("~", "<built-in method mujoco._functions.mj_step>"): "physics (mj_step)",
+    ("scripts/experiments/episode.py", "monitor"): "monitors (every step)",
+}
+
+
+def run(quick: bool) -> None:
+    objects = OBJECTS[:2] if quick else OBJECTS
+    seeds = range(1 if quick else 2)
+    run_episode(EpisodeConfig(object=OBJECTS[0], seed=WARM_SEED))  # warm: imports, GL context
+    records, cpus = [], []
+    for name in objects:
+        for seed in seeds:
+            c0 = time.process_time()
+            records.append(run_episode(EpisodeConfig(object=name, seed=seed)))
+            cpus.append(time.process_time() - c0)
+    walls = [r.wall_time for r in records]
+    successes = sum(r.success for r in records)
+    print(
+        f"episode wall time, warm process: median {statistics.median(walls):.2f} s over "
+        f"{len(records)} episodes ({', '.join(objects)}; {successes} succeeded), "
+        f"min {min(walls):.2f} s, max {max(walls):.2f} s; CPU time median "
+        f"{statistics.median(cpus):.2f} s (target <= 0.3 s)"
+    )
+    outside = [r.wall_time - sum(p["wall_s"] for p in r.phases) for r in records]
+    print(f"  {'build + settle':<14} wall {statistics.median(outside):6.3f} s")
+    for name in PHASES:
+        logs = [p for r in records for p in r.phases if p["name"] == name]
+        if logs:
+            wall = statistics.median(p["wall_s"] for p in logs)
+            sim = statistics.median(p["sim_s"] for p in logs)
+            print(f"  {name:<14} wall {wall:6.3f} s   simulated {sim:5.2f} s")
+    rtf = statistics.median(r.sim_time / r.wall_time for r in records)
+    print(f"  simulated / wall time: median {rtf:.1f}")
+    profile(objects[:2])
+    hard_suite(quick)
+    mesh_loads(quick)
+
+
+def profile(objects: tuple[str, ...]) -> None:
+    """Prints where the wall time of warm episodes goes (`PROFILED`, per episode)."""
+    profiler = cProfile.Profile()
+    t0 = time.perf_counter()
+    profiler.enable()
+    for name in objects:
+        run_episode(EpisodeConfig(object=name, seed=1))
+    profiler.disable()
+    per_episode = (time.perf_counter() - t0) / len(objects)
+    stats = pstats.Stats(profiler).stats  # (file, line, function) -> (.., .., .., cumulative, ..)
+    print(f"  profile of {len(objects)} warm episodes: {per_episode:.2f} s each (profiled)")
+    for (suffix, function), label in PROFILED.items():
+        spent = sum(
+            value[3]
+            for (path, _, name), value in stats.items()
+            if name == function and path.endswith(suffix)
+        ) / len(objects)
+        print(f"    {label:<34} {spent:6.3f} s  {100 * spent / per_episode:4.0f} %")
+
+
+def hard_suite(quick: bool) -> None:
+    """Prints the median episode wall time of the hard suite beside the default suite's on
+    the same objects (``symgrasp evaluate`` in one worker, its cold first episode
+    dropped)."""
+    objects = "box,smile,novel:1" if quick else HARD_OBJECTS
+    script = Path(sys.executable).with_name("symgrasp")
+    command = [str(script)] if script.exists() else [sys.executable, "-m", "symgrasp.scripts.cli"]
+    medians = {}
+    with tempfile.TemporaryDirectory() as scratch:
+        for suite in ("default", "hard"):
+            out = Path(scratch) / f"{suite}.jsonl"
+            args = ["evaluate", "--suite", suite, "--objects", objects, "--trials", "1"]
+            args += ["--mass", "0.3", "--out", str(out)]
+            subprocess.run([*command, *args], check=True, capture_output=True)
+            lines = out.read_text().splitlines()[1:]
+            records = [json.loads(line) for line in lines]
+            medians[suite] = statistics.median(r["episode_wall_s"] for r in records)
+            ok = sum(r["success"] for r in records)
+            print(
+                f"{suite} suite ({objects}, 0.3 kg): median episode wall time "
+                f"{medians[suite]:.2f} s over {len(records)} warm episodes ({ok} succeeded)"
+            )
+    print(f"hard / default: {medians['hard'] / medians['default']:.2f}x")
+
+
+def mesh_loads(quick: bool) -> None:
+    """Prints the cold load time of noisy icosphere mesh files by face count."""
+    import numpy as np
+    import trimesh
+
+    from symgrasp.sim import rest_poses
+    from symgrasp.sim.objects import load_object
+
+    rng = np.random.default_rng(0)
+    with tempfile.TemporaryDirectory() as scratch:
+        previous = os.environ.get("SYMGRASP_CACHE")
+        os.environ["SYMGRASP_CACHE"] = str(Path(scratch) / "cache")  # cold CoACD
+        try:
+            for subdivisions in (4, 5) if quick else (4, 5, 6, 7):
+                mesh = trimesh.creation.icosphere(subdivisions, 0.03)
+                noise = 1 + 0.002 * rng.standard_normal(len(mesh.vertices))
+                mesh = trimesh.Trimesh(mesh.vertices * noise[:, None], mesh.faces)
+                path = Path(scratch) / f"sphere{subdivisions}.stl"
+                mesh.export(path)
+                t0 = time.perf_counter()
+                rest_poses.stable_quats(mesh.vertices - mesh.center_mass)
+                t1 = time.perf_counter()
+                load_object(path)
+                t2 = time.perf_counter()
+                print(
+                    f"mesh load: {len(mesh.faces):7d} faces: load_object {t2 - t1:6.2f} s "
+                    f"(rest-pose search alone {t1 - t0:5.2f} s)"
+                )
+        finally:
+            if previous is None:
+                os.environ.pop("SYMGRASP_CACHE", None)
+            else:
+                os.environ["SYMGRASP_CACHE"] = previous
