@@ -219,3 +219,45 @@ def test_the_readme_example_plug_in_runs_as_written():
         tested.closing_angle,
         "centroid",
     )
+
+
+def _install_entry_point(folder, name: str, target: str) -> None:
+    """A distribution's metadata in ``folder`` (a dist-info on sys.path, as pip leaves it)
+    declaring the planner ``name = target`` in the ``symgrasp.planners`` group."""
+    info = folder / "symgrasp_test_plugin-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(
+        "Metadata-Version: 2.1\nName: symgrasp-test-plugin\nVersion: 0.1\n"
+    )
+    (info / "entry_points.txt").write_text(f"[{planners.ENTRY_POINT_GROUP}]\n{name} = {target}\n")
+
+
+def test_an_installed_distributions_planner_is_a_plain_name_everywhere(
+    tmp_path, monkeypatch, capsys
+):
+    """A planner declared in the symgrasp.planners entry-point group: listed, checked, run
+    by `episode` in this process and by `evaluate` in spawned workers, named in the
+    record; a built-in's name cannot be taken over."""
+    _install_entry_point(tmp_path, "centroid", CENTROID)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert planners.installed_planners() == {"centroid": CENTROID}
+    assert check_planner("centroid") == "centroid"
+    plugin_planner.PLANNED.clear()
+    assert main(["episode", "--object", "box", "--planner", "centroid", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["planner"] == "centroid" and record["success"] is True
+    assert record["grasp"]["kind"] == "centroid" and len(plugin_planner.PLANNED) == 1
+    out = tmp_path / "r.jsonl"
+    args = ["evaluate", "--objects", "box", "--trials", "1", "--planner", "centroid"]
+    assert main([*args, "--out", str(out)]) == 0  # in a spawned worker (isolated)
+    (line,) = [json.loads(t) for t in out.read_text().splitlines()]
+    assert line["planner"] == "centroid" and line["success"] is True
+    with pytest.raises(SymgraspError, match=r"choose from symmetry, .*random, centroid"):
+        check_planner("magic")
+
+
+def test_an_entry_point_cannot_shadow_a_built_in_planner(tmp_path, monkeypatch):
+    _install_entry_point(tmp_path, "symmetry", CENTROID)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert planners.installed_planners() == {}
+    assert make_planner("symmetry", 0) is not None

@@ -121,13 +121,10 @@ class EvaluationPlan:
             low, high = self.mu_range
             if not (0 < low <= high and math.isfinite(high)):
                 raise EvaluationError(f"mu range needs 0 < low <= high, got {low}:{high}")
-        unknown = [p for p in self.planners if p not in PLANNERS and ":" not in p]
-        if not self.planners or unknown:
-            raise EvaluationError(
-                f"unknown planner(s) {unknown}; choose from {', '.join(PLANNERS)}"
-            )
+        if not self.planners:
+            raise EvaluationError(f"no planner to evaluate; choose from {', '.join(PLANNERS)}")
         for planner in self.planners:
-            check_planner(planner)  # a plug-in (module:attr) resolves here, before any episode
+            check_planner(planner)  # a plug-in resolves here, before any episode
         bad_errors = [e for e in self.camera_errors if e is not None and not _camera_error_ok(e)]
         if not self.camera_errors or bad_errors:
             raise EvaluationError(

@@ -12,7 +12,13 @@ each as an image-level `symgrasp.planner.protocol.Planner`.
 Plug-ins: a name ``module:attr`` (``module:Class``, ``module:function``, dots allowed in
 both parts) is a planner a user wrote, imported by `importlib` from ``sys.path`` and the
 current directory (as ``python -m`` would), resolved again wherever an episode runs (the
-evaluation's spawned workers get the name, a string). The object it names is
+evaluation's spawned workers get the name, a string). A planner another installed
+distribution declares in the entry-point group `ENTRY_POINT_GROUP` is a plain name::
+
+    [project.entry-points."symgrasp.planners"]
+    mine = "my_package.planning:MyPlanner"    # then: symgrasp episode --planner mine
+
+The object a plug-in names is
 
 - a `symgrasp.planner.protocol.Planner` (a class with ``plan(observation)``, or an instance): run
   on the episode's inspection view by `ViewPlanner`;
@@ -29,6 +35,7 @@ episode's planning failure (`PlannerError`), never a traceback.
 from __future__ import annotations
 
 import importlib
+import importlib.metadata
 import inspect
 import os
 import sys
@@ -62,6 +69,7 @@ from symgrasp.sim.errors import SimError
 PLANNERS = ("symmetry", "paper", "brute", "pca", "random")
 SELECTIVE = ("symmetry", "paper", "brute")  # execute only an executable grasp
 PLUGIN_SYNTAX = "module:Class or module:function"
+ENTRY_POINT_GROUP = "symgrasp.planners"  # installed plug-ins: name = "module:attr"
 
 
 # ---------------------------------------------------------------------- built-in planners
@@ -251,6 +259,27 @@ class ContourPlugin:
 # ---------------------------------------------------------------------- plug-ins by name
 
 
+def installed_planners() -> dict[str, str]:
+    """name -> ``module:attr`` of every planner the installed distributions declare in the
+    entry-point group `ENTRY_POINT_GROUP` (a built-in's name is never shadowed)."""
+    found = importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
+    return {ep.name: ep.value for ep in found if ep.name not in PLANNERS}
+
+
+def plugin_target(name: str) -> str | None:
+    """The ``module:attr`` a plug-in name stands for: the name itself when it has a colon,
+    an installed planner's entry point, or None when it names nothing."""
+    return name if ":" in name else installed_planners().get(name)
+
+
+def _unknown(name: str) -> SimError:
+    installed = sorted(installed_planners())
+    choices = ", ".join([*PLANNERS, *installed])
+    return SimError(
+        f"unknown planner {name!r}; choose from {choices}, or give {PLUGIN_SYNTAX} of your own"
+    )
+
+
 def resolve(spec: str) -> object:
     """The object a ``module:attr`` name refers to, its module imported.
 
@@ -317,8 +346,12 @@ def plugin_kind(obj: object) -> str:
 
 
 def _plugin(spec: str) -> tuple[object, str]:
-    """The plug-in a name refers to and its `plugin_kind`; SimError if it is no planner."""
-    obj = resolve(spec)
+    """The plug-in a name (``module:attr`` or an installed planner's name) refers to and
+    its `plugin_kind`; SimError if it is no planner."""
+    target = plugin_target(spec)
+    if target is None:
+        raise _unknown(spec)
+    obj = resolve(target)
     kind = plugin_kind(obj)
     if not kind:
         name = getattr(obj, "__qualname__", None)
@@ -338,11 +371,6 @@ def check_planner(name: str) -> str:
     """
     if name in PLANNERS:
         return name
-    if ":" not in name:
-        raise SimError(
-            f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}, or give "
-            f"{PLUGIN_SYNTAX} of your own"
-        )
     _plugin(name)
     return name
 
@@ -377,8 +405,6 @@ def make_planner(name: str, seed: int) -> GraspPlanner:
         if name in SELECTIVE:
             return lambda contour, gripper, mu: first_executable(rank(contour, gripper, mu))
         return lambda contour, gripper, mu: next(iter(rank(contour, gripper, mu)), None)
-    if ":" not in name:
-        check_planner(name)  # raises: unknown
     obj, kind = _plugin(name)
     if isinstance(obj, type):
         obj = _instantiate(obj, seed, name)
@@ -393,5 +419,6 @@ def add_planner_option(parser) -> None:
         "--planner",
         default="symmetry",
         metavar="NAME",
-        help=f"{', '.join(PLANNERS)} (default symmetry), or {PLUGIN_SYNTAX} of your own",
+        help=f"{', '.join([*PLANNERS, *installed_planners()])} (default symmetry), or "
+        f"{PLUGIN_SYNTAX} of your own",
     )
