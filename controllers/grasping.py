@@ -32,11 +32,12 @@ from symgrasp.controllers.gripper import PadContacts
 from symgrasp.controllers.rig import CONTROL_DT, SETTLE_TOL, Rig
 from symgrasp.controllers.state import GraspPlanner, SequenceSetup, SequenceState, WorldGrasp
 from symgrasp.controllers.wrist import Wrist
-from symgrasp.planner.bspline import SMOOTHING_WORLD, Contour
+from symgrasp.planner.bspline import Contour
 from symgrasp.planner.grasps import Grasp, _rank_key
 from symgrasp.planner.gripper import ParallelJawGripper
 from symgrasp.planner.holes import find_hole_grasps
 from symgrasp.planner.periodic import wrap_angle
+from symgrasp.planner.spline_fit import SMOOTHING_WORLD
 
 APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
 LIFT_HEIGHT = 0.10  # [m]

@@ -10,9 +10,9 @@ Every contour is counter-clockwise (signed area > 0) in the frame of its control
 so the inward normal is n = (-t2, t1) and the signed curvature is > 0 where convex.
 Arc length s lies in [0, length); `arclength(u)` and `param(s)` convert between them.
 
-Corners: `Contour.fit` keeps sharp corners sharp and straight sides straight by default
-(`symgrasp.planner.corner_fit`, ``corner_angle=CORNER_ANGLE``); an outline with no corner gets the
-smooth ring fit.
+Corners: `Contour.fit` (`symgrasp.planner.spline_fit`) keeps sharp corners sharp and
+straight sides straight by default (`symgrasp.planner.corner_fit`,
+``corner_angle=CORNER_ANGLE``); an outline with no corner gets the smooth ring fit.
 """
 
 from __future__ import annotations
@@ -22,37 +22,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symgrasp.planner.corner_fit import CORNER_ANGLE, corner_samples, fit_with_corners
+from symgrasp.planner.corner_fit import CORNER_ANGLE
 from symgrasp.planner.errors import PlannerError
-from symgrasp.planner.spline_basis import BSPLINE_BASIS
-
-MIN_POINTS = 6
-MIN_SPANS = 4
-# Smoothing of `Contour.fit`: the weight of its second-difference penalty. It is
-# dimensionless (the same value serves pixels and metres) and shrinks a circle of L spans
-# by about smoothing (2 pi / L)^4 of its radius. One value per kind of input:
-#
-# Exact or densely sampled outlines (shapes, tests, figures, the objects' own outlines): a
-# near-interpolating fit; the penalty only keeps spans with few samples well posed.
-SMOOTHING_DEFAULT = 1e-4
-# Silhouette boundaries in pixels (`symgrasp.planner.pipeline`): damps their sub-pixel noise, which
-# tilts normals and so slides grasps along flat sides, while shrinking a circle by < 1e-5
-# of its radius for L >= 24.
-SMOOTHING_IMAGE = 1e-2
-# The world contour [m] the grasp sequence plans on (back-projected silhouette points,
-# about 0.8 mm apart, sub-pixel noise about 0.01 mm on flat faces). Next to a sharp corner
-# a light fit rings: a flat face between corners (the base of a bell or of the cookie
-# cutter) gets ripple whose curvature at a contact has either sign and exceeds the flat
-# threshold (`symgrasp.planner.grasps.FLAT_CURVATURE`: |kappa w| < 1e-2). Read as concave, the
-# base makes the squeeze-stable apex-to-base grasp look unstable (index -0.9 with
-# SMOOTHING_DEFAULT, kappa w = -0.2 at the base) and a wider unstable grasp is chosen.
-# Measured on a 70 mm bell: this value leaves the base's middle slightly convex
-# (kappa w = +0.03), so the grasp reads stable (index > 0.9) and ranks first
-# (tests/test_grasps.py); 1e-2 sits on the edge (+-0.015, either way with noise) and 1.0
-# bends it concave again (-0.13). It rounds corners a little and shrinks a circle of 32
-# spans by 1.5e-4. Parallel flat sides (a box) do not depend on it: `symgrasp.planner.flat_stretch`
-# centres their grasp and gives it index 1 at any of these values.
-SMOOTHING_WORLD = 0.1
+from symgrasp.planner.spline_arclength import ArcLengthTable
+from symgrasp.planner.spline_basis import BSPLINE_BASIS, MIN_SPANS
+from symgrasp.planner.spline_fit import SMOOTHING_DEFAULT, fit_control_points
 
 # Gauss-Legendre rule on [0, 1] (exact for the degree-5 area integrand).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
@@ -61,55 +35,7 @@ _GL_W = 0.5 * _GL_W
 # the integrand is a degree-5 polynomial per span: 12 nodes are exact
 _GL_POWERS = np.stack([_GL_X**0, _GL_X, _GL_X**2, _GL_X**3], axis=-1)  # (Q, 4)
 _GL_DPOWERS = np.stack([0 * _GL_X, _GL_X**0, 2 * _GL_X, 3 * _GL_X**2], axis=-1)
-# Arc length: the speed |r'| is interpolated on _ARC_CELLS cells per span by Chebyshev
-# polynomials of degree _ARC_DEGREE and integrated exactly (~1e-12 relative error).
-_ARC_CELLS = 32
-_ARC_DEGREE = 5
-_ARC_NODES = np.cos(np.pi * (np.arange(_ARC_DEGREE + 1) + 0.5) / (_ARC_DEGREE + 1))
-# values at the nodes -> Chebyshev coefficients
-_ARC_INTERPOLATION = np.linalg.inv(np.polynomial.chebyshev.chebvander(_ARC_NODES, _ARC_DEGREE))
-# Chebyshev coefficients of a cell's speed -> of its arc length from the cell start (the
-# integral over z in [-1, 1] scaled to the cell: du = dz / (2 cells per span))
-_ARC_INTEGRATION = np.polynomial.chebyshev.chebint(
-    np.eye(_ARC_DEGREE + 1), lbnd=-1.0, scl=0.5 / _ARC_CELLS
-)  # (D + 2, D + 1)
-# local parameters of every cell's nodes within a span, cell after cell: (cells x (D + 1),)
-_ARC_NODE_T = ((np.arange(_ARC_CELLS)[:, None] + 0.5 * (_ARC_NODES + 1.0)) / _ARC_CELLS).ravel()
-# r' = c1 + 2 c2 t + 3 c3 t^2 at those nodes: weights of (c1, c2, c3), (cells x (D + 1), 3)
-_ARC_SLOPE_POWERS = np.stack([np.ones_like(_ARC_NODE_T), 2 * _ARC_NODE_T, 3 * _ARC_NODE_T**2], -1)
-_NEWTON_ITERATIONS = 5
 _ROOT_EDGE = 1e-9  # inflection roots this close to a span's end are its boundary
-
-
-def default_n_spans(n_points: int) -> int:
-    """Spans `Contour.fit` uses for ``n_points`` samples: clamp(N // 8, 8, 64), at most N."""
-    return min(int(np.clip(n_points // 8, 8, 64)), n_points)
-
-
-def design_matrix(u: np.ndarray, n_spans: int) -> np.ndarray:
-    """B-spline basis weights of every control point at parameters ``u``.
-
-    Args:
-        u: parameters, array of shape (N,), wrapped into [0, n_spans).
-        n_spans: number of spans (= number of control points) L.
-
-    Returns:
-        Array of shape (N, L): ``design_matrix(u, L) @ control_points`` is r(u).
-
-    Raises:
-        PlannerError: if n_spans < 4.
-    """
-    if n_spans < MIN_SPANS:
-        raise PlannerError(f"a contour needs at least {MIN_SPANS} spans, got {n_spans}")
-    u = np.mod(np.asarray(u, dtype=float), n_spans)
-    span = np.minimum(np.floor(u).astype(int), n_spans - 1)
-    t = u - span
-    weights = np.stack([t**0, t, t**2, t**3], axis=-1) @ BSPLINE_BASIS  # (N, 4)
-    matrix = np.zeros((u.size, n_spans))
-    rows = np.arange(u.size)
-    for k in range(4):  # the four columns of a row are distinct because L >= 4
-        matrix[rows, (span + k) % n_spans] = weights[:, k]
-    return matrix
 
 
 def _power_coefficients(control_points: np.ndarray) -> np.ndarray:
@@ -127,22 +53,6 @@ def _signed_area(coefficients: np.ndarray) -> float:
     return float(0.5 * np.sum(integrand @ _GL_W))
 
 
-def _clenshaw(z: np.ndarray, coefficients: np.ndarray, cell: np.ndarray) -> np.ndarray:
-    """Chebyshev series of each point's cell at z in [-1, 1].
-
-    Args:
-        z: evaluation points, shape (P,).
-        coefficients: Chebyshev coefficients, shape (K, C) for C cells.
-        cell: the cell of every point, shape (P,).
-    """
-    b1 = np.zeros_like(z)
-    b2 = np.zeros_like(z)
-    two_z = 2.0 * z
-    for k in range(coefficients.shape[0] - 1, 0, -1):
-        b1, b2 = coefficients[k, cell] + two_z * b1 - b2, b1
-    return coefficients[0, cell] + z * b1 - b2
-
-
 @dataclass(frozen=True, eq=False)
 class Contour:
     """A closed, counter-clockwise, periodic uniform cubic B-spline.
@@ -157,9 +67,7 @@ class Contour:
     control_points: np.ndarray
     _coefficients: np.ndarray = field(init=False, repr=False)
     _derivative_tables: tuple[np.ndarray, ...] = field(init=False, repr=False)
-    _speed_cheb: np.ndarray = field(init=False, repr=False)
-    _arc_cheb: np.ndarray = field(init=False, repr=False)
-    _cell_start: np.ndarray = field(init=False, repr=False)
+    _arc: ArcLengthTable = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         cps = np.array(self.control_points, dtype=float)
@@ -192,23 +100,7 @@ class Contour:
         speed = np.hypot(slope[..., 0], slope[..., 1])
         if speed.min() <= 1e-9 * scale:
             raise PlannerError("degenerate contour: the spline has a stationary point (cusp)")
-        self._build_arclength_table()
-
-    def _build_arclength_table(self) -> None:
-        """Chebyshev speed interpolants per cell and their exact integrals."""
-        slope = _ARC_SLOPE_POWERS @ self._coefficients[:, 1:, :]  # (L, nodes per span, 2)
-        speed = np.hypot(slope[..., 0], slope[..., 1]).reshape(-1, _ARC_DEGREE + 1)
-        speed_cheb = _ARC_INTERPOLATION @ speed.T
-        arc_cheb = _ARC_INTEGRATION @ speed_cheb  # (D + 2, C)
-        # a cell's length is its arc length series at z = 1, where every T_k is 1
-        cell_start = np.concatenate([[0.0], np.cumsum(arc_cheb.sum(axis=0))])
-        for name, value in (
-            ("_speed_cheb", speed_cheb),
-            ("_arc_cheb", arc_cheb),
-            ("_cell_start", cell_start),
-        ):
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
+        object.__setattr__(self, "_arc", ArcLengthTable.of(coefficients))
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -234,23 +126,17 @@ class Contour:
     ) -> Contour:
         """Least-squares periodic B-spline through an ordered closed polyline.
 
-        The samples are parameterised by chord length (u_k = L * chord_k / perimeter), so
-        the fitted parameter is close to proportional to arc length. The objective is
-        ``|A P - X|^2 + lam * |D2 P|^2`` with D2 the periodic second difference of the
-        control points and ``lam = smoothing * N / L`` (so ``smoothing`` is independent of
-        the sampling density; it shrinks a circle by about ``smoothing * (2 pi / L)^4``).
+        The fit and its arguments: `symgrasp.planner.spline_fit.fit_control_points`
+        (``smoothing``: `SMOOTHING_DEFAULT`, or `SMOOTHING_IMAGE` and `SMOOTHING_WORLD` of
+        that module for noisy boundaries; ``corner_angle``: None always fits the smooth
+        ring).
 
         Args:
             points: ordered samples of a closed curve, array of shape (N, 2), either
-                orientation; a repeated closing point and repeated samples are dropped.
+                orientation.
             n_spans: number of spans L >= 4; default `default_n_spans(N)`.
-            smoothing: weight of the second-difference penalty (>= 0, dimensionless);
-                `SMOOTHING_IMAGE` and `SMOOTHING_WORLD` for noisy boundaries.
-            corner_angle: an angle [rad] (default `symgrasp.planner.corner_fit.CORNER_ANGLE`):
-                every sample where the polyline turns by more than it is kept as a sharp
-                corner and the pieces between corners are fitted apart
-                (`symgrasp.planner.corner_fit`); with fewer than two such samples the fit is the
-                smooth ring. None always fits the smooth ring.
+            smoothing: weight of the second-difference penalty (>= 0, dimensionless).
+            corner_angle: turn [rad] above which a sample is kept as a sharp corner.
 
         Returns:
             The counter-clockwise contour.
@@ -258,57 +144,7 @@ class Contour:
         Raises:
             PlannerError: on fewer than 6 distinct points, NaN, zero area, bad n_spans.
         """
-        xy = np.asarray(points, dtype=float)
-        if xy.ndim != 2 or xy.shape[1] != 2:
-            raise PlannerError(f"contour points must have shape (N, 2), got {xy.shape}")
-        if not np.all(np.isfinite(xy)):
-            raise PlannerError("contour points contain NaN or infinity")
-        if not smoothing >= 0:
-            raise PlannerError(f"smoothing must be >= 0, got {smoothing}")
-        if xy.shape[0] > 0:
-            step = np.linalg.norm(np.roll(xy, -1, axis=0) - xy, axis=1)
-            xy = xy[step > 1e-12 * max(float(np.ptp(xy, axis=0).max()), 1e-300)]
-        n_points = xy.shape[0]
-        if n_points < MIN_POINTS:
-            raise PlannerError(
-                f"a contour needs at least {MIN_POINTS} distinct points, got {n_points}"
-            )
-        n_spans = default_n_spans(n_points) if n_spans is None else n_spans
-        if int(n_spans) != n_spans or not MIN_SPANS <= n_spans <= n_points:
-            raise PlannerError(
-                f"n_spans must be an integer in [{MIN_SPANS}, {n_points}], got {n_spans}"
-            )
-        n_spans = int(n_spans)
-        if corner_angle is not None:
-            with_corners, corners = corner_samples(xy, corner_angle)
-            if len(corners) >= 2:
-                try:
-                    control = fit_with_corners(with_corners, corners, n_spans, smoothing)
-                except np.linalg.LinAlgError as err:  # a degenerate piece between corners
-                    raise PlannerError(f"cannot fit the outline with its corners: {err}") from None
-                if not np.all(np.isfinite(control)):
-                    raise PlannerError("cannot fit the outline: a degenerate piece between corners")
-                return cls.from_control_points(control)
-        chord = np.linalg.norm(np.roll(xy, -1, axis=0) - xy, axis=1)
-        u = n_spans * np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()
-        design = design_matrix(u, n_spans)
-        second_difference = (
-            np.roll(np.eye(n_spans), -1, axis=1)
-            - 2 * np.eye(n_spans)
-            + np.roll(np.eye(n_spans), 1, axis=1)
-        )
-        weight2 = smoothing * n_points / n_spans
-        # normal equations (small, banded, well conditioned: B-splines are a stable basis);
-        # the centroid is taken out and put back (the basis sums to one)
-        centre = xy.mean(axis=0)
-        normal = design.T @ design + weight2 * (second_difference.T @ second_difference)
-        eigenvalues = np.linalg.eigvalsh(normal)
-        if eigenvalues[0] <= 1e-10 * eigenvalues[-1]:
-            raise PlannerError(
-                f"too few points per span to fit {n_spans} spans; use fewer spans or smoothing > 0"
-            )
-        cps = np.linalg.solve(normal, design.T @ (xy - centre)) + centre
-        return cls.from_control_points(cps)
+        return cls.from_control_points(fit_control_points(points, n_spans, smoothing, corner_angle))
 
     # ------------------------------------------------------------------ properties
     @property
@@ -319,7 +155,7 @@ class Contour:
     @property
     def length(self) -> float:
         """Total arc length [units]."""
-        return float(self._cell_start[-1])
+        return self._arc.length
 
     def power_coefficients(self) -> np.ndarray:
         """Power-basis coefficients c0..c3 of every span, array of shape (L, 4, 2).
@@ -373,33 +209,14 @@ class Contour:
     # ------------------------------------------------------------------ arc length
     def arclength(self, u: np.ndarray) -> np.ndarray:
         """Arc length s in [0, length) from u = 0 to parameters u (wrapped) [units]."""
-        u = np.mod(np.asarray(u, dtype=float), self.n_spans)
-        scaled = u.ravel() * _ARC_CELLS
-        cell = np.minimum(np.floor(scaled).astype(int), self._cell_start.size - 2)
-        z = 2.0 * (scaled - cell) - 1.0
-        s = self._cell_start[cell] + _clenshaw(z, self._arc_cheb, cell)
-        s = np.where(s >= self.length, s - self.length, np.maximum(s, 0.0))
-        return s.reshape(u.shape)
+        return self._arc.arclength(u)
 
     def param(self, s: np.ndarray) -> np.ndarray:
         """Parameters u in [0, L) at arc lengths s (wrapped into [0, length)).
 
-        Inverts `arclength` exactly: the cell comes from the cumulative cell lengths, then
-        Newton's method on the cell's arc length polynomial converges to ~1e-15.
+        Inverts `arclength` exactly (`symgrasp.planner.spline_arclength`), to ~1e-15.
         """
-        s = np.mod(np.asarray(s, dtype=float), self.length)
-        flat = s.ravel()
-        n_cells = self._cell_start.size - 1
-        cell = np.clip(np.searchsorted(self._cell_start, flat, side="right") - 1, 0, n_cells - 1)
-        target = flat - self._cell_start[cell]
-        cell_length = self._cell_start[cell + 1] - self._cell_start[cell]
-        z = np.clip(2.0 * target / cell_length - 1.0, -1.0, 1.0)
-        for _ in range(_NEWTON_ITERATIONS):
-            value = _clenshaw(z, self._arc_cheb, cell) - target
-            slope = _clenshaw(z, self._speed_cheb, cell) * (0.5 / _ARC_CELLS)
-            z = np.clip(z - value / slope, -1.0, 1.0)
-        u = (cell + 0.5 * (z + 1.0)) / _ARC_CELLS
-        return np.where(u >= self.n_spans, u - self.n_spans, u).reshape(s.shape)
+        return self._arc.param(s)
 
     def sample(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """``n`` parameters equally spaced in arc length from s = 0, and their points.

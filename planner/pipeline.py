@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symgrasp.planner.bspline import SMOOTHING_IMAGE, Contour
+from symgrasp.planner.bspline import Contour
 from symgrasp.planner.camera import PinholeCamera
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.fingers import ThinFingerGripper, find_finger_grasps
@@ -51,6 +51,7 @@ from symgrasp.planner.gripper import ParallelJawGripper
 from symgrasp.planner.holes import find_hole_grasps
 from symgrasp.planner.silhouette import Silhouette, as_rgb, find_silhouettes
 from symgrasp.planner.snake import implode
+from symgrasp.planner.spline_fit import SMOOTHING_IMAGE
 
 BORDER_MARGIN_PX = 2.0  # a snake this close to the image edge is cut by it
 SNAKE_BOX_MARGIN = 0.15  # snake start box: silhouette box grown by this fraction ...

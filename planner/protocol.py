@@ -31,12 +31,13 @@ import cv2
 import numpy as np
 
 from symgrasp.planner.baselines import line_crossings
-from symgrasp.planner.bspline import SMOOTHING_IMAGE, Contour
+from symgrasp.planner.bspline import Contour
 from symgrasp.planner.camera import PinholeCamera
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.grasps import ACCESS_SAMPLES, Grasp
 from symgrasp.planner.gripper import Access, ParallelJawGripper
 from symgrasp.planner.silhouette import Silhouette, find_silhouettes
+from symgrasp.planner.spline_fit import SMOOTHING_IMAGE
 
 RIM_INSET_PX = 3  # the depth of an outline is read this far inside the silhouette [px]
 
@@ -214,10 +215,10 @@ def contour_height(observation: Observation, silhouette: Silhouette) -> float:
 def observation_contour(observation: Observation) -> Contour:
     """The outline of the largest fully visible object as a world contour (x, y) [m].
 
-    As `symgrasp.planner.pipeline` plans in metres: the silhouette boundary fitted in pixels (with
-    `symgrasp.planner.bspline.SMOOTHING_IMAGE`, whatever the camera's resolution), sampled densely,
-    back-projected onto the plane z = `contour_height` and re-fitted in metres with the
-    same number of spans (exact under perspective).
+    As `symgrasp.planner.pipeline` plans in metres: the silhouette boundary fitted in pixels
+    (with `symgrasp.planner.spline_fit.SMOOTHING_IMAGE`, whatever the camera's resolution),
+    sampled densely, back-projected onto the plane z = `contour_height` and re-fitted in
+    metres with the same number of spans (exact under perspective).
 
     Raises:
         PlannerError: nothing fully visible, or a pixel ray that misses the plane.

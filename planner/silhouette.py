@@ -54,7 +54,8 @@ import cv2
 import numpy as np
 
 from symgrasp.planner.errors import PlannerError
-from symgrasp.planner.segmentation import SegmentationConfig, separated_mask
+from symgrasp.planner.segmentation import separated_mask
+from symgrasp.planner.segmentation_config import SegmentationConfig
 from symgrasp.planner.shapes import polygon_centroid, signed_area
 from symgrasp.planner.table_model import table_distance
 

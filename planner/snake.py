@@ -47,10 +47,11 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from symgrasp.planner.bspline import Contour, design_matrix
+from symgrasp.planner.bspline import Contour
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.shapes import signed_area
 from symgrasp.planner.silhouette import as_rgb
+from symgrasp.planner.spline_basis import design_matrix
 
 
 @dataclass(frozen=True)

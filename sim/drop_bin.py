@@ -1,7 +1,7 @@
 """The bin beside the workspace that a cleared table's objects are dropped into.
 
 An open box standing on the table top, outside the survey views (they cover the
-`symgrasp.sim.scene.WORKSPACE` rectangle, y within about +-0.27 m) and within the arm's reach
+`symgrasp.sim.workspace.WORKSPACE` rectangle, y within about +-0.27 m) and within the arm's reach
 (0.232 to 0.800 m from the joint-1 axis: `DEFAULT_BIN`'s corners are 0.35 to 0.65 m from
 it). Its walls are lower than the raised quill's pad bottoms, so the arm carries an
 object over them at its travelling height.

@@ -1,6 +1,6 @@
 """Cluttered layouts: N objects on the table, some pairs touching, none interpenetrating.
 
-`layout_scene` builds the scene (`symgrasp.sim.scene.build_scene`, which draws non-overlapping
+`layout_scene` builds the scene (`symgrasp.sim.compose.build_scene`, which draws non-overlapping
 bounding-cylinder poses) and then places every object again with `Scene.place`, using the
 objects' real collision geometry (MuJoCo's `mj_geomDistance` between the convex
 collision geoms, so a star's arms or an L's notch are real):
@@ -30,13 +30,15 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.drop_bin import DropBin
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.frames import rotation_matrix
 from symgrasp.sim.objects import SimObject
 from symgrasp.sim.poses import sample_pose
-from symgrasp.sim.scene import WORKSPACE, Scene, Workspace, build_scene
+from symgrasp.sim.scene import Scene
 from symgrasp.sim.visual import VisualSpec
+from symgrasp.sim.workspace import WORKSPACE, Workspace
 
 LAYOUT_STREAM = 29  # second seed word of the layout draws (independent of build_scene's)
 TOUCH_GAP = 0.0005  # geom distance of a touching pair as placed [m]

@@ -7,7 +7,7 @@ convex: the primitive itself, or convex pieces, because MuJoCo collides every me
 convex hull. Extrusions are split by the exact convex partition of their outline
 (`symgrasp.sim.polygon_partition`), non-convex meshes by CoACD (`symgrasp.sim.mesh_decompose`, cached on
 disk). Collision geoms keep the table's plain friction; the pads' priority decides pad
-contacts (`symgrasp.sim.scene`).
+contacts (`symgrasp.sim.compose`).
 
 Object frame: origin at the centre of mass. An extrusion's outline lies in the x-y plane,
 extruded over z in [-h/2, h/2].

@@ -1,7 +1,7 @@
 """Objects to grasp: built-in extrusions and solids by name, or any mesh file, as MJCF bodies.
 
 `load_object` returns a `SimObject` whose ``mjcf_model`` holds one body named ``object``
-with no joint: `symgrasp.sim.scene` attaches it and adds the free joint. Attach each model once;
+with no joint: `symgrasp.sim.compose` attaches it and adds the free joint. Attach each model once;
 load the object again for a second copy (built geometry is memoised, so that is cheap).
 What the geometry and its geoms are made of: `symgrasp.sim.object_geometry`.
 

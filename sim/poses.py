@@ -84,8 +84,8 @@ def sample_pose(
     Args:
         obj: the object.
         rng_or_seed: a seed or a NumPy generator (the only source of randomness).
-        region: the workspace region (`symgrasp.sim.scene.WORKSPACE`): ``x_range`` and ``y_range``
-            [m] and ``table_height`` [m].
+        region: the workspace region (`symgrasp.sim.workspace.WORKSPACE`): ``x_range`` and
+            ``y_range`` [m] and ``table_height`` [m].
 
     Returns:
         pos: body position in the world, shape (3,) [m]; quat: (w, x, y, z), shape (4,).

@@ -40,7 +40,7 @@ GRIPPER_ACTUATOR = "gripper"  # ctrl = commanded opening [m], force limited
 PAD_GEOMS = ("left_pad", "right_pad")
 FINGER_GEOMS = ("left_finger_col", "right_finger_col")  # the jaws' boxes behind the pads
 # Every jaw geom that touches objects, all of the model's "pad" class (priority 1): their
-# sliding friction is the episode's mu (symgrasp.sim.scene), the pads' faces for a squeeze and the
+# sliding friction is the episode's mu (symgrasp.sim.compose), the pads' faces for a squeeze and the
 # finger boxes' outer faces for an internal grasp.
 JAW_CONTACT_GEOMS = PAD_GEOMS + FINGER_GEOMS
 WRIST_BODY = "wrist"

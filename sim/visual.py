@@ -2,7 +2,7 @@
 
 `random_visual(seed)` draws a `VisualSpec` from ``np.random.default_rng([seed,
 VISUAL_STREAM])`` (a stream of its own, independent of the pose draws); `VisualSpec.apply`
-writes it into the scene's MJCF before it is compiled (`symgrasp.sim.scene.build_scene(...,
+writes it into the scene's MJCF before it is compiled (`symgrasp.sim.compose.build_scene(...,
 visual=spec)`). No spec (``visual=None``) is the look of ``assets/adept1/scene.xml``. The
 sensor part (noise, defocus blur) is a post-process of the wrist image, not of the scene:
 `symgrasp.sim.render.Sensor` with this spec's ``noise_sigma`` and ``blur_sigma``.
@@ -63,7 +63,7 @@ from symgrasp.planner.silhouette import SilhouetteConfig
 from symgrasp.sim.errors import SimError
 
 VISUAL_STREAM = 13  # second seed word of the visual draws (independent of the pose seed)
-# Where the lights aim (the middle of symgrasp.sim.scene.WORKSPACE on the table top) [m].
+# Where the lights aim (the middle of symgrasp.sim.workspace.WORKSPACE on the table top) [m].
 LIGHT_TARGET = (0.51, 0.0, 0.5)
 LIGHT_DISTANCE = 1.7  # [m] (scene.xml's key light is 1.7 m above the table)
 MAX_TILT = np.deg2rad(40.0)  # largest angle of a light from the vertical [rad]

@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from symgrasp.planner.a_samples import sampled_a_grasps
-from symgrasp.planner.bspline import SMOOTHING_WORLD, Contour
+from symgrasp.planner.bspline import Contour
 from symgrasp.planner.grasp_map import frame_pair
 from symgrasp.planner.grasps import default_antisymmetry, find_grasps
 from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.spline_fit import SMOOTHING_WORLD
 from symgrasp.sim.novel import novel_outline, novel_spec
 
 MU = 0.36

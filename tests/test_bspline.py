@@ -8,13 +8,11 @@ from scipy.spatial import cKDTree
 from scipy.special import ellipe
 
 from symgrasp.planner import shapes
-from symgrasp.planner.bspline import (
-    Contour,
-    default_n_spans,
-    design_matrix,
-)
+from symgrasp.planner.bspline import Contour
 from symgrasp.planner.corner_fit import CORNER_ANGLE, CORNER_ROUNDING
 from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.spline_basis import design_matrix
+from symgrasp.planner.spline_fit import default_n_spans
 
 
 def ellipse_points(a: float, b: float, n: int = 2000, clockwise: bool = False) -> np.ndarray:

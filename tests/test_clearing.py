@@ -8,15 +8,10 @@ import pytest
 from symgrasp.scripts.cli import main
 from symgrasp.sim.drop_bin import DEFAULT_BIN
 from symgrasp.sim.errors import SimError
-from symgrasp.sim.scene import TABLE_HEIGHT
-from symgrasp.tasks.clearing import (
-    ClearConfig,
-    ClearEpisode,
-    PickRecord,
-    _rescored,
-    random_objects,
-    run_clear,
-)
+from symgrasp.sim.workspace import TABLE_HEIGHT
+from symgrasp.tasks.clear_config import ClearConfig, random_objects
+from symgrasp.tasks.clear_record import PickRecord
+from symgrasp.tasks.clearing import ClearEpisode, _rescored, run_clear
 
 
 def test_a_clear_episode_on_three_objects_empties_the_table():

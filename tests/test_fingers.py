@@ -182,8 +182,8 @@ def test_the_bells_exact_outline_registers_onto_its_seen_copy_within_0_1_mm():
     limit): the corner fit of the exact outline cut the bump's apex by 1.25 mm (24 spans);
     with the curved pieces at the smooth fit's span density (33 spans) it follows the
     outline within 0.07 mm and the seen contours register at 0.23 to 0.32 mm."""
-    from symgrasp.planner.bspline import SMOOTHING_WORLD
     from symgrasp.planner.registration import register_outline
+    from symgrasp.planner.spline_fit import SMOOTHING_WORLD
     from symgrasp.sim.objects import load_object
 
     outline = load_object("gaussian_bell").outline

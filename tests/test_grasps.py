@@ -643,7 +643,7 @@ def test_world_smoothing_keeps_the_bells_flat_base_from_reading_concave(seed):
     stable (> 0.9) with either smoothing. A box (60 x 45 mm) keeps its grasp across the
     45 mm sides either way: parallel flat sides are centred by `symgrasp.planner.flat_stretch`,
     whatever the ripple."""
-    from symgrasp.planner.bspline import SMOOTHING_DEFAULT, SMOOTHING_WORLD
+    from symgrasp.planner.spline_fit import SMOOTHING_DEFAULT, SMOOTHING_WORLD
 
     jaws = ParallelJawGripper(jaw_thickness=0.015, jaw_depth=0.025, max_opening=0.1,
                               clearance=0.01)  # the simulated gripper  # fmt: skip

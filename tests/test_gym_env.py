@@ -10,7 +10,7 @@ import pytest
 
 from symgrasp.planner.errors import SymgraspError
 from symgrasp.planner.protocol import contour_height, largest_visible
-from symgrasp.sim.scene import TABLE_HEIGHT, WORKSPACE
+from symgrasp.sim.workspace import TABLE_HEIGHT, WORKSPACE
 from symgrasp.tasks import ENV_ID, gym_env
 from symgrasp.tasks.gym_env import GraspEnv
 from symgrasp.tasks.planners import protocol_planner

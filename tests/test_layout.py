@@ -7,7 +7,7 @@ import pytest
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.layout import CLEARANCE, TOUCH_GAP, layout_scene, pair_distance, touching_pairs
 from symgrasp.sim.objects import load_object
-from symgrasp.sim.scene import Workspace
+from symgrasp.sim.workspace import Workspace
 
 REGION = Workspace(x_min=0.425, x_max=0.595, y_min=-0.12, y_max=0.12)
 NAMES = ["circle", "box", "star", "l_shape", "novel:3"]

@@ -9,7 +9,7 @@ from symgrasp.controllers.scara import ScaraKinematics
 from symgrasp.sim import robot
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.names import name_to_id, names_of, names_to_ids
-from symgrasp.sim.scene import SceneIds
+from symgrasp.sim.scene_ids import SceneIds
 
 
 @pytest.fixture(scope="module")

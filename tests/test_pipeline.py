@@ -138,10 +138,11 @@ def test_rendered_wrist_image_of_an_extruded_ellipse():
     """MuJoCo wrist-camera image from the inspection pose -> metric plan on the top face."""
     from symgrasp.controllers.rig import Rig
     from symgrasp.controllers.sequence import GraspSequence, SequenceSetup
+    from symgrasp.sim.compose import build_scene
     from symgrasp.sim.objects import load_object
     from symgrasp.sim.render import SceneRenderer, wrist_camera
     from symgrasp.sim.robot import gripper_from_model, gripper_geometry
-    from symgrasp.sim.scene import TABLE_HEIGHT, build_scene
+    from symgrasp.sim.workspace import TABLE_HEIGHT
 
     obj = load_object("ellipse")
     scene = build_scene([obj], 0.5, 3)

@@ -8,9 +8,10 @@ from matplotlib.path import Path
 
 from symgrasp.planner.silhouette import find_silhouettes
 from symgrasp.sim import render
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.objects import list_objects, load_object
-from symgrasp.sim.scene import TABLE_HEIGHT, build_scene
+from symgrasp.sim.workspace import TABLE_HEIGHT
 
 ARM_Q = np.array([-0.4, 1.1, 0.0, 0.5])  # quill raised: the inspection height
 MARKER_RADIUS = 0.004  # [m]

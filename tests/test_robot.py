@@ -198,10 +198,10 @@ def test_physics_options_are_those_the_scene_compiles_with():
 
 
 def test_the_planner_gripper_has_the_simulated_pads_torsional_friction():
-    # symgrasp.planner.quality's torsion length is what sim/scene.py gives the pads per unit mu
+    # symgrasp.planner.quality's torsion length is what sim/compose.py gives the pads per unit mu
     import mujoco
 
-    from symgrasp.sim.scene import PAD_TORSION_PER_MU
+    from symgrasp.sim.compose import PAD_TORSION_PER_MU
 
     gripper = robot.gripper_from_model(mujoco.MjModel.from_xml_path(str(robot.SCENE_PATH)))
     assert gripper.torsion_length == pytest.approx(PAD_TORSION_PER_MU)

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from symgrasp.sim import robot
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.objects import load_object
-from symgrasp.sim.scene import TABLE_HEIGHT, TABLE_TOP, WORKSPACE, build_scene
+from symgrasp.sim.workspace import TABLE_HEIGHT, TABLE_TOP, WORKSPACE
 
 TCP_Z_RAISED = 0.69  # tcp height with the quill raised [m] (checked below)
 

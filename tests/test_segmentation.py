@@ -7,13 +7,9 @@ import numpy as np
 import pytest
 
 from symgrasp.planner import shapes
-from symgrasp.planner.segmentation import (
-    PixelMaps,
-    cut_apart,
-    pair_features,
-    separated_mask,
-    split_regions,
-)
+from symgrasp.planner.segmentation import cut_apart, separated_mask, split_regions
+from symgrasp.planner.segmentation_merge import pair_features
+from symgrasp.planner.segmentation_regions import PixelMaps
 from symgrasp.planner.silhouette import SilhouetteConfig, find_silhouettes
 from symgrasp.sim import synthetic as syn
 

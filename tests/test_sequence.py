@@ -21,9 +21,10 @@ from symgrasp.controllers.rig import CONTROL_DT, Rig
 from symgrasp.controllers.sequence import GraspSequence, SequenceSetup, WorldGrasp
 from symgrasp.planner.camera import PinholeCamera
 from symgrasp.planner.grasps import find_grasps
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.objects import load_object
 from symgrasp.sim.robot import WRIST_CAMERA, gripper_from_model, gripper_geometry
-from symgrasp.sim.scene import TABLE_HEIGHT, build_scene
+from symgrasp.sim.workspace import TABLE_HEIGHT
 
 TABLE_RGB = (140, 153, 140)
 OBJECT_RGB = (217, 115, 51)

@@ -12,8 +12,9 @@ from matplotlib.path import Path
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.silhouette import SilhouetteConfig, find_silhouettes
 from symgrasp.sim import render, visual
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.objects import load_object
-from symgrasp.sim.scene import TABLE_HEIGHT, build_scene
+from symgrasp.sim.workspace import TABLE_HEIGHT
 
 ARM_Q = np.array([-0.4, 1.1, 0.0, 0.5])  # quill raised: the inspection height
 

@@ -13,7 +13,9 @@ import json
 import sys
 from pathlib import Path
 
-from symgrasp.tasks.clearing import ClearConfig, ClearRecord, random_objects, run_clear
+from symgrasp.tasks.clear_config import ClearConfig, random_objects
+from symgrasp.tasks.clear_record import ClearRecord
+from symgrasp.tasks.clearing import run_clear
 from symgrasp.tasks.planners import add_planner_option
 
 

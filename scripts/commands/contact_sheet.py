@@ -17,10 +17,11 @@ import numpy as np
 
 from symgrasp.controllers.scara import ScaraKinematics
 from symgrasp.controllers.wrist import Wrist
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.objects import list_objects, load_object
 from symgrasp.sim.render import SceneRenderer
-from symgrasp.sim.scene import Scene, build_scene
+from symgrasp.sim.scene import Scene
 
 COLUMNS = 6
 CELL = (320, 240)  # (width, height) of one grid cell [px]

@@ -34,7 +34,7 @@ WARM_SEED = 99  # the warm-up episode's seed
 # (file suffix, function) -> what it stands for; inclusive times (mj_step is also inside
 # settling and the phases)
 PROFILED = {
-    ("sim/scene.py", "build_scene"): "scene build (MJCF, compile)",
+    ("sim/compose.py", "build_scene"): "scene build (MJCF, compile)",
     ("sim/scene.py", "settle"): "settling before the robot moves",
     ("sim/render.py", "_render"): "rendering the wrist images",
     ("planner/silhouette.py", "find_silhouettes"): "silhouettes",

@@ -14,9 +14,9 @@ import statistics
 
 from symgrasp.bench.timing import interleaved_medians
 from symgrasp.planner.bspline import Contour
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.objects import list_objects, load_object
 from symgrasp.sim.robot import gripper_from_model
-from symgrasp.sim.scene import build_scene
 from symgrasp.tasks.planners import ranking
 
 MU = 0.5

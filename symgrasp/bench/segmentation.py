@@ -39,8 +39,9 @@ from symgrasp.reporting.statistics import wilson_interval
 from symgrasp.sim.layout import layout_scene, touching_pairs
 from symgrasp.sim.objects import list_objects, load_object
 from symgrasp.sim.render import SceneRenderer
-from symgrasp.sim.scene import Scene, Workspace
+from symgrasp.sim.scene import Scene
 from symgrasp.sim.visual import MIN_CONTRAST, contrast
+from symgrasp.sim.workspace import Workspace
 
 VIEW_CENTRE = np.array([0.51, 0.0])  # the workspace centre, under the camera [m]
 VIEW_REGION = Workspace(x_min=0.425, x_max=0.595, y_min=-0.12, y_max=0.12)

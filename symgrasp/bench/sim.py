@@ -22,9 +22,9 @@ import trimesh
 
 import symgrasp.sim  # noqa: F401  (sets MUJOCO_GL before mujoco loads)
 from symgrasp.bench.timing import median_cpu_seconds, median_seconds
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.objects import load_object
 from symgrasp.sim.render import SceneRenderer, wrist_resolution
-from symgrasp.sim.scene import build_scene
 
 PHYSICS_SECONDS = 2.0  # simulated time per real-time-factor sample [s]
 RTF_TARGET = 50.0

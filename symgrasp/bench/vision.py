@@ -20,7 +20,7 @@ import os
 import numpy as np
 
 from symgrasp.bench.timing import median_cpu_seconds, median_seconds
-from symgrasp.planner.bspline import SMOOTHING_IMAGE, Contour
+from symgrasp.planner.bspline import Contour
 from symgrasp.planner.camera import PinholeCamera, look_at
 from symgrasp.planner.grasps import find_grasps
 from symgrasp.planner.gripper import ParallelJawGripper
@@ -28,6 +28,7 @@ from symgrasp.planner.parallax import height_from_parallax
 from symgrasp.planner.pipeline import plan_image
 from symgrasp.planner.silhouette import SilhouetteConfig, find_silhouettes
 from symgrasp.planner.snake import implode
+from symgrasp.planner.spline_fit import SMOOTHING_IMAGE
 from symgrasp.sim import synthetic as syn
 
 GRIPPER_PX = ParallelJawGripper(jaw_thickness=8, jaw_depth=24, max_opening=400, clearance=3)

@@ -1,7 +1,7 @@
 """Evaluating table clearing over scenes: `symgrasp evaluate --task clear`.
 
 A `ClearPlan` is scenes x planners: scene k's layout seed is `batch.trial_seed(seed, k)`,
-its objects (unless given) are `clearing.random_objects(n, layout seed)` with n drawn from
+its objects (unless given) are `clear_config.random_objects(n, layout seed)` with n drawn from
 the same seed in [min, max]; every planner clears the same tables. The specs run through
 `batch.run_batch` (resume, lock, crash isolation, pool or Ray), one JSON line per clear
 episode (`ClearRecord.to_dict` plus the evaluation's keys). `clear_summary` reports per
@@ -26,7 +26,8 @@ from symgrasp.controllers.failures import FailureKind
 from symgrasp.reporting.report import replacing, results_provenance, summary_paths
 from symgrasp.reporting.statistics import Z_95, wilson_interval
 from symgrasp.running.batch import EvaluationError, load_records
-from symgrasp.tasks.clearing import MAX_OBJECTS, ClearConfig, random_objects, run_clear
+from symgrasp.tasks.clear_config import MAX_OBJECTS, ClearConfig, random_objects
+from symgrasp.tasks.clearing import run_clear
 from symgrasp.tasks.planners import check_planner
 from symgrasp.tasks.spec import crash_failure, trial_seed
 

@@ -46,17 +46,19 @@ from dm_control import mjcf
 from scipy.spatial import cKDTree
 
 from symgrasp.planner.antisymmetry import AntiSymmetrySet, antisymmetry_set
-from symgrasp.planner.bspline import SMOOTHING_IMAGE, Contour
+from symgrasp.planner.bspline import Contour
 from symgrasp.planner.camera import PinholeCamera
 from symgrasp.planner.shapes import polygon_centroid
 from symgrasp.planner.silhouette import find_silhouettes
+from symgrasp.planner.spline_fit import SMOOTHING_IMAGE
 from symgrasp.planner.symmetry import SymmetrySet, symmetry_set
 from symgrasp.sim import robot
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.frames import pose_matrix
 from symgrasp.sim.names import name_to_id
 from symgrasp.sim.objects import load_object
 from symgrasp.sim.render import SceneRenderer
-from symgrasp.sim.scene import TABLE_HEIGHT, WORKSPACE, build_scene
+from symgrasp.sim.workspace import TABLE_HEIGHT, WORKSPACE
 
 OBJECT = "cookie_cutter_bell"
 TILT_DEG = 35.0  # tilt of view 2 from straight down [deg]

@@ -21,8 +21,11 @@ from symgrasp.sim.drop_bin import DEFAULT_BIN
 from symgrasp.sim.mp4 import Mp4Writer
 from symgrasp.sim.overlay import FrameLayout, compose_frame
 from symgrasp.sim.render import SceneRenderer
-from symgrasp.sim.scene import TABLE_HEIGHT, WORKSPACE, Scene
-from symgrasp.tasks.clearing import ClearConfig, ClearEpisode, ClearRecord
+from symgrasp.sim.scene import Scene
+from symgrasp.sim.workspace import TABLE_HEIGHT, WORKSPACE
+from symgrasp.tasks.clear_config import ClearConfig
+from symgrasp.tasks.clear_record import ClearRecord
+from symgrasp.tasks.clearing import ClearEpisode
 from symgrasp.tasks.video import record_film
 
 # The table view: the middle between the workspace and the bin, from the front right and

@@ -1,13 +1,15 @@
-"""Clearing a cluttered table into a bin: the task, its configuration and its record.
+"""Clearing a cluttered table into a bin: the task (its configuration:
+`symgrasp.tasks.clear_config`; its record: `symgrasp.tasks.clear_record`).
 
 A clear episode composes several objects (`ClearConfig.objects`, or `random_objects`: a
 seeded mix of built-in and report-range novel objects) on the table with the bin beside
-it (`symgrasp.sim.drop_bin`), lets them settle, and runs `symgrasp.controllers.clearing.Picker` until the
-survey sees nothing left or `max_picks` picks were tried. Each pick is scored by where
-its object ends: in the bin (success), or, when every phase ran, outside it
-(`FailureKind.MISSED_BIN`); a failed phase is the pick's failure. The record lists every
-pick, the objects left on the table, those knocked off it, the picks per hour of simulated
-time and the wall time; the episode is a success when every object is in the bin.
+it (`symgrasp.sim.drop_bin`), lets them settle, and runs
+`symgrasp.controllers.clearing.Picker` until the survey sees nothing left or `max_picks`
+picks were tried. Each pick is scored by where its object ends: in the bin (success), or,
+when every phase ran, outside it (`FailureKind.MISSED_BIN`); a failed phase is the pick's
+failure. The record lists every pick, the objects left on the table, those knocked off
+it, the picks per hour of simulated time and the wall time; the episode is a success when
+every object is in the bin.
 
 Planners: the selective built-ins (symmetry, paper, brute) judge their grasps among the
 neighbours (`symgrasp.planner.neighbours.among_neighbours`) and take the best that fits; the
@@ -20,8 +22,6 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
-from typing import Any
 
 import cv2
 import numpy as np
@@ -35,191 +35,31 @@ from symgrasp.planner.camera import PinholeCamera
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.gripper import ParallelJawGripper
 from symgrasp.planner.neighbours import Neighbour, among_neighbours
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.drop_bin import DEFAULT_BIN
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.frames import lowest_point
 from symgrasp.sim.layout import layout_scene
-from symgrasp.sim.novel import REPORT_SEEDS
-from symgrasp.sim.objects import list_objects, load_object
+from symgrasp.sim.objects import load_object
 from symgrasp.sim.render import SceneRenderer, wrist_camera
-from symgrasp.sim.scene import TABLE_HEIGHT, TABLE_TOP, Scene, build_scene
+from symgrasp.sim.scene import Scene
+from symgrasp.sim.workspace import TABLE_HEIGHT, TABLE_TOP
+from symgrasp.tasks.clear_config import ClearConfig
+from symgrasp.tasks.clear_record import ClearRecord, PickRecord
 from symgrasp.tasks.episode import BLOW_UP_WARNINGS, SETTLE_MAX_TIME, sequence_setup
 from symgrasp.tasks.planners import (
     PLANNERS,
     SELECTIVE,
     ContourPlugin,
-    check_planner,
     first_executable,
     make_planner,
     ranking,
 )
 
 DROP_ABOVE_WALLS = 0.02  # the carried object's lowest point over the bin's walls [m]
-MAX_OBJECTS = 10
-# Built-ins too large to share the workspace with neighbours (largest extent > 8 cm) are
-# left out of random tables.
-RANDOM_EXCLUDE = ("banana",)
 
 # on_frame(scene, phase name), at ~30 Hz of simulated time.
 ClearFrameCallback = Callable[[Scene, str], None]
-
-
-def random_objects(n: int, seed: int) -> tuple[str, ...]:
-    """`n` object names from `seed`: about half built-in, half novel of the report range."""
-    if not 1 <= n <= MAX_OBJECTS:
-        raise SimError(f"a table holds 1 to {MAX_OBJECTS} objects, got {n}")
-    rng = np.random.default_rng([seed, 7])
-    builtins = [name for name in list_objects() if name not in RANDOM_EXCLUDE]
-    names = []
-    for _ in range(n):
-        if rng.random() < 0.5:
-            names.append(str(builtins[rng.integers(len(builtins))]))
-        else:
-            names.append(f"novel:{int(REPORT_SEEDS[rng.integers(len(REPORT_SEEDS))])}")
-    return tuple(names)
-
-
-@dataclass(frozen=True)
-class ClearConfig:
-    """One clear episode.
-
-    Attributes:
-        objects: the objects on the table (built-in names, ``novel:K``, mesh paths).
-        size: every object's largest extent [m], or None for their default sizes.
-        seed: seed of the layout (and of the random baseline).
-        mu: pad-object sliding friction (the planner assumes the same value).
-        planner: a built-in planner or a contour-level plug-in ``module:attr``.
-        max_picks: most picks tried; None: twice the number of objects, plus two.
-        touching: 0 for objects apart (`build_scene`'s non-overlapping bounding
-            cylinders), else the probability that an object is laid against an earlier
-            one (`symgrasp.sim.layout.layout_scene`: touching pairs, the rest 6 mm or more apart).
-    """
-
-    objects: tuple[str, ...]
-    size: float | None = None
-    seed: int = 0
-    mu: float = 1.0
-    planner: str = "symmetry"
-    max_picks: int | None = None
-    touching: float = 0.0
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "objects", tuple(str(o) for o in self.objects))
-        if not 1 <= len(self.objects) <= MAX_OBJECTS:
-            raise SimError(f"a table holds 1 to {MAX_OBJECTS} objects, got {len(self.objects)}")
-        check_planner(self.planner)
-        if not (np.isfinite(self.mu) and self.mu > 0):
-            raise SimError(f"mu must be a positive number, got {self.mu}")
-        if int(self.seed) != self.seed or self.seed < 0:
-            raise SimError(f"seed must be a non-negative integer, got {self.seed}")
-        if not 0.0 <= self.touching <= 1.0:
-            raise SimError(f"touching must be a probability in [0, 1], got {self.touching}")
-        if self.max_picks is not None and self.max_picks < 1:
-            raise SimError(f"max picks must be at least 1, got {self.max_picks}")
-
-    @property
-    def pick_budget(self) -> int:
-        """Most picks tried."""
-        return 2 * len(self.objects) + 2 if self.max_picks is None else self.max_picks
-
-
-@dataclass(frozen=True)
-class PickRecord:
-    """One pick.
-
-    Attributes:
-        object: the name of the object the jaws went for, or None (none found there).
-        success: the object ended in the bin.
-        failure: why not, or None.
-        grasp: the executed grasp (`symgrasp.controllers.state.WorldGrasp.to_dict`), or None.
-        attempted: the jaws went for the object (the pick got past planning); a pick that
-            failed in looking or planning moved nothing.
-        neighbours: how many neighbours the plan was judged among.
-        sim_time: simulated time of the pick [s].
-    """
-
-    object: str | None
-    success: bool
-    failure: Failure | None
-    grasp: dict[str, Any] | None
-    attempted: bool
-    neighbours: int
-    sim_time: float
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "object": self.object,
-            "success": self.success,
-            "failure": None if self.failure is None else self.failure.to_dict(),
-            "grasp": self.grasp,
-            "attempted": self.attempted,
-            "neighbours": self.neighbours,
-            "sim_time": self.sim_time,
-        }
-
-
-@dataclass(frozen=True)
-class ClearRecord:
-    """What happened in one clear episode (JSON-able through `to_dict`).
-
-    Attributes:
-        config: the episode.
-        picks: every pick tried, in order.
-        in_bin: the objects in the bin at the end.
-        left: the objects still on the table.
-        knocked_off: the objects neither on the table nor in the bin.
-        success: every object in the bin.
-        failure: the world's failure before the robot moved, or one that ended the
-            episode (a physics blow-up), else None.
-        picks_per_hour: successful picks per hour of simulated time.
-        sim_time: simulated time from the first look to the end [s].
-        wall_time: wall time of the whole episode [s].
-    """
-
-    config: ClearConfig
-    picks: tuple[PickRecord, ...]
-    in_bin: tuple[str, ...]
-    left: tuple[str, ...]
-    knocked_off: tuple[str, ...]
-    success: bool
-    failure: Failure | None
-    picks_per_hour: float
-    sim_time: float
-    wall_time: float
-
-    @property
-    def failure_reason(self) -> str | None:
-        """Why the table was not cleared, as text: the episode's failure, else what is
-        left and knocked off; None when cleared."""
-        if self.failure is not None:
-            return self.failure.text
-        if self.success:
-            return None
-        parts = [f"left {', '.join(self.left)}" if self.left else ""]
-        parts.append(f"knocked off {', '.join(self.knocked_off)}" if self.knocked_off else "")
-        return "; ".join(p for p in parts if p) or "not cleared"
-
-    @property
-    def pick_success(self) -> tuple[int, int]:
-        """(successful picks, picks whose jaws went for an object)."""
-        tried = [p for p in self.picks if p.attempted]
-        return sum(p.success for p in tried), len(tried)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "task": "clear",
-            "config": {**asdict(self.config), "objects": list(self.config.objects)},
-            "success": self.success,
-            "failure": None if self.failure is None else self.failure.to_dict(),
-            "failure_reason": self.failure_reason,
-            "picks": [p.to_dict() for p in self.picks],
-            "in_bin": list(self.in_bin),
-            "left": list(self.left),
-            "knocked_off": list(self.knocked_off),
-            "picks_per_hour": self.picks_per_hour,
-            "sim_time": self.sim_time,
-            "wall_time": self.wall_time,
-        }
 
 
 def clear_planner(name: str, seed: int) -> ClearPlanner:

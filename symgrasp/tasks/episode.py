@@ -54,12 +54,14 @@ from symgrasp.planner.bspline import Contour
 from symgrasp.planner.grasps import Grasp
 from symgrasp.planner.gripper import ParallelJawGripper
 from symgrasp.sim.calibration import CameraError
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.frames import lowest_point
 from symgrasp.sim.objects import load_object
 from symgrasp.sim.render import SceneRenderer, Sensor, wrist_camera
 from symgrasp.sim.robot import grip_force_limit, gripper_from_model, gripper_geometry
-from symgrasp.sim.scene import TABLE_HEIGHT, TABLE_TOP, WORKSPACE, Scene, SettleReport, build_scene
+from symgrasp.sim.scene import Scene, SettleReport
 from symgrasp.sim.visual import VisualSpec, random_visual
+from symgrasp.sim.workspace import TABLE_HEIGHT, TABLE_TOP, WORKSPACE
 from symgrasp.tasks.gallery import (
     FailureGallery,
     encode_jpeg,

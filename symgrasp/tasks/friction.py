@@ -53,9 +53,9 @@ from symgrasp.planner.grasps import Grasp, find_grasps
 from symgrasp.planner.gripper import ParallelJawGripper
 from symgrasp.planner.quality import centre_of_mass
 from symgrasp.planner.registration import moved_grasp, register_outline
+from symgrasp.sim.compose import build_scene
 from symgrasp.sim.objects import load_object
 from symgrasp.sim.robot import FINGER_RADIUS, gripper_from_model
-from symgrasp.sim.scene import build_scene
 from symgrasp.tasks.episode import EpisodeConfig, run_episode
 from symgrasp.tasks.errors import EvaluationError
 from symgrasp.tasks.spec import EpisodeSpec, crash_record, evaluation_keys

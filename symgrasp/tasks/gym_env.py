@@ -57,7 +57,7 @@ from symgrasp.sim.errors import SimError
 from symgrasp.sim.objects import DEFAULT_OBJECT
 from symgrasp.sim.render import wrist_camera, wrist_resolution
 from symgrasp.sim.robot import SCENE_PATH, gripper_from_model
-from symgrasp.sim.scene import TABLE_HEIGHT, WORKSPACE
+from symgrasp.sim.workspace import TABLE_HEIGHT, WORKSPACE
 from symgrasp.tasks import register_env
 from symgrasp.tasks.episode import EpisodeConfig, EpisodeRecord, GraspEpisode
 

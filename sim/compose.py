@@ -1,0 +1,171 @@
+"""The simulated world: the ADEPT-1 scene plus objects, composed with dm_control.mjcf.
+
+`build_scene` parses ``assets/adept1/scene.xml`` (robot, table, floor, lights, scene
+camera), attaches every object's MJCF model with a free joint, sets the pad friction to the
+episode's mu and compiles. The pads have ``priority="1"`` and the objects the default 0,
+so MuJoCo takes every pad-object contact's friction from the pad alone: the sliding
+friction between pad and object is exactly mu. The result is a `Scene` holding the raw
+``mujoco.MjModel`` / ``mujoco.MjData`` (what mink and the renderers use) and the ids of
+everything the rest of the product looks up, resolved once.
+
+The objects are placed in the `WORKSPACE` rectangle (`symgrasp.sim.workspace`).
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+
+from symgrasp.sim import robot
+from symgrasp.sim.drop_bin import DropBin
+from symgrasp.sim.errors import SimError
+from symgrasp.sim.names import name_to_id
+from symgrasp.sim.objects import SimObject
+from symgrasp.sim.poses import sample_pose
+from symgrasp.sim.scene import Scene
+from symgrasp.sim.scene_ids import SceneIds
+from symgrasp.sim.visual import VisualSpec
+from symgrasp.sim.workspace import TABLE_HEIGHT, WORKSPACE
+
+# Torsional friction of the pads per unit mu [m]: a contact patch radius of about 5 mm, so
+# that with mu = 0 the pads hold nothing at all.
+PAD_TORSION_PER_MU = 0.005
+PAD_ROLLING = 1e-4
+# MuJoCo arena (constraints and contacts) of a scene: a base plus so much per object [MB].
+ARENA_MB_BASE = 16
+ARENA_MB_PER_OBJECT = 8
+# Attempts at drawing non-overlapping poses for several objects before giving up.
+PLACEMENT_ATTEMPTS = 200
+
+
+def _horizontal_radius(model: mujoco.MjModel, body: int, geoms: np.ndarray) -> float:
+    """Radius [m] of a vertical cylinder about `body`'s origin holding all its geoms."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    offsets = data.geom_xpos[geoms] - data.xpos[body]
+    return float(np.max(np.linalg.norm(offsets[:, :2], axis=1) + model.geom_rbound[geoms]))
+
+
+def _unique_names(objects: Sequence[SimObject]) -> tuple[str, ...]:
+    names, seen = [], {}
+    for obj in objects:
+        count = seen.get(obj.name, 0)
+        seen[obj.name] = count + 1
+        names.append(obj.name if count == 0 else f"{obj.name}_{count}")
+    return tuple(names)
+
+
+def build_scene(
+    objects: Sequence[SimObject],
+    mu: float,
+    seed: int,
+    grip_force: float | None = None,
+    visual: VisualSpec | None = None,
+    drop_bin: DropBin | None = None,
+    gripper: str = "jaws",
+    finger_radius: float = robot.FINGER_RADIUS,
+) -> Scene:
+    """Compose the ADEPT-1 scene with `objects` and compile it.
+
+    Each object gets a free joint and a rest pose in `WORKSPACE` drawn by
+    `symgrasp.sim.poses.sample_pose` from one generator seeded with `seed`; several objects are
+    redrawn until their bounding cylinders do not overlap. The pads' sliding friction is
+    mu (torsional friction mu * PAD_TORSION_PER_MU); the objects keep their own friction,
+    which decides their contact with the table.
+
+    Args:
+        objects: the objects to place (may be empty).
+        mu: pad-object friction coefficient, >= 0.
+        seed: seed of the pose draws.
+        grip_force: squeeze force limit of each pad [N] (`robot.grip_force_limit`), or
+            None for the model's own (30 N).
+        visual: lights, table and object colours written into the MJCF before compiling
+            (`symgrasp.sim.visual`), or None for the look of scene.xml.
+        drop_bin: a bin beside the workspace (`symgrasp.sim.drop_bin`, clearing a table), or None.
+        gripper: ``"jaws"`` (the model's flat pads) or ``"fingers"`` (thin cylinders of
+            ``finger_radius`` [m] in their place, `robot.fit_fingers`, torsional friction
+            mu x `robot.FINGER_TORSION_OF_RADIUS` x r).
+
+    Returns:
+        The compiled scene, reset (robot at home, objects at their drawn poses) but not
+        settled: call `Scene.settle` before anything looks at it.
+
+    Raises:
+        SimError: mu is negative or not finite, the model does not compile, or the
+            objects cannot be placed without overlapping, or grip_force is not positive.
+    """
+    if grip_force is not None and not (np.isfinite(grip_force) and grip_force > 0):
+        raise SimError(f"grip force must be a positive force [N], got {grip_force}")
+    if not np.isfinite(mu) or mu < 0:
+        raise SimError(f"friction coefficient mu must be finite and >= 0, got {mu}")
+    if gripper not in robot.GRIPPERS:
+        raise SimError(f"gripper must be one of {', '.join(robot.GRIPPERS)}, got {gripper!r}")
+    root = mjcf.from_path(str(robot.SCENE_PATH))
+    torsion = PAD_TORSION_PER_MU
+    if gripper == "fingers":
+        torsion = robot.fit_fingers(root, finger_radius)
+    for pad in robot.JAW_CONTACT_GEOMS:
+        root.find("geom", pad).friction = [mu, mu * torsion, PAD_ROLLING]
+
+    names = _unique_names(objects)
+    children = []
+    for obj, name in zip(objects, names, strict=True):
+        child = copy.copy(obj.mjcf_model)
+        child.model = name
+        root.attach(child).add("freejoint")
+        children.append(child)
+    if visual is not None:
+        visual.apply(root, children)
+    if drop_bin is not None:
+        drop_bin.add_to(root, TABLE_HEIGHT)
+    # Several decomposed meshes resting against each other make thousands of contact
+    # constraints: MuJoCo's default arena overflowed at six objects (mjWARN_CNSTRFULL).
+    root.size.memory = f"{ARENA_MB_PER_OBJECT * max(1, len(objects)) + ARENA_MB_BASE}M"
+
+    try:
+        model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+    except ValueError as err:
+        raise SimError(f"the scene does not compile: {err}") from None
+    if grip_force is not None:
+        act = name_to_id(model, "actuator", robot.GRIPPER_ACTUATOR)
+        model.actuator_forcerange[act] *= grip_force / robot.grip_force_limit(model)
+    bodies = [name_to_id(model, "body", f"{name}/") for name in names]
+    ids = SceneIds.resolve(model, bodies)
+
+    rng = np.random.default_rng(seed)
+    radii = [_horizontal_radius(model, b, g) for b, g in zip(bodies, ids.object_geoms, strict=True)]
+    poses = _place(objects, radii, rng)
+    scene = Scene(model, ids, names, float(mu), seed, poses)
+    scene.drop_bin = drop_bin
+    return scene
+
+
+def _place(
+    objects: Sequence[SimObject], radii: Sequence[float], rng: np.random.Generator
+) -> np.ndarray:
+    """Draw each object's pose in turn, redrawing one that overlaps an earlier one.
+
+    Returns:
+        Free-joint qpos (position, quaternion) of each object, shape (K, 7).
+    """
+    poses = np.zeros((len(objects), 7))
+    for k, obj in enumerate(objects):
+        for _ in range(PLACEMENT_ATTEMPTS):
+            pos, quat = sample_pose(obj, rng, WORKSPACE)
+            clear = all(
+                np.linalg.norm(pos[:2] - poses[j, :2]) > radii[j] + radii[k] for j in range(k)
+            )
+            if clear:
+                break
+        else:
+            raise SimError(
+                f"cannot place {obj.name!r} without overlapping the other objects in "
+                f"{PLACEMENT_ATTEMPTS} draws: the workspace is too small for {len(objects)}"
+            )
+        poses[k, :3] = pos
+        poses[k, 3:] = np.asarray(quat) / np.linalg.norm(quat)
+    return poses
