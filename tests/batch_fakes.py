@@ -1,9 +1,11 @@
-"""Stand-in episode runners for the batch tests: picklable, so worker processes run them.
+"""Stand-ins for the batch tests: episode runners, picklable so that worker processes
+run them, and `count`, the successes among records.
 
-Each returns what `run_spec` returns for a spec (the evaluation keys plus ``success``),
-after misbehaving as its object name says: ``segfault`` dereferences a null pointer,
-``sigkill`` kills its own process, ``hang`` sleeps for an hour, ``raise`` raises, and
-``slow`` sleeps `SLOW_S` first (for the signal tests).
+`misbehaving_runner` returns what `run_spec` returns for a spec (the evaluation keys plus
+``success``), after misbehaving as its object name says: ``segfault`` dereferences a null
+pointer, ``sigkill`` kills its own process, ``hang`` sleeps for an hour, ``raise`` raises,
+and ``slow`` sleeps `SLOW_S` first (for the signal tests). `fake_runner` returns the same
+keys, succeeding as deterministically drawn from the spec's fields.
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ import ctypes
 import os
 import signal
 import time
+
+import numpy as np
 
 from symgrasp.tasks.spec import EpisodeSpec, evaluation_keys
 
@@ -30,6 +34,28 @@ def misbehaving_runner(spec: EpisodeSpec) -> dict:
     elif spec.object == "slow":
         time.sleep(SLOW_S)
     return {**evaluation_keys(spec, 0.0), "success": spec.index % 3 != 0, "pid": os.getpid()}
+
+
+def fake_runner(spec: EpisodeSpec) -> dict:
+    """A deterministic stand-in for an episode: success depends on the spec's fields."""
+    rng = np.random.default_rng([spec.seed, spec.index])
+    p = {"symmetry": 0.9, "pca": 0.5}[spec.planner] * min(1.0, spec.mu)
+    success = bool(rng.random() < p)
+    return {
+        **evaluation_keys(spec, 0.0),
+        "success": success,
+        "failure": None if success else {"kind": "slip", "values": {"slip": rng.random() / 100}},
+    }
+
+
+def count(records, **where):
+    """(successes, episodes) among the records whose fields equal ``where``."""
+    n = k = 0
+    for r in records:
+        if all(r[key] == value for key, value in where.items()):
+            n += 1
+            k += r["success"]
+    return k, n
 
 
 def cli_main(argv: list[str]) -> int:

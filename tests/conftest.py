@@ -7,7 +7,11 @@ import symgrasp.sim  # noqa: F401  (sets MUJOCO_GL=egl, its one home, before any
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import pytest
 from hypothesis import settings
+
+# The helper modules' shared checks assert like the tests do: rewrite their asserts too.
+pytest.register_assert_rewrite("tests.grasp_support", "tests.object_support")
 
 # Property tests draw from a fixed seed (the same examples on every run and in CI); set
 # SYMGRASP_HYPOTHESIS=explore to search with fresh random examples and the local database.

@@ -11,8 +11,7 @@ from symgrasp.planner.grasp_refine import refine_type1, refine_type2
 from symgrasp.planner.grasps import default_antisymmetry, find_grasps
 from symgrasp.planner.periodic import periodic_gap
 from symgrasp.planner.symmetry import symmetry_set
-from tests.grasp_support import grasp_geometry
-from tests.test_grasps import _exact_friction_minimum, _on_s
+from tests.grasp_support import exact_friction_minimum, grasp_geometry, on_s
 
 
 def test_a_singular_seed_is_dropped_and_the_others_still_converge():
@@ -146,7 +145,7 @@ def test_smile_type2_mu_converges_with_resolution():
         return points, np.c_[-np.sin(t), b * np.cos(t) - k * np.sin(2 * t)]
 
     upper, lower = np.linspace(0.6, 1.2, 3001), np.linspace(-0.8, -0.3, 3001)
-    f, p1, p2, i = _exact_friction_minimum(smile, upper, smile, lower, _on_s)
+    f, p1, p2, i = exact_friction_minimum(smile, upper, smile, lower, on_s)
     assert 100 < i < len(upper) - 100  # a minimum inside the window, not its edge
     mu = f / np.sqrt(1 - f * f)
     corner = [g for g in fine if g.kind == "2s" and _gap(g, p1, p2) < 0.01]

@@ -1,62 +1,20 @@
-"""Objects: every built-in compiles and settles in a minimal world of our own, masses match
-analytic volumes, outlines match symgrasp.planner.shapes, concavities are real, mesh files load or
-fail with a one-line error naming the file, and CoACD results come from the disk cache."""
-
-from dataclasses import dataclass
+"""Objects: every built-in compiles and settles in a minimal world of our own, its mass is
+the density times its volume, mesh files load or fail with a one-line error naming the
+file, sizes and units are checked, and CoACD results come from the disk cache."""
 
 import mujoco
 import numpy as np
 import pytest
 import trimesh
-from dm_control import mjcf
 
 from symgrasp.planner import shapes
-from symgrasp.sim import object_geometry, objects, poses, robot
+from symgrasp.sim import objects
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.objects import load_object
 from symgrasp.sim.poses import sample_pose
+from tests.object_support import REGION, rotation, world
 
 ASSETS = objects.__file__.rsplit("/sim/", 1)[0] + "/assets/objects/"
-
-
-@dataclass(frozen=True)
-class Region:
-    """A workspace rectangle on a table top at z = 0 (the interface `sample_pose` reads)."""
-
-    x_range: tuple[float, float] = (-0.05, 0.05)
-    y_range: tuple[float, float] = (-0.04, 0.04)
-    table_height: float = 0.0
-
-
-REGION = Region()
-
-
-def _world(obj, pos=None, quat=None, extra=None):
-    """A table (box, top at z = 0) and the object: free, or fixed at (pos, quat)."""
-    root = mjcf.RootElement(model="test")
-    for key, value in robot.physics_options().items():  # step like the ADEPT-1 scene
-        setattr(root.option, key, value)
-    root.worldbody.add(
-        "geom", name="table", type="box", size=[0.3, 0.3, 0.025], pos=[0, 0, -0.025],
-        friction=[0.5, 0.005, 0.0001],
-    )  # fmt: skip
-    frame = root.worldbody.attach(obj.mjcf_model)
-    if pos is None:
-        frame.add("freejoint")
-    else:
-        frame.pos, frame.quat = pos, quat
-    if extra is not None:
-        extra(root)
-    model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
-    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{obj.mjcf_model.model}/object")
-    assert body >= 0
-    return model, mujoco.MjData(model), body
-
-
-def _rotation(quat):
-    R = np.zeros(9)
-    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float))
-    return R.reshape(3, 3)
 
 
 REQUIRED = (
@@ -80,7 +38,7 @@ def test_builtin_compiles_settles_and_stays_in_its_rest_pose(name):
     # the model: one body, no joint of its own, collision geoms convex and massless
     assert [b.name for b in obj.mjcf_model.worldbody.body] == ["object"]
     assert not obj.mjcf_model.find_all("joint")
-    model, data, body = _world(obj)
+    model, data, body = world(obj)
     assert model.njnt == 1  # the free joint the world added
     # graspable: some horizontal width fits the 0.10 m jaws with room to spare
     assert min(obj.extent[:2].min(), obj.extent[2]) > 0.015 and obj.extent.max() <= 0.095
@@ -96,7 +54,7 @@ def test_builtin_compiles_settles_and_stays_in_its_rest_pose(name):
     R = data.xmat[body].reshape(3, 3)
     lowest = float(np.min(obj.vertices @ R.T[:, 2] + data.xpos[body][2]))
     assert -1e-3 < lowest < 5e-4  # resting on the table top
-    tilt = np.degrees(np.arccos(np.clip(_rotation(quat)[2] @ R[2], -1.0, 1.0)))
+    tilt = np.degrees(np.arccos(np.clip(rotation(quat)[2] @ R[2], -1.0, 1.0)))
     assert tilt < 3.0  # the drawn rest pose is stable
     assert np.linalg.norm(data.qpos[:2] - pos[:2]) < 3e-3
 
@@ -104,207 +62,9 @@ def test_builtin_compiles_settles_and_stays_in_its_rest_pose(name):
 @pytest.mark.parametrize("name", objects.list_objects())
 def test_compiled_mass_is_density_times_volume(name):
     obj = load_object(name, density=800.0)
-    model, _, body = _world(obj)
+    model, _, body = world(obj)
     assert obj.mass == pytest.approx(800.0 * obj.volume, rel=1e-12)
     assert model.body_mass[body] == pytest.approx(obj.mass, rel=1e-6)
-
-
-def _primitive_volume(kind, size):
-    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-        return 4 / 3 * np.pi * size[0] ** 3
-    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-        return np.pi * size[0] ** 2 * 2 * size[1] + 4 / 3 * np.pi * size[0] ** 3
-    if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
-        return np.pi * size[0] ** 2 * 2 * size[1]
-    if kind == mujoco.mjtGeom.mjGEOM_BOX:
-        return 8 * np.prod(size)
-    if kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
-        return 4 / 3 * np.pi * np.prod(size)
-    raise AssertionError(kind)
-
-
-@pytest.mark.parametrize(
-    "name", ["sphere", "capsule", "box", "cylinder_standing", "cylinder_lying", "ellipsoid"]
-)
-def test_primitive_mass_matches_analytic_volume(name):
-    obj = load_object(name, density=650.0)
-    model, _, body = _world(obj)
-    geoms = np.flatnonzero(model.geom_bodyid == body)
-    assert len(geoms) == 2  # visual (mass) + collision (massless), same primitive
-    g = geoms[0]
-    assert np.array_equal(model.geom_size[geoms[0]], model.geom_size[geoms[1]])
-    expected = 650.0 * _primitive_volume(model.geom_type[g], model.geom_size[g])
-    assert model.body_mass[body] == pytest.approx(expected, rel=1e-6)
-    if name == "box":  # and the inertia: m (b^2 + c^2) / 3 for half sizes (a, b, c)
-        a, b, c = model.geom_size[g]
-        m = model.body_mass[body]
-        expected_inertia = m / 3 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
-        assert np.allclose(np.sort(model.body_inertia[body]), np.sort(expected_inertia))
-
-
-@pytest.mark.parametrize("name", shapes.OUTLINE_NAMES)
-def test_extrusion_outline_mass_and_silhouette_match_the_shape(name):
-    obj = load_object(name, size=0.06, density=700.0)
-    ref = shapes.get_outline(name, object_geometry.OUTLINE_SAMPLES)
-    k = 0.06 / np.ptp(ref.points, axis=0).max()
-    # the exact outline, scaled to the size and translated, nothing else
-    assert np.ptp(obj.outline, axis=0).max() == pytest.approx(0.06, rel=1e-12)
-    assert np.allclose(obj.outline - obj.outline.mean(0), k * (ref.points - ref.points.mean(0)))
-    shift = obj.outline[0] - k * ref.points[0]
-    assert len(obj.holes) == len(ref.holes)
-    for h, h_ref in zip(obj.holes, ref.holes, strict=True):
-        assert np.allclose(h, k * h_ref + shift)
-    # mass from the shoelace area of the reference outline x height x density
-    area = sum(shapes.signed_area(p) for p in (ref.points, *ref.holes)) * k**2
-    model, _, body = _world(obj)
-    assert obj.height == objects.extrusion_height(name)
-    # (MuJoCo stores mesh vertices in single precision)
-    assert model.body_mass[body] == pytest.approx(700.0 * area * obj.height, rel=1e-6)
-    assert np.allclose(model.body_ipos[body], 0.0, atol=1e-7)  # frame at the centroid
-    # the visual mesh's top face is the outline
-    top = obj.vertices[obj.vertices[:, 2] > 0][:, :2]
-    assert np.allclose(np.sort(top, axis=0), np.sort(np.vstack([obj.outline, *obj.holes]), 0))
-    assert obj.concave == (name not in ("ellipse", "circle", "egg"))
-
-
-def test_egg_solid_volume_matches_the_solid_of_revolution():
-    """Hugelschaffer egg of length L = 65 mm, breadth 0.74 L, asymmetry 0.1 L."""
-    from scipy.integrate import quad
-
-    obj = load_object("egg_solid")
-    L, B, w = 0.065, 0.74 * 0.065, 0.1 * 0.065
-    r2 = lambda x: (B / 2) ** 2 * (L * L - 4 * x * x) / (L * L + 8 * w * x + 4 * w * w)  # noqa: E731
-    volume = np.pi * quad(r2, -L / 2, L / 2)[0]
-    assert obj.extent == pytest.approx([B, B, L], rel=2e-3)
-    assert obj.volume == pytest.approx(volume, rel=1e-2)  # the mesh is inscribed, 48 sections
-    assert obj.volume < volume
-
-
-@pytest.mark.parametrize("name", ["pear", "banana"])
-def test_fruit_pieces_follow_the_concavity(name):
-    """CoACD's pieces fill far less outside the fruit than its convex hull does."""
-    obj = load_object(name)
-    meshes = {m.name: m for m in obj.mjcf_model.asset.mesh}
-    pieces = [np.reshape(meshes[f"piece{i}"].vertex, (-1, 3)) for i in range(obj.n_collision)]
-    filled = sum(trimesh.convex.convex_hull(p).volume for p in pieces)
-    hull = trimesh.convex.convex_hull(obj.vertices).volume
-    assert obj.concave and len(pieces) >= 2
-    assert hull > 1.05 * obj.volume  # really not convex ...
-    assert obj.volume * 0.98 < filled < 1.05 * obj.volume  # ... and the pieces follow it
-
-
-def _down_axes(obj):
-    """For each rest pose, the object-frame axis that points down (unit vector)."""
-    return [_rotation(q).T @ np.array([0.0, 0.0, -1.0]) for q in obj.rest_quats]
-
-
-def test_rest_orientations_of_a_box_mesh_are_its_three_face_pairs(tmp_path):
-    extents = np.array([0.06, 0.045, 0.035])
-    path = tmp_path / "box.obj"
-    trimesh.creation.box(extents).export(path)
-    downs = _down_axes(load_object(path))
-    axes = sorted(int(np.argmax(np.abs(d))) for d in downs)
-    assert axes == [0, 1, 2]  # each face pair once (opposite faces are the same pose)
-    assert all(np.abs(d).max() == pytest.approx(1.0) for d in downs)
-    assert int(np.argmax(np.abs(downs[0]))) == 2  # the largest face is the likeliest
-    # and the analytic built-in box offers the same three
-    assert sorted(int(np.argmax(np.abs(d))) for d in _down_axes(load_object("box"))) == [0, 1, 2]
-
-
-def test_rest_orientations_of_solids():
-    (down,) = _down_axes(load_object("ellipsoid"))
-    assert abs(down[2]) == pytest.approx(1.0)  # on its shortest axis
-    for d in _down_axes(load_object("egg_solid")):
-        assert abs(d[2]) < 0.35  # an egg lies on its side, big end a little lower
-    assert any(abs(d[2]) > 0.999 for d in _down_axes(load_object("apple")))  # can stand
-    banana = _down_axes(load_object("banana"))
-    assert abs(banana[0][2]) > 0.95  # most likely lying flat: its curve in a horizontal plane
-
-
-SOLID_RESTS = [
-    (name, k)
-    for name in objects.list_objects()
-    if name not in shapes.OUTLINE_NAMES
-    for k in range(len(load_object(name).rest_quats))
-]
-
-
-@pytest.mark.parametrize(("name", "k"), SOLID_RESTS, ids=[f"{n}-{k}" for n, k in SOLID_RESTS])
-def test_every_rest_orientation_is_stable(name, k):
-    """Placed in rest pose k just above the table, the solid stays in it (the loader checks
-    mesh solids for 0.4 s at yaw 0; here at another yaw and for longer)."""
-    obj = load_object(name)
-    quat = np.zeros(4)
-    yaw = np.array([np.cos(0.6), 0.0, 0.0, np.sin(0.6)])  # 1.2 rad about z
-    mujoco.mju_mulQuat(quat, yaw, obj.rest_quats[k])
-    model, data, body = _world(obj)
-    z = -np.min(obj.vertices @ _rotation(quat).T[:, 2]) + poses.DROP_CLEARANCE
-    data.qpos[:3], data.qpos[3:7] = [0.01, -0.02, z], quat
-    mujoco.mj_step(model, data, nstep=400)
-    R = data.xmat[body].reshape(3, 3)
-    tilt = np.degrees(np.arccos(np.clip(_rotation(quat)[2] @ R[2], -1.0, 1.0)))
-    assert tilt < 3.0 and np.linalg.norm(data.qvel[3:6]) < 5e-2
-
-
-def test_sample_pose_is_deterministic_and_in_the_region():
-    obj = load_object("box")
-    a = sample_pose(obj, 3, REGION)
-    b = sample_pose(obj, np.random.default_rng(3), REGION)
-    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
-    draws = [sample_pose(obj, s, REGION) for s in range(40)]
-    pos = np.array([p for p, _ in draws])
-    assert np.all((pos[:, 0] >= -0.05) & (pos[:, 0] <= 0.05))
-    assert np.all((pos[:, 1] >= -0.04) & (pos[:, 1] <= 0.04))
-    assert len({tuple(np.round(p, 9)) for p in pos}) == 40
-    rests = set()
-    for p, q in draws:
-        R = _rotation(q)
-        lowest = np.min(obj.vertices @ R.T[:, 2]) + p[2]
-        assert lowest == pytest.approx(REGION.table_height + poses.DROP_CLEARANCE, abs=1e-12)
-        rests.add(int(np.argmax(np.abs(R.T[:, 2]))))  # which object axis is vertical
-    assert rests == {0, 1, 2}  # every rest pose gets drawn
-
-
-def _ball_in_notch(obj, use_hull):
-    """Stand the extrusion up (outline plane vertical, +y up) and drop a ball on x = 0."""
-    outline = obj.outline
-    top = float(outline[:, 1].max())
-    # crossings of the outline with the vertical line x = 0: the notch floor is the highest
-    a, b = outline, np.roll(outline, -1, axis=0)
-    cross = (a[:, 0] - 0) * (b[:, 0] - 0) < 0
-    t = a[cross, 0] / (a[cross, 0] - b[cross, 0])
-    floor = float(np.max(a[cross, 1] + t * (b[cross, 1] - a[cross, 1])))
-    radius = 0.006
-    stand = np.array([np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0])  # +90 deg about x
-    lift = -float(outline[:, 1].min())  # the outline's lowest point on the table
-
-    if use_hull:  # the same object collided as one convex hull: what MuJoCo does to a mesh
-        for g in obj.mjcf_model.find_all("geom"):
-            if g.group == 3:
-                g.remove()
-        obj.mjcf_model.asset.add("mesh", name="hull", vertex=obj.vertices.ravel())
-        obj.mjcf_model.worldbody.body[0].add("geom", type="mesh", mesh="hull", mass=0)
-
-    def add_ball(root):
-        ball = root.worldbody.add("body", name="ball", pos=[0, 0, lift + top + 0.02])
-        ball.add("freejoint")
-        ball.add("geom", type="sphere", size=[radius], density=1000)
-
-    model, data, _ = _world(obj, pos=[0, 0, lift], quat=stand, extra=add_ball)
-    mujoco.mj_step(model, data, nstep=500)
-    assert [w.number for w in data.warning] == [0] * len(data.warning)
-    return data.qpos[:3].copy(), lift + floor, lift + top, radius
-
-
-@pytest.mark.parametrize("name", ["u_shape", "smile"])
-def test_concavities_are_real(name):
-    ball, floor, top, r = _ball_in_notch(load_object(name), use_hull=False)
-    assert ball[2] < top - r  # inside the notch, below the top of its arms
-    assert ball[2] == pytest.approx(floor + r, abs=1e-3)  # resting on the notch floor
-    assert abs(ball[0]) < 0.01
-    # control: collided as its convex hull, the ball would rest on top of the arms
-    ball_hull, _, top_hull, _ = _ball_in_notch(load_object(name), use_hull=True)
-    assert ball_hull[2] > top_hull
 
 
 @pytest.mark.parametrize(
@@ -322,7 +82,7 @@ def test_mesh_files_load_scale_and_simulate(file, volume, concave):
     assert obj.concave == concave and (obj.n_collision >= 2) == concave
     if volume is not None:
         assert obj.volume == pytest.approx(volume, rel=1e-5)
-    model, data, body = _world(obj)
+    model, data, body = world(obj)
     assert model.body_mass[body] == pytest.approx(1000.0 * obj.volume, rel=1e-5)
     data.qpos[:3], data.qpos[3:7] = sample_pose(obj, 1, REGION)
     mujoco.mj_step(model, data, nstep=200)

@@ -15,8 +15,7 @@ import pytest
 from symgrasp.running.batch import load_records, run_batch
 from symgrasp.running.plan import EvaluationPlan
 from symgrasp.tasks.errors import EvaluationError
-from tests.batch_fakes import misbehaving_runner
-from tests.test_evaluation import _fake_runner
+from tests.batch_fakes import fake_runner, misbehaving_runner
 
 # One Ray runtime (the module fixture) in one test worker: every test here in one xdist group.
 pytestmark = pytest.mark.xdist_group("ray")
@@ -37,7 +36,7 @@ def test_without_ray_the_backend_says_how_to_install_it(tmp_path, capsys, monkey
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
     plan = EvaluationPlan(("egg",), (False,), 2, (1.0,), ("symmetry",))
     with pytest.raises(EvaluationError, match=r"pip install 'symgrasp\[ray\]'"):
-        run_batch(plan.episodes(), tmp_path / "r.jsonl", runner=_fake_runner, backend="ray")
+        run_batch(plan.episodes(), tmp_path / "r.jsonl", runner=fake_runner, backend="ray")
     assert not (tmp_path / "r.jsonl").exists()  # refused before any file is touched
     args = ["evaluate", "--objects", "box", "--trials", "1", "--backend", "ray"]
     assert main([*args, "--out", str(tmp_path / "c.jsonl")]) == 2
@@ -55,7 +54,7 @@ def test_address_needs_the_ray_backend(tmp_path, capsys):
 
 def test_ray_tasks_give_the_records_and_the_file_of_the_pool(tmp_path, ray_runtime):
     plan = EvaluationPlan(("egg", "smile"), (False, True), 1, (0.5, 1.0), ("symmetry", "pca"))
-    kwargs = {"jobs": 2, "progress": io.StringIO(), "runner": _fake_runner}
+    kwargs = {"jobs": 2, "progress": io.StringIO(), "runner": fake_runner}
     pool = run_batch(plan.episodes(), tmp_path / "p.jsonl", **kwargs)
     on_ray = run_batch(plan.episodes(), tmp_path / "r.jsonl", backend="ray", **kwargs)
     assert on_ray == pool and len(pool) == 8
