@@ -1,4 +1,4 @@
-"""Figure 4 of the paper (scripts/experiments/affine_views.py, drawn by
+"""Figure 4 of the paper (symgrasp/tasks/affine_views.py, drawn by
 scripts/commands/figures.py): the anti-symmetry set of a planar outline seen from two views
 is carried onto the other view's by the affine map between them, the symmetry set is not."""
 

@@ -40,7 +40,7 @@ PROFILED = {
     ("planner/silhouette.py", "find_silhouettes"): "silhouettes",
     ("controllers/ik.py", "path"): "IK paths (mink)",
     ("~", "<built-in method mujoco._functions.mj_step>"): "physics (mj_step)",
-    ("scripts/experiments/episode.py", "monitor"): "monitors (every step)",
+    ("symgrasp/tasks/episode.py", "monitor"): "monitors (every step)",
 }
 
 

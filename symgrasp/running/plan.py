@@ -124,7 +124,10 @@ class EvaluationPlan:
         if not self.planners:
             raise EvaluationError(f"no planner to evaluate; choose from {', '.join(PLANNERS)}")
         for planner in self.planners:
-            check_planner(planner)  # a plug-in resolves here, before any episode
+            try:
+                check_planner(planner)  # a plug-in resolves here, before any episode
+            except SimError as err:
+                raise EvaluationError(str(err)) from None
         bad_errors = [e for e in self.camera_errors if e is not None and not _camera_error_ok(e)]
         if not self.camera_errors or bad_errors:
             raise EvaluationError(
