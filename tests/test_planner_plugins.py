@@ -20,16 +20,10 @@ from symgrasp.planner.bspline import Contour
 from symgrasp.planner.errors import PlannerError, SymgraspError
 from symgrasp.planner.protocol import Observation, PlanarGrasp
 from symgrasp.scripts.cli import main
-from symgrasp.tasks import planners
+from symgrasp.tasks import planners, plugins
 from symgrasp.tasks.episode import EpisodeConfig, run_episode
-from symgrasp.tasks.planners import (
-    ContourPlugin,
-    ViewPlanner,
-    check_planner,
-    make_planner,
-    plugin_kind,
-    protocol_planner,
-)
+from symgrasp.tasks.planners import check_planner, make_planner, protocol_planner
+from symgrasp.tasks.plugins import ContourPlugin, ViewPlanner, plugin_kind
 from tests import plugin_planner
 from tests.test_protocol import GRIPPER, _scene
 
@@ -188,7 +182,7 @@ def test_a_plug_in_in_the_current_directory_resolves_in_a_spawned_worker(tmp_pat
     assert check_planner("my_planner:plan") == "my_planner:plan"
     with multiprocessing.get_context("spawn").Pool(1) as pool:
         assert pool.apply(_resolve_in_a_worker, ("my_planner:plan",)) == "ViewPlanner"
-    assert planners.resolve("my_planner:plan").__module__ == "my_planner"
+    assert plugins.resolve("my_planner:plan").__module__ == "my_planner"
 
 
 @pytest.mark.slow
@@ -229,7 +223,7 @@ def _install_entry_point(folder, name: str, target: str) -> None:
     (info / "METADATA").write_text(
         "Metadata-Version: 2.1\nName: symgrasp-test-plugin\nVersion: 0.1\n"
     )
-    (info / "entry_points.txt").write_text(f"[{planners.ENTRY_POINT_GROUP}]\n{name} = {target}\n")
+    (info / "entry_points.txt").write_text(f"[{plugins.ENTRY_POINT_GROUP}]\n{name} = {target}\n")
 
 
 def test_an_installed_distributions_planner_is_a_plain_name_everywhere(

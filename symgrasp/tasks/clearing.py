@@ -50,11 +50,11 @@ from symgrasp.tasks.episode import BLOW_UP_WARNINGS, SETTLE_MAX_TIME, sequence_s
 from symgrasp.tasks.planners import (
     PLANNERS,
     SELECTIVE,
-    ContourPlugin,
     first_executable,
     make_planner,
     ranking,
 )
+from symgrasp.tasks.plugins import ContourPlugin
 
 DROP_ABOVE_WALLS = 0.02  # the carried object's lowest point over the bin's walls [m]
 

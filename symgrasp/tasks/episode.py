@@ -69,22 +69,9 @@ from symgrasp.tasks.gallery import (
     grasp_pixels,
     wrist_thumbnail,
 )
-from symgrasp.tasks.planners import ViewPlanner, make_planner
-from symgrasp.tasks.record import (
-    Criterion,
-    EpisodeConfig,
-    EpisodeRecord,
-    contacts_dict,
-)
-
-__all__ = [
-    "LIFT_SUCCESS",
-    "SLIP_SUCCESS",
-    "EpisodeConfig",
-    "EpisodeRecord",
-    "GraspEpisode",
-    "run_episode",
-]
+from symgrasp.tasks.planners import make_planner
+from symgrasp.tasks.plugins import ViewPlanner
+from symgrasp.tasks.record import Criterion, EpisodeConfig, EpisodeRecord, contacts_dict
 
 LIFT_SUCCESS = 0.05  # [m]
 SLIP_SUCCESS = 0.005  # [m]

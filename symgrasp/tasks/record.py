@@ -42,7 +42,7 @@ class EpisodeConfig:
         seed: seed of the object's pose (and of the random baseline).
         mu: pad-object sliding friction (the planner assumes the same value).
         planner: one of `symgrasp.tasks.planners.PLANNERS`, or a plug-in
-            ``module:attr`` (`symgrasp.tasks.planners.resolve`).
+            ``module:attr`` (`symgrasp.tasks.plugins.resolve`).
         mass: the object's mass [kg] (its density scaled to it), or None for the density
             of the catalogue.
         grip_force: the squeeze force limit of each pad [N], or None for the model's (30).
