@@ -203,19 +203,21 @@ def test_sigterm_exits_143_with_the_lines_intact_and_a_rerun_completes(tmp_path)
 
 @pytest.mark.slow
 def test_ctrl_c_exits_130_and_sigkill_loses_only_the_running_episodes(tmp_path):
+    # 120 episodes of 0.25 s on 2 workers (15 s): a starved test process on a loaded machine
+    # still signals the run before it ends (with 40, a load of 7 once let it finish first)
     out = tmp_path / "r.jsonl"
-    proc = _start(out, trials=40)
+    proc = _start(out, trials=120)
     _wait_for_lines(out, 3)
     os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group
     n_int = len(_check_stopped(proc, out, 128 + signal.SIGINT))
-    proc = _start(out, trials=40)
+    proc = _start(out, trials=120)
     _wait_for_lines(out, n_int + 3)
     proc.kill()  # the parent alone: its workers die with it
     n_kill = len(_check_stopped(proc, out, None))
-    assert n_int + 3 <= n_kill < 40
-    proc = _start(out, trials=40)
+    assert n_int + 3 <= n_kill < 120
+    proc = _start(out, trials=120)
     proc.communicate(timeout=60)
-    assert proc.returncode == 0 and _indices(out) == list(range(40))
+    assert proc.returncode == 0 and _indices(out) == list(range(120))
 
 
 def test_a_second_imap_on_a_pool_runs_on_its_warm_workers():
