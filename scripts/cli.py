@@ -2,15 +2,15 @@
 
 Each subcommand module is imported lazily, so `symgrasp plan` never imports mujoco and
 `symgrasp --help` is instant. A subcommand module exposes ``add_arguments(parser)`` and
-``run(args) -> int``. Errors that a user can cause (``SymgraspError``) are printed as one
-line on stderr with exit status 2, never as a traceback. A run stopped by SIGINT exits
+``run(args) -> int``. Errors that a user can cause (``SymgraspError``, a bad option value:
+`symgrasp.scripts.options`) are printed as one line on stderr with exit status 2, never as
+a traceback. A run stopped by SIGINT exits
 130, by SIGTERM 143 (128 + the signal number, as shells report it); either way the code
 below unwinds (`Terminated` is a KeyboardInterrupt), so files are closed and workers stop.
 """
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import os
 import signal
@@ -20,13 +20,31 @@ import sys
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "figures": ("symgrasp.scripts.commands.figures", "draw the paper's figures under out/figures/"),
     "bench": ("symgrasp.scripts.commands.bench", "run the benchmarks and print medians and ratios"),
-    "plan": ("symgrasp.scripts.commands.plan", "plan parallel-jaw grasps from a photo of an object"),
-    "episode": ("symgrasp.scripts.commands.episode", "run one headless grasp episode in simulation"),
-    "evaluate": ("symgrasp.scripts.commands.evaluate", "grasp-success evaluation over objects, poses, mu"),
-    "clear": ("symgrasp.scripts.commands.clear", "clear a cluttered table into the bin, pick by pick"),
+    "plan": (
+        "symgrasp.scripts.commands.plan",
+        "plan parallel-jaw grasps from a photo of an object",
+    ),
+    "episode": (
+        "symgrasp.scripts.commands.episode",
+        "run one headless grasp episode in simulation",
+    ),
+    "evaluate": (
+        "symgrasp.scripts.commands.evaluate",
+        "grasp-success evaluation over objects, poses, mu",
+    ),
+    "clear": (
+        "symgrasp.scripts.commands.clear",
+        "clear a cluttered table into the bin, pick by pick",
+    ),
     "video": ("symgrasp.scripts.commands.video", "record an episode (or a batch) to H.264 MP4"),
-    "report": ("symgrasp.scripts.commands.report", "an evaluation's HTML report with a failure gallery"),
-    "contact-sheet": ("symgrasp.scripts.commands.contact_sheet", "render every built-in object (PNG)"),
+    "report": (
+        "symgrasp.scripts.commands.report",
+        "an evaluation's HTML report with a failure gallery",
+    ),
+    "contact-sheet": (
+        "symgrasp.scripts.commands.contact_sheet",
+        "render every built-in object (PNG)",
+    ),
 }
 
 
@@ -42,7 +60,9 @@ def main(argv: list[str] | None = None) -> int:
     # The planner solves many tiny dense problems: BLAS threads only add latency there.
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(prog="symgrasp", description=__doc__.splitlines()[0])
+    from symgrasp.scripts.options import OneLineParser
+
+    parser = OneLineParser(prog="symgrasp", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (_, help_text) in SUBCOMMANDS.items():
         sub.add_parser(name, help=help_text, add_help=False)
@@ -60,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"symgrasp {name}: not available in this build", file=sys.stderr)
             return 2
         raise
-    sub_parser = argparse.ArgumentParser(prog=f"symgrasp {name}", description=help_text)
+    sub_parser = OneLineParser(prog=f"symgrasp {name}", description=help_text)
     module.add_arguments(sub_parser)
     args = sub_parser.parse_args(argv[1:])
     from symgrasp.planner.errors import SymgraspError
@@ -88,6 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as err:  # a path the user gave: missing folder, no permission, a directory
         where = f": {err.filename}" if err.filename else ""
         print(f"symgrasp {name}: {err.strerror or err}{where}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"symgrasp {name}: out of memory (ask for less work)", file=sys.stderr)
         return 2
     finally:
         if previous is not False:

@@ -5,9 +5,12 @@ them with libx264 in yuv420p with ``-movflags +faststart``, which is what browse
 Frame sizes must be even (yuv420p halves the chroma resolution in both directions).
 
 Files must end in ``.mp4`` (`mp4_path`): that is the container written, whatever the name
-says. ffmpeg starts at the first frame, so a writer that never gets one leaves no file;
-a writer left by an exception (the ``with`` block raised) deletes its partial file, and
-ffmpeg logs errors only (no banner or statistics on stderr).
+says. The writer is atomic (`symgrasp.sim.atomic`): ffmpeg writes a hidden temporary file
+beside the destination, renamed onto it only when the video is complete (`commit`), so a
+render that fails or is interrupted leaves an existing file of that name as it was.
+ffmpeg starts at the first frame, so a writer that never gets one leaves no file; a writer
+left by an exception (the ``with`` block raised) deletes its temporary file; ffmpeg logs
+errors only (no banner or statistics on stderr), and a failure of ffmpeg is one line.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import cv2
 import imageio_ffmpeg
 import numpy as np
 
+from symgrasp.sim.atomic import StagedFile, staged
 from symgrasp.sim.errors import SimError
 
 
@@ -39,9 +43,11 @@ def mp4_path(path: str | Path) -> Path:
 
 
 class Mp4Writer:
-    """Streams RGB frames of one fixed size into an H.264 MP4 file.
+    """Streams RGB frames of one fixed size into an H.264 MP4 file, atomically.
 
-    Use as a context manager; `write` takes uint8 arrays of shape (height, width, 3).
+    Use as a context manager (the file is put in place when the block ends normally), or
+    call `finish` and `commit` (to put it in place with other files) and `discard`;
+    `write` takes uint8 arrays of shape (height, width, 3).
 
     Args:
         path: output file ending in ``.mp4`` (its folder is created).
@@ -60,11 +66,12 @@ class Mp4Writer:
         self.fps = float(fps)
         self.frames_written = 0
         self._gen = None
+        self._staged: StagedFile | None = None
 
     def _start(self) -> None:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._staged = StagedFile(self.path)
         self._gen = imageio_ffmpeg.write_frames(
-            str(self.path),
+            str(self._staged.tmp),
             self.size,
             fps=self.fps,
             codec="libx264",
@@ -75,7 +82,16 @@ class Mp4Writer:
             ffmpeg_log_level="error",
             output_params=["-crf", "23", "-preset", "veryfast", "-movflags", "+faststart"],
         )
-        self._gen.send(None)
+        self._ffmpeg(lambda: self._gen.send(None))
+
+    def _ffmpeg(self, step) -> None:
+        """Runs one step of ffmpeg; its failure is one line naming the file."""
+        try:
+            step()
+        except (OSError, RuntimeError, StopIteration) as err:
+            text = str(err).strip().splitlines()
+            reason = text[-1] if text else type(err).__name__
+            raise VideoError(f"cannot write video {self.path}: ffmpeg failed ({reason})") from None
 
     def write(self, frame_rgb: np.ndarray) -> None:
         """Appends one frame, uint8 array of shape (height, width, 3)."""
@@ -87,23 +103,38 @@ class Mp4Writer:
             )
         if self._gen is None:
             self._start()
-        self._gen.send(np.ascontiguousarray(frame_rgb))
+        self._ffmpeg(lambda: self._gen.send(np.ascontiguousarray(frame_rgb)))
         self.frames_written += 1
 
-    def close(self) -> None:
-        """Finishes the file (ffmpeg writes the index at the front: faststart); without a
-        frame there is no file."""
+    def finish(self) -> None:
+        """Ends the encoding (ffmpeg writes the index at the front: faststart) into the
+        temporary file; nothing is in place until `commit`."""
         if self._gen is not None:
-            self._gen.close()
-            self._gen = None
+            gen, self._gen = self._gen, None
+            self._ffmpeg(gen.close)
+
+    def commit(self) -> None:
+        """Puts the finished video in place (replacing a file of that name); without a
+        frame there is no file."""
+        self.finish()
+        if self._staged is not None:
+            self._staged.commit()
+            self._staged = None
+
+    def close(self) -> None:
+        """Finishes the file and puts it in place (`finish`, then `commit`)."""
+        self.commit()
 
     def discard(self) -> None:
-        """Stops ffmpeg and deletes the partial file (after an error)."""
+        """Stops ffmpeg and deletes the temporary file (after an error); a file that was
+        at the path before is left as it was."""
         try:
-            self.close()
+            self.finish()
         except Exception:  # the file is thrown away; the first error stands
             self._gen = None
-        self.path.unlink(missing_ok=True)
+        if self._staged is not None:
+            self._staged.discard()
+            self._staged = None
 
     def __enter__(self) -> Mp4Writer:
         return self
@@ -114,19 +145,25 @@ class Mp4Writer:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        if exc_type is None:
-            self.close()
-        else:
-            self.discard()
+        try:
+            if exc_type is None:
+                self.close()
+        finally:
+            self.discard()  # nothing left to delete after a commit
+
+
+def write_png(path: str | Path, frame_rgb: np.ndarray) -> None:
+    """Writes one RGB frame as a PNG file at ``path`` as it is (no staging: for a staged
+    temporary path, or through `write_thumbnail`)."""
+    if not cv2.imwrite(str(path), cv2.cvtColor(frame_rgb, cv2.COLOR_RGB2BGR)):
+        raise VideoError(f"cannot write the PNG file {path}")
 
 
 def write_thumbnail(path: str | Path, frame_rgb: np.ndarray) -> Path:
-    """Writes one RGB frame as a PNG file and returns its path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(path), cv2.cvtColor(frame_rgb, cv2.COLOR_RGB2BGR)):
-        raise VideoError(f"cannot write thumbnail {path}")
-    return path
+    """Writes one RGB frame as a PNG file, atomically, and returns its path."""
+    with staged(path) as tmp:
+        write_png(tmp, frame_rgb)
+    return Path(path)
 
 
 def thumbnail_path(video_path: str | Path) -> Path:

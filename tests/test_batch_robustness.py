@@ -83,8 +83,10 @@ def test_lines_of_another_evaluation_are_refused_and_kept(tmp_path):
         run_batch(_plan(3, seed=2).episodes(), out, progress=io.StringIO(), runner=_Runner())
     assert out.read_bytes() == before
     out.write_text(before.decode() + "not json\n" + before.decode())
-    with pytest.raises(EvaluationError, match=r"r\.jsonl:4: not a JSON line"):
-        run_batch(_plan(3, seed=1).episodes(), out, progress=io.StringIO(), runner=_Runner())
+    log, runner = io.StringIO(), _Runner()
+    run_batch(_plan(3, seed=1).episodes(), out, progress=log, runner=runner)
+    assert "skipped 1 malformed line: line 4 (not JSON" in log.getvalue()  # named, kept
+    assert runner.ran == [] and out.read_bytes() == before + b"not json\n" + before
 
 
 def test_a_second_evaluation_on_the_same_file_is_refused_at_once(tmp_path, capsys):

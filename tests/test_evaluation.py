@@ -12,6 +12,7 @@ import types
 import numpy as np
 import pytest
 
+from symgrasp.planner.errors import SymgraspError
 from symgrasp.reporting.report import summary_text, write_summary
 from symgrasp.running.batch import load_records, run_batch
 from symgrasp.running.plan import EvaluationPlan
@@ -120,12 +121,13 @@ def test_crashing_episode_is_a_failure_and_the_batch_goes_on(tmp_path, monkeypat
     assert run_spec(plan.episodes()[1])["trial"] == 0
 
 
-def test_load_records_names_the_bad_line(tmp_path):
+def test_load_records_skips_and_names_the_bad_lines(tmp_path):
     path = tmp_path / "r.jsonl"
     path.write_text('{"success": true}\n\nnot json\n')
-    with pytest.raises(EvaluationError, match=r"r\.jsonl:3"):
-        load_records(path)
-    with pytest.raises(EvaluationError, match="cannot read"):
+    log = io.StringIO()
+    assert load_records(path, log=log) == []
+    assert "skipped 2 malformed lines: line 1 (object: missing); line 3 (not JSON" in log.getvalue()
+    with pytest.raises(SymgraspError, match="no such file"):
         load_records(tmp_path / "missing.jsonl")
 
 

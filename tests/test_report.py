@@ -168,9 +168,12 @@ def test_report_command_writes_the_page_and_refuses_bad_files(tmp_path, capsys):
     assert main(["report", str(results), "--out", str(tmp_path / "r")]) == 0
     assert (tmp_path / "r" / "index.html").is_file()
     assert "failures: wrote" in capsys.readouterr().out
+    cut = tmp_path / "cut.jsonl"  # an interrupted run's last line: skipped, named
+    cut.write_text(json.dumps(records[0]) + "\n" + json.dumps(records[1])[:30], encoding="utf-8")
+    assert main(["report", str(cut), "--out", str(tmp_path / "c")]) == 0
+    assert "cut.jsonl: skipped 1 malformed line: line 2 (a truncated" in capsys.readouterr().err
     bad = {
         "missing.jsonl": None,
-        "cut.jsonl": json.dumps(records[0]) + "\n" + json.dumps(records[1])[:30],
         "other.jsonl": '{"a": 1}\n',
         "list.jsonl": "[1, 2]\n",
         "empty.jsonl": "\n",

@@ -133,7 +133,7 @@ def test_small_videos_are_refused(tmp_path):
     from symgrasp.tasks.episode import EpisodeConfig
     from symgrasp.tasks.video import record_episode
 
-    with pytest.raises(VideoError, match="at least 320x240"):
+    with pytest.raises(VideoError, match="from 320x240 to 1280x960"):
         record_episode(EpisodeConfig(object="egg"), tmp_path / "x.mp4", size=(160, 120))
     assert list(tmp_path.iterdir()) == []
 

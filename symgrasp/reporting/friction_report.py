@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from symgrasp.reporting.plots import error_bars, pyplot
-from symgrasp.reporting.report import markdown_table
+from symgrasp.reporting.report import markdown_table, summary_folder
 from symgrasp.reporting.statistics import failure_kind, success_rates, unique
 from symgrasp.tasks.errors import EvaluationError
 from symgrasp.tasks.friction import CONTACT_MATCH
@@ -124,16 +124,34 @@ def _ratio_table(
 
 
 def write_report(records: Sequence[dict[str, Any]], out_path: str | Path) -> dict[str, Path]:
-    """Writes ``<out>.summary.md`` and ``<out>.success_vs_ratio.png``; returns the paths."""
+    """Writes ``<out>.summary.md`` and ``<out>.success_vs_ratio.png``; returns the paths.
+
+    Both are written together, atomically, and only over files of symgrasp's
+    (`symgrasp.reporting.owned_files`, as the evaluation's summary is).
+    """
     stem = Path(out_path).with_suffix("")
     paths = {
         "summary": stem.with_name(stem.name + ".summary.md"),
         "plot": stem.with_name(stem.name + ".success_vs_ratio.png"),
     }
-    paths["summary"].write_text(report_text(records), encoding="utf-8")
+    text = report_text(records)
+    with summary_folder(out_path).updating() as update:
+        update.write_text(paths["summary"].name, text)
+        update.write(paths["plot"].name, lambda tmp: _plot(records, tmp))
+    return paths
+
+
+def _plot(records: Sequence[dict[str, Any]], path: Path) -> None:
+    """Success against mu / mu_required, one panel per object (PNG)."""
     records = [r for r in records if r.get("registered")]
     plt = pyplot()
     names = unique(r["object"] for r in records)
+    if not names:
+        fig = plt.figure(figsize=(4.2, 4.0), dpi=110)
+        fig.text(0.5, 0.5, "no registered grasp", ha="center", va="center")
+        fig.savefig(path)
+        plt.close(fig)
+        return
     fig, axes = plt.subplots(
         1, len(names), figsize=(4.2 * len(names), 4.0), dpi=110, sharey=True, squeeze=False
     )
@@ -163,6 +181,5 @@ def write_report(records: Sequence[dict[str, Any]], out_path: str | Path) -> dic
     axes[0, 0].set_ylabel("fraction of episodes (95% Wilson)")
     axes[0, 0].legend(fontsize="x-small", loc="center right")
     fig.tight_layout()
-    fig.savefig(paths["plot"])
+    fig.savefig(path)
     plt.close(fig)
-    return paths

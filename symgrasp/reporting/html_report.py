@@ -4,6 +4,9 @@
 beside it, the plots (``*.png``, `symgrasp.reporting.plots`) and the failure gallery's
 thumbnails (``gallery/*.jpg``, decoded from the records: `symgrasp.tasks.gallery`).
 The page has no external references: the folder can be copied or served as it is.
+The folder's files are written together, atomically, through
+`symgrasp.reporting.owned_files`: its manifest names what the report wrote, so a rewrite
+replaces and removes only those (a previous report's images), never a file of the user's.
 
 Sections:
 - the summary tables, the Markdown of `symgrasp.reporting.report.summary_text` (per
@@ -21,10 +24,11 @@ from __future__ import annotations
 
 import html
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from symgrasp.reporting.owned_files import FolderUpdate, OwnedFolder
 from symgrasp.reporting.plots import (
     condition_values,
     plot_per_object,
@@ -93,66 +97,95 @@ def write_html_report(
     """
     check_records(records, results_path)
     out_dir = Path(out_dir)
-    (out_dir / "gallery").mkdir(parents=True, exist_ok=True)
-    for stale in (out_dir / "gallery").glob("*.jpg"):  # a previous report's
-        stale.unlink()
     sweep = all("ratio" in r for r in records)
-    if sweep:
-        from symgrasp.reporting.friction_report import report_text
-
-        text, plots = report_text(records), []
-    else:
-        text, plots = summary_text(records), write_plots(records, out_dir)
     provenance = results_provenance(results_path, len(records))
-    head, _, rest = text.partition("\n")
-    parts = [
-        "<!DOCTYPE html>",
-        '<html lang="en"><head><meta charset="utf-8">',
-        f"<title>{html.escape(head.lstrip('# '))}</title>",
-        f"<style>{STYLE}</style></head><body>",
-        markdown_html(head),
-        f"<p>{markdown_inline(provenance)}</p>",
-        '<p><a href="#plots">Plots</a> · <a href="#gallery">Failure gallery</a></p>',
-        markdown_html(rest),
-        '<h2 id="plots">Plots</h2>',
-    ]
-    parts += [f'<img class="plot" src="{name}" alt="{name}">' for name in plots] or ["<p>none</p>"]
-    parts += gallery_html(records, out_dir, videos_dir)
-    parts.append("</body></html>")
-    index = out_dir / "index.html"
-    tmp = index.with_name(f".index.{os.getpid()}.tmp")
-    tmp.write_text("\n".join(parts) + "\n", encoding="utf-8")
-    os.replace(tmp, index)
+    with report_folder(out_dir).updating() as update:
+        if sweep:
+            from symgrasp.reporting.friction_report import report_text
+
+            text, plots = report_text(records), []
+        else:
+            text, plots = summary_text(records), write_plots(records, update.write)
+        head, _, rest = text.partition("\n")
+        parts = [
+            "<!DOCTYPE html>",
+            '<html lang="en"><head><meta charset="utf-8">',
+            f"<title>{html.escape(head.lstrip('# '))}</title>",
+            f"<style>{STYLE}</style></head><body>",
+            markdown_html(head),
+            f"<p>{markdown_inline(provenance)}</p>",
+            '<p><a href="#plots">Plots</a> · <a href="#gallery">Failure gallery</a></p>',
+            markdown_html(rest),
+            '<h2 id="plots">Plots</h2>',
+        ]
+        parts += [f'<img class="plot" src="{n}" alt="{n}">' for n in plots] or ["<p>none</p>"]
+        parts += gallery_html(records, update, out_dir, videos_dir)
+        parts.append("</body></html>")
+        index = update.write_text("index.html", "\n".join(parts) + "\n")
+        update.remove_stale()  # a previous report's images and plots (ours only)
     return index
 
 
-def write_plots(records: Sequence[dict[str, Any]], out_dir: Path) -> list[str]:
-    """The evaluation plots as PNG files in ``out_dir``; returns their file names."""
+def report_folder(out_dir: str | Path) -> OwnedFolder:
+    """A report's folder: the files the report writes there are symgrasp's (`OwnedFolder`)."""
+    return OwnedFolder(out_dir, "--out")
+
+
+def check_report_folder(out_dir: str | Path) -> None:
+    """Refuses, before any work, a report folder the report cannot write in, or one where
+    a file the report may write (its index, a plot, a gallery image) is the user's.
+
+    Raises:
+        PathError, OwnershipError: one line naming the path.
+    """
+    from symgrasp.sim.paths import output_dir
+
+    out_dir = output_dir(out_dir, "report folder")
+    names = ["index.html", "per_object.png", *(f"success_vs_{n}.png" for n in ("mu", *VARIED))]
+    gallery = out_dir / "gallery"
+    if gallery.is_dir():
+        names += sorted(f"gallery/{p.name}" for p in gallery.glob("*.jpg"))
+    report_folder(out_dir).check(names)
+
+
+def write_plots(
+    records: Sequence[dict[str, Any]], write: Callable[[str, Callable[[Path], object]], Path]
+) -> list[str]:
+    """The evaluation plots as PNG files, each through ``write(name, produce)``
+    (`FolderUpdate.write`); returns their file names."""
     names = ["success_vs_mu.png", "per_object.png"]
-    plot_success_vs_mu(records, out_dir / names[0])
-    plot_per_object(records, out_dir / names[1])
+    write(names[0], lambda tmp: plot_success_vs_mu(records, tmp))
+    write(names[1], lambda tmp: plot_per_object(records, tmp))
     for name in VARIED:
         if len(condition_values(records, name)) > 1:
             names.append(f"success_vs_{name}.png")
-            plot_success_vs(records, name, out_dir / names[-1])
+            write(names[-1], lambda tmp, name=name: plot_success_vs(records, name, tmp))
     return names
 
 
 def gallery_html(
-    records: Sequence[dict[str, Any]], out_dir: Path, videos_dir: str | Path | None
+    records: Sequence[dict[str, Any]],
+    update: FolderUpdate,
+    out_dir: Path,
+    videos_dir: str | Path | None,
 ) -> list[str]:
-    """The failure gallery's HTML, writing each failure's thumbnails to ``out_dir/gallery``."""
+    """The failure gallery's HTML, writing each failure's thumbnails to ``gallery/``
+    through the report folder's update."""
     failed = [(n, r) for n, r in enumerate(records, start=1) if not r["success"]]
     parts = [f'<h2 id="gallery">Failure gallery ({len(failed)} failures)</h2>']
     if not failed:
         parts.append("<p>none</p>")
     for number, record in failed:
-        parts += _failure_html(number, record, out_dir, videos_dir)
+        parts += _failure_html(number, record, update, out_dir, videos_dir)
     return parts
 
 
 def _failure_html(
-    number: int, record: dict[str, Any], out_dir: Path, videos_dir: str | Path | None
+    number: int,
+    record: dict[str, Any],
+    update: FolderUpdate,
+    out_dir: Path,
+    videos_dir: str | Path | None,
 ) -> list[str]:
     failure = record.get("failure") or {}
     phase = failure.get("phase") or "-"
@@ -181,7 +214,7 @@ def _failure_html(
     }
     for name, data in images.items():
         file = f"gallery/{number:05d}_{name}.jpg"
-        (out_dir / file).write_bytes(data)
+        update.write_bytes(file, data)
         parts.append(
             f'<figure><img src="{file}" alt="{name}"><figcaption>'
             f"{html.escape(captions[name])}</figcaption></figure>"

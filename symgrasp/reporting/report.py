@@ -2,17 +2,18 @@
 
 `summary_text` reads the records alone; `write_summary` writes it and the plots
 (`symgrasp.reporting.plots`) beside the results file, saying which results they describe.
+Those files are written and removed through `symgrasp.reporting.owned_files`: a file of the
+user's that happens to have a summary's name is never replaced or removed.
 """
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
-import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from symgrasp.reporting.owned_files import OwnedFolder
 from symgrasp.reporting.plots import (
     CONDITIONS,
     condition_values,
@@ -20,6 +21,7 @@ from symgrasp.reporting.plots import (
     plot_success_vs,
     plot_success_vs_mu,
 )
+from symgrasp.reporting.results_reader import read_results
 from symgrasp.reporting.statistics import SuccessRate, failure_kind, success_rates, unique
 from symgrasp.tasks.errors import EvaluationError
 
@@ -136,66 +138,73 @@ _SUMMARY_SUFFIXES = (
 VARIED = ("mass", "grip_force", "camera_error")  # conditions tabulated and plotted if varied
 
 
+def summary_folder(out_path: str | Path) -> OwnedFolder:
+    """The folder of a results file, whose summary files are symgrasp's (`OwnedFolder`)."""
+    return OwnedFolder(Path(out_path).parent, "--out")
+
+
+def _summary_names(out_path: str | Path) -> list[str]:
+    stem = Path(out_path).with_suffix("").name
+    return [stem + suffix for suffix in _SUMMARY_SUFFIXES]
+
+
+def check_summary(out_path: str | Path) -> None:
+    """Refuses, before any work, a results file whose summary names are taken by files
+    that are not symgrasp's (`symgrasp.reporting.owned_files.OwnershipError`)."""
+    summary_folder(out_path).check(_summary_names(out_path))
+
+
 def discard_summary(out_path: str | Path) -> None:
-    """Removes the summary and plots of ``out_path`` (before a run changes the results)."""
-    stem = Path(out_path).with_suffix("")
-    for suffix in _SUMMARY_SUFFIXES:
-        stem.with_name(stem.name + suffix).unlink(missing_ok=True)
+    """Removes the summary and plots of ``out_path`` (before a run changes the results):
+    only files symgrasp wrote."""
+    with summary_folder(out_path).updating() as update:
+        for name in _summary_names(out_path):
+            update.remove(name)
 
 
 def results_provenance(out_path: str | Path, n_records: int) -> str:
     """The line saying which results a summary describes: file, line count, SHA-256.
 
     Raises:
-        EvaluationError: when the file's lines are not the ``n_records`` summarised.
+        EvaluationError: when the file's records are not the ``n_records`` summarised.
     """
     path = Path(out_path)
-    data = path.read_bytes() if path.is_file() else b""
-    lines = sum(1 for line in data.splitlines() if line.strip())
-    if lines != n_records:
+    read = read_results(path)
+    if len(read.records) != n_records:
         raise EvaluationError(
-            f"{path} has {lines} results but the summary has {n_records}: "
+            f"{path} has {len(read.records)} results but the summary has {n_records}: "
             "rerun the evaluation (it resumes) or summarise with --summary-of"
         )
-    digest = hashlib.sha256(data).hexdigest()[:16]
-    return f"Results: `{path.name}`, {lines} lines, sha256 {digest}."
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    skipped = f" ({len(read.skipped)} malformed, skipped)" if read.skipped else ""
+    return f"Results: `{path.name}`, {read.lines} lines{skipped}, sha256 {digest}."
 
 
 def write_summary(records: Sequence[dict[str, Any]], out_path: str | Path) -> dict[str, Path]:
     """Writes the summary Markdown and both plots beside ``out_path``; returns their paths.
 
     The summary names the results file with its line count and SHA-256
-    (`results_provenance`), so a summary left beside a changed file is visibly stale; each
-    file is written under a temporary name and renamed, never left half-written.
+    (`results_provenance`), so a summary left beside a changed file is visibly stale; the
+    files are written together, atomically, and only over files of symgrasp's
+    (`symgrasp.reporting.owned_files`).
     """
     paths = summary_paths(out_path)
     text = summary_text(records)
     head, _, rest = text.partition("\n")
     text = f"{head}\n\n{results_provenance(out_path, len(records))}\n{rest}"
-    with replacing(paths["summary"]) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-    with replacing(paths["mu_plot"]) as tmp:
-        plot_success_vs_mu(records, tmp)
-    with replacing(paths["object_plot"]) as tmp:
-        plot_per_object(records, tmp)
     stem = Path(out_path).with_suffix("")
-    for name in VARIED:
-        if len(condition_values(records, name)) > 1:
-            paths[f"{name}_plot"] = stem.with_name(f"{stem.name}.success_vs_{name}.png")
-            with replacing(paths[f"{name}_plot"]) as tmp:
-                plot_success_vs(records, name, tmp)
+    with summary_folder(out_path).updating() as update:
+        update.write_text(paths["summary"].name, text)
+        update.write(paths["mu_plot"].name, lambda tmp: plot_success_vs_mu(records, tmp))
+        update.write(paths["object_plot"].name, lambda tmp: plot_per_object(records, tmp))
+        for name in VARIED:
+            if len(condition_values(records, name)) > 1:
+                paths[f"{name}_plot"] = stem.with_name(f"{stem.name}.success_vs_{name}.png")
+                update.write(
+                    paths[f"{name}_plot"].name,
+                    lambda tmp, name=name: plot_success_vs(records, name, tmp),
+                )
     return paths
-
-
-@contextlib.contextmanager
-def replacing(path: Path) -> Iterator[Path]:
-    """A temporary path beside ``path`` (same suffix) moved onto it when the block ends."""
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _cell(rates: dict[tuple[str, ...], SuccessRate], group: tuple[str, ...]) -> str:

@@ -11,13 +11,13 @@ resumes: the episodes already there are skipped (`run_batch`).
 from __future__ import annotations
 
 import contextlib
-import json
 import signal
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import IO, Any
 
+from symgrasp.reporting.results_reader import read_results
 from symgrasp.running.plan import EvaluationPlan
 from symgrasp.running.progress import ProgressBar
 from symgrasp.running.results_file import ResultsFile
@@ -173,25 +173,22 @@ def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
 
-def load_records(path: str | Path) -> list[dict[str, Any]]:
-    """Reads a JSON lines results file (blank lines ignored)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise EvaluationError(f"cannot read results file {path}: {err.strerror}") from err
-    lines = text.splitlines()
-    records = []
-    for number, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError as err:
-            cut = number == len(lines) and not text.endswith("\n")
-            why = "a truncated last line (an interrupted run; rerun it to resume)" if cut else ""
-            raise EvaluationError(f"{path}:{number}: not a JSON line ({why or err.msg})") from err
-    return records
+def load_records(path: str | Path, log: IO[str] | None = None) -> list[dict[str, Any]]:
+    """The records of a results file, read by the one reader
+    (`symgrasp.reporting.results_reader.read_results`): a malformed line is skipped and
+    named in one notice on ``log`` (None for sys.stderr).
+
+    Raises:
+        EvaluationError: a missing path, not a regular file (a FIFO, a folder), a binary
+            file.
+    """
+    read = read_results(path)
+    notice = read.notice()
+    if notice is not None:
+        stream = sys.stderr if log is None else log
+        stream.write(notice + "\n")
+        stream.flush()
+    return list(read.records)
 
 
 def evaluate(plan: EvaluationPlan, out_path: str | Path, **options: Any) -> list[dict[str, Any]]:

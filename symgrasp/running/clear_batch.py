@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from symgrasp.controllers.failures import FailureKind
-from symgrasp.reporting.report import replacing, results_provenance, summary_paths
+from symgrasp.reporting.report import results_provenance, summary_folder, summary_paths
+from symgrasp.reporting.results_reader import read_results
 from symgrasp.reporting.statistics import Z_95, wilson_interval
 from symgrasp.running.batch import EvaluationError, load_records
 from symgrasp.tasks.clear_config import MAX_OBJECTS, ClearConfig, random_objects
@@ -153,8 +154,9 @@ def load_clear_records(path: str | Path) -> list[dict[str, Any]]:
 
 
 def is_clear_results(path: str | Path) -> bool:
-    """Whether a results file's first record is a clear episode's."""
-    records = load_records(path)
+    """Whether a results file's first record is a clear episode's (the file read by the one
+    reader, `symgrasp.reporting.results_reader`, quietly: the summary names its skips)."""
+    records = read_results(path).records
     return bool(records) and records[0].get("task") == "clear"
 
 
@@ -249,6 +251,6 @@ def write_clear_summary(records: list[dict[str, Any]], out_path: str | Path) -> 
     text = clear_summary(records)
     head, _, rest = text.partition("\n")
     text = f"{head}\n\n{results_provenance(out_path, len(records))}\n{rest}"
-    with replacing(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+    with summary_folder(out_path).updating() as update:
+        update.write_text(path.name, text)
     return {"summary": path}

@@ -2,12 +2,17 @@
 
 `ResultsFile` takes an exclusive advisory lock (``fcntl.flock`` on ``<out>.lock``) for as
 long as it is open, so a second evaluation on the same file is refused at once instead of
-interleaving its lines. Opened without ``restart`` it keeps the lines already there: a
-last line cut short by a killed run (no final newline, not JSON) is dropped with a message,
-and any other line that is not a JSON object is an error naming it (nothing is deleted
-that a person may want back). Every appended line is written in one call and flushed.
-The lock file stays behind after the run; it holds no data (the lock lives in the kernel
-and ends with the process, whatever kills it).
+interleaving its lines. The file's lines are read by the one reader of results files
+(`symgrasp.reporting.results_reader`): a file that is not one of ours (a non-empty file
+no line of which is a results line: someone's notes) is refused, ``restart`` or not, and
+never written to; so is a path that is not a regular file (a FIFO, a device, a folder).
+Opened without ``restart`` it keeps the lines already there: a last line cut short by a
+killed run (no final newline, not JSON) is dropped with a message; any other malformed
+line stays in the file, skipped with a message naming its line number (its episode runs
+again). ``restart`` replaces the file by an empty one atomically
+(`symgrasp.sim.atomic`). Every appended line is written in one call and flushed. The
+lock file stays behind after the run; it holds no data (the lock lives in the kernel and
+ends with the process, whatever kills it).
 """
 
 from __future__ import annotations
@@ -18,6 +23,9 @@ import os
 from pathlib import Path
 from typing import IO, Any
 
+from symgrasp.reporting.results_reader import ResultsRead, parse_results
+from symgrasp.sim import atomic
+from symgrasp.sim.paths import output_file
 from symgrasp.tasks.errors import EvaluationError
 
 
@@ -48,8 +56,7 @@ class ResultsFile:
         self._out: IO[str] | None = None
 
     def __enter__(self) -> ResultsFile:
-        if self.path.is_dir():
-            raise EvaluationError(f"--out {self.path} is a directory, not a results file")
+        check_results_out(self.path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         lock = lock_path(self.path)
         fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
@@ -63,10 +70,15 @@ class ResultsFile:
             ) from None
         self._lock = fd
         try:
-            if self.restart or not self.path.exists():
-                self.path.write_text("", encoding="utf-8")
+            check_results_out(self.path)  # again, under the lock
+            if not self.path.exists():
+                atomic.write_text(self.path, "")
             else:
-                self.records = self._read_and_repair()
+                read = self._read()
+                if self.restart:
+                    atomic.write_text(self.path, "")
+                else:
+                    self.records = self._repair(read)
             self._out = self.path.open("a", encoding="utf-8")
         except BaseException:
             self.close()
@@ -76,28 +88,34 @@ class ResultsFile:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def _read_and_repair(self) -> list[dict[str, Any]]:
-        data = self.path.read_bytes()
-        cut = data.rfind(b"\n") + 1
-        body, tail = data[:cut], data[cut:]
-        records = []
-        lines = body.decode("utf-8", errors="replace").split("\n")[:-1]
-        for number, line in enumerate(lines, start=1):
-            if line.strip():
-                records.append(_parse(line, self.path, number))
-        if tail.strip():
-            try:
-                records.append(_parse(tail.decode("utf-8"), self.path, len(lines) + 1))
-                with self.path.open("ab") as f:  # a whole last line without its newline
-                    f.write(b"\n")
-            except (EvaluationError, UnicodeDecodeError):
-                with self.path.open("r+b") as f:
-                    f.truncate(cut)
-                self._notice(
-                    f"{self.path}: dropped a truncated last line ({len(tail)} bytes, "
-                    "from an interrupted run); its episode runs again"
-                )
-        return records
+    def _read(self) -> ResultsRead:
+        read = parse_results(self.path.read_bytes(), self.path)
+        if not read.ours:
+            first = read.skipped[0]
+            raise EvaluationError(
+                f"{self.path} is not a results file (line {first.number}: {first.problem}); "
+                "it is left as it is: choose another --out"
+            )
+        return read
+
+    def _repair(self, read: ResultsRead) -> list[dict[str, Any]]:
+        """The records of a resumed file, its last line repaired (module doc)."""
+        data_end = self.path.stat().st_size
+        if read.cut_tail:
+            with self.path.open("r+b") as f:
+                f.truncate(data_end - read.cut_tail)
+            self._notice(
+                f"{self.path}: dropped a truncated last line ({read.cut_tail} bytes, "
+                "from an interrupted run); its episode runs again"
+            )
+        elif data_end and not self.path.read_bytes().endswith(b"\n"):
+            with self.path.open("ab") as f:  # a whole last line without its newline
+                f.write(b"\n")
+        kept = [s for s in read.skipped if not (read.cut_tail and s is read.skipped[-1])]
+        if kept:
+            notice = ResultsRead(read.path, read.records, tuple(kept), read.lines).notice()
+            self._notice(f"{notice} (left in the file; their episodes run again)")
+        return list(read.records)
 
     def _notice(self, text: str) -> None:
         if self.log is not None:
@@ -121,11 +139,11 @@ class ResultsFile:
             self._lock = None
 
 
-def _parse(line: str, path: Path, number: int) -> dict[str, Any]:
-    try:
-        record = json.loads(line)
-    except json.JSONDecodeError as err:
-        raise EvaluationError(f"{path}:{number}: not a JSON line ({err.msg})") from None
-    if not isinstance(record, dict):
-        raise EvaluationError(f"{path}:{number}: not a JSON object")
-    return record
+def check_results_out(path: str | Path) -> Path:
+    """``path`` if an evaluation may write its results there: a regular file or none, in
+    a folder it can write in (`symgrasp.sim.paths.output_file`), before any episode runs.
+
+    Raises:
+        PathError: a directory, a FIFO, a device, or a folder it cannot write in.
+    """
+    return output_file(path, "--out")

@@ -34,7 +34,8 @@ from typing import Any, Protocol
 import numpy as np
 
 from symgrasp.controllers.sequence import WorldGrasp
-from symgrasp.sim.mp4 import Mp4Writer, VideoError, thumbnail_path, write_thumbnail
+from symgrasp.sim.atomic import StagedFile
+from symgrasp.sim.mp4 import Mp4Writer, VideoError, thumbnail_path, write_png
 from symgrasp.sim.overlay import FrameLayout, GraspPixels, compose_frame
 from symgrasp.sim.render import SceneRenderer
 from symgrasp.sim.scene import Scene
@@ -42,6 +43,7 @@ from symgrasp.tasks.episode import EpisodeConfig, EpisodeRecord, GraspEpisode
 from symgrasp.tasks.gallery import grasp_pixels, object_view
 
 MIN_SIZE = (320, 240)  # smallest video (width, height) [px]
+MAX_SIZE = (1280, 960)  # largest: the scene's off-screen buffer (scene.xml offwidth, offheight)
 
 
 @dataclass
@@ -166,8 +168,9 @@ def record_episode(
     Raises:
         VideoError: ``out_path`` does not end in .mp4, a size out of range, or the
             episode gave no frames.
-        SymgraspError: from the episode (a bad object, ...). On any error no video or
-            thumbnail is left behind (`Mp4Writer` deletes its partial file).
+        SymgraspError: from the episode (a bad object, ...). On any error or signal no
+            video or thumbnail is left behind, and files of those names are left as they
+            were (both are written atomically, together).
     """
 
     def start(writer: Mp4Writer, layout: FrameLayout) -> _EpisodeFilm:
@@ -219,11 +222,14 @@ def record_film(
 
     Raises:
         VideoError: a size out of range, a path not ending in .mp4, or no frames. On any
-            error no video or thumbnail is left behind.
+            error or signal no video or thumbnail is left behind, and files of those names
+            are left as they were: both are staged (`symgrasp.sim.atomic`) and put in
+            place together at the end.
     """
-    if size[0] < MIN_SIZE[0] or size[1] < MIN_SIZE[1]:
-        raise VideoError(f"video size must be at least {MIN_SIZE[0]}x{MIN_SIZE[1]}, got {size}")
-    with Mp4Writer(out_path, size, fps) as writer:
+    check_size(size)
+    writer = Mp4Writer(out_path, size, fps)
+    thumb = StagedFile(thumbnail_path(out_path))
+    try:
         film = start(writer, FrameLayout.of(size))
         try:
             record = film.run()
@@ -234,10 +240,25 @@ def record_film(
         final = film.final_frame(record)
         for _ in range(max(1, round(fps))):
             writer.write(final)
-    thumb = film.thumbnail_frame(record)
-    try:
-        write_thumbnail(thumbnail_path(out_path), thumb)
-    except BaseException:
-        Path(out_path).unlink(missing_ok=True)
-        raise
+        writer.finish()
+        write_png(thumb.tmp, film.thumbnail_frame(record))
+        writer.commit()
+        thumb.commit()
+    finally:
+        writer.discard()
+        thumb.discard()
     return record
+
+
+def check_size(size: tuple[int, int]) -> None:
+    """Refuses a video size (width, height) [px] outside [`MIN_SIZE`, `MAX_SIZE`] or odd.
+
+    Raises:
+        VideoError: one line with the range.
+    """
+    (w0, h0), (w1, h1) = MIN_SIZE, MAX_SIZE
+    width, height = size
+    if not (w0 <= width <= w1 and h0 <= height <= h1) or width % 2 or height % 2:
+        raise VideoError(
+            f"video size must be even, from {w0}x{h0} to {w1}x{h1}, got {width}x{height}"
+        )
