@@ -186,3 +186,17 @@ def among_neighbours(
         group = 0 if g.executable and d[k] >= preferred else 1 if g.executable else 2
         judged.append((group, g))
     return [g for _, g in sorted(judged, key=lambda item: item[0])]
+
+
+def among_neighbours_ordered(
+    grasps: Sequence[Grasp], gripper: ParallelJawGripper, neighbours: Sequence[Neighbour]
+) -> tuple[list[Grasp], np.ndarray]:
+    """`among_neighbours` (default clearances), and where each re-judged grasp stood:
+    (judged, order) with ``judged[k]`` the re-judged ``grasps[order[k]]``, order int (K,)
+    (to keep arrays that run parallel to the grasps, e.g. their pixel contacts, in step)."""
+    judged = among_neighbours(grasps, gripper, neighbours)
+    places: dict[tuple, list[int]] = {}
+    for k, g in enumerate(grasps):
+        places.setdefault((g.kind, g.s1, g.s2), []).append(k)
+    order = np.array([places[(g.kind, g.s1, g.s2)].pop(0) for g in judged], dtype=int)
+    return judged, order

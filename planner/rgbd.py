@@ -1,0 +1,299 @@
+"""RGB-D planning in metres: a colour image, its registered depth and the camera's
+intrinsics -> the support plane, the objects on it and their grasps, in pixels and in
+the camera's optical frame.
+
+Steps: the support plane and the objects standing on it (`symgrasp.planner.rgbd_objects`:
+RANSAC, seeded; touching objects cut apart; outlines refined in the colour image where it
+has an edge); each object's pixel outline as a B-spline (as `symgrasp.planner.pipeline`
+fits a silhouette) and its metric outline on the support (`symgrasp.planner.rgbd_metric`:
+each outline point at its own height, dropped onto the plane); grasps planned on the
+metric outline with the gripper in metres (jaws: `symgrasp.planner.grasps`, thin fingers:
+`symgrasp.planner.fingers`; expansive ones in holes: `symgrasp.planner.holes`); with
+``all_objects``, each object's squeezing grasps judged among its neighbours -- the other
+objects and the obstacles beyond the support (a tray's walls) -- as the clearing robot
+does (`symgrasp.planner.neighbours.among_neighbours`, jaws only).
+
+Every grasp keeps its pixel measures (contacts, arc lengths along the pixel contour,
+width between the contacts' pixels) and gains metric ones (`MetricGrasp`): its centre
+and unit closing axis in the optical frame, its width and approach depth [m].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from symgrasp.planner.bspline import Contour
+from symgrasp.planner.depth_image import as_depth
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.fingers import ThinFingerGripper, find_finger_grasps
+from symgrasp.planner.grasps import find_grasps
+from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.holes import find_hole_grasps
+from symgrasp.planner.intrinsics import Intrinsics, parse_intrinsics
+from symgrasp.planner.neighbours import Neighbour, among_neighbours_ordered
+from symgrasp.planner.pipeline import GRASP_MODES, HolePlan, ObjectPlan, PlanResult
+from symgrasp.planner.rgbd_metric import (
+    MetricGrasp,
+    boundary_heights,
+    contacts_in_plane,
+    metric_fields,
+    outline_on_plane,
+    plane_to_pixels,
+    tidy_outline,
+)
+from symgrasp.planner.rgbd_objects import RGBDConfig, RGBDObjects, find_rgbd_objects
+from symgrasp.planner.silhouette import Silhouette, as_rgb
+from symgrasp.planner.spline_fit import SMOOTHING_IMAGE, SMOOTHING_WORLD
+from symgrasp.planner.support_plane import SupportPlane
+
+NEIGHBOUR_POINTS = 200  # outline points of a neighbour or obstacle (at most)
+DEFAULT_CONFIG = RGBDConfig()
+
+
+@dataclass(frozen=True, eq=False)
+class RGBDObjectPlan:
+    """One object's RGB-D plan.
+
+    Attributes:
+        plan: the plan as `symgrasp.planner.pipeline` gives it: ``contour`` the pixel
+            outline; ``grasps`` planned on ``contour_world``, the metric outline in the
+            support's plane frame (x, y [m], `SupportPlane.T_cam_plane`); ``contacts_px``
+            their contacts' pixels; ``contacts_world`` the contacts in the plane frame
+            (x, y and the height of the outline there) (K, 2, 3) [m]; holes likewise.
+        metric: per grasp of ``plan.grasps``, its place in the optical frame.
+        hole_metric: per hole, per grasp of that hole, the same.
+        height_m: the object's top above the support [m].
+    """
+
+    plan: ObjectPlan
+    metric: tuple[MetricGrasp, ...]
+    hole_metric: tuple[tuple[MetricGrasp, ...], ...]
+    height_m: float
+
+
+@dataclass(frozen=True, eq=False)
+class RGBDPlan:
+    """Plans for the objects of one RGB-D frame.
+
+    Attributes:
+        width, height: image size [px].
+        intrinsics: the camera's.
+        plane: the fitted support plane (optical frame).
+        band_m: the support's noise band [m] (heights within it are support).
+        relief_m: the support's largest deviation from its plane [m].
+        objects: the objects in silhouette order (largest first); partly visible ones
+            (cut by the image border) have no grasps.
+        obstacles: regions above the plane beyond the support's extent (not planned on).
+    """
+
+    width: int
+    height: int
+    intrinsics: Intrinsics
+    plane: SupportPlane
+    band_m: float
+    relief_m: float
+    objects: tuple[RGBDObjectPlan, ...]
+    obstacles: tuple[Silhouette, ...]
+
+    def pixel_result(self) -> PlanResult:
+        """The objects' plans as one `PlanResult` (method "depth"), e.g. to draw."""
+        return PlanResult(
+            width=self.width,
+            height=self.height,
+            method="depth",
+            metric=True,
+            plane_height=None,
+            objects=tuple(o.plan for o in self.objects),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class _Outline:
+    """An outline in pixels and on the plane (plane-frame points (N, 3), height as z)."""
+
+    contour_px: Contour
+    samples_px: np.ndarray
+    q_plane: np.ndarray
+
+
+def _outline(points_px: np.ndarray, scene: RGBDObjects, intrinsics, fallback, inward=1.0):
+    contour = Contour.fit(points_px, smoothing=SMOOTHING_IMAGE)
+    _, samples = contour.sample(max(256, 16 * contour.n_spans))
+    h = boundary_heights(samples, scene.heights, fallback, inward)
+    q = outline_on_plane(samples, h, intrinsics, scene.plane)
+    spacing = float(np.median(np.linalg.norm(np.diff(q[:, :2], axis=0), axis=1)))
+    return _Outline(contour, samples, tidy_outline(q, 0.5 * spacing))
+
+
+def _neighbour_outline(sil: Silhouette, scene: RGBDObjects, intrinsics, fallback):
+    """A silhouette's outline on the plane (M, 2) [m], or None when it is off the plane."""
+    points = sil.boundary[:: max(1, len(sil.boundary) // NEIGHBOUR_POINTS)]
+    if len(points) < 3:
+        return None
+    h = boundary_heights(points, scene.heights, fallback)
+    try:
+        return outline_on_plane(points, h, intrinsics, scene.plane)[:, :2]
+    except PlannerError:
+        return None
+
+
+def _object_points(sil: Silhouette, scene: RGBDObjects) -> np.ndarray:
+    """The object's valid pixels' points in the plane frame (M, 3) [m], z its height."""
+    u0, v0, u1, v1 = sil.box
+    inside = sil.box_mask & np.isfinite(scene.heights[v0:v1, u0:u1])
+    p = scene.points_opt[v0:v1, u0:u1][inside]
+    q = scene.plane.to_plane(p)
+    q[:, 2] = scene.heights[v0:v1, u0:u1][inside]
+    return q
+
+
+def _plan(outline: _Outline, find, gripper, mu, neighbours, intrinsics, scene, q_obj, top):
+    """(grasps, contacts_px, contour_world, contacts_world, metric) on one outline."""
+    n_spans = max(4, min(outline.contour_px.n_spans, len(outline.q_plane) // 4))
+    contour_m = Contour.fit(outline.q_plane[:, :2], n_spans=n_spans, smoothing=SMOOTHING_WORLD)
+    # a width within the depth's noise band is a ripple of the outline, not a grasp
+    grasps = tuple(g for g in find(contour_m, gripper=gripper, mu=mu) if g.width > scene.band_m)
+    if neighbours and isinstance(gripper, ParallelJawGripper) and grasps:
+        judged, _ = among_neighbours_ordered(grasps, gripper, neighbours)
+        grasps = tuple(judged)
+    contacts, _ = contacts_in_plane(grasps, outline.q_plane)
+    contacts_px = (
+        plane_to_pixels(contacts.reshape(-1, 3), intrinsics, scene.plane).reshape(-1, 2, 2)
+        if len(grasps)
+        else np.zeros((0, 2, 2))
+    )
+    half_band = 0.5 * gripper.jaw_depth if isinstance(gripper, ParallelJawGripper) else 0.0
+    metric = metric_fields(
+        grasps,
+        contacts_px,
+        scene.plane,
+        q_obj,
+        top,
+        half_band,
+        outline.samples_px,
+        outline.contour_px.length,
+    )
+    for array in (contacts_px, contacts):
+        array.setflags(write=False)
+    return grasps, contacts_px, contour_m, contacts, metric
+
+
+def _as_intrinsics(intrinsics) -> Intrinsics:
+    if isinstance(intrinsics, Intrinsics):
+        return intrinsics
+    if isinstance(intrinsics, str):
+        return parse_intrinsics(intrinsics)
+    values = list(intrinsics)
+    if len(values) != 4:
+        raise PlannerError(f"intrinsics are (fx, fy, cx, cy): four numbers, got {len(values)}")
+    return Intrinsics(*values)
+
+
+def plan_rgbd(
+    color: np.ndarray,
+    depth: np.ndarray,
+    intrinsics: Intrinsics | str | Sequence[float],
+    gripper: ParallelJawGripper | ThinFingerGripper | None = None,
+    mu: float | None = None,
+    all_objects: bool = False,
+    grasp_mode: str = "any",
+    config: RGBDConfig = DEFAULT_CONFIG,
+) -> RGBDPlan:
+    """Plan grasps from an RGB-D frame, in pixels and metres (module docstring).
+
+    Args:
+        color: RGB (H, W, 3) or grey (H, W) uint8 image, row 0 at the top.
+        depth: registered depth along the optical axis [m], (H, W) or (H, W, 1), any real
+            dtype; zeros, NaN, infinities and holes are invalid and left out.
+        intrinsics: `Intrinsics`, (fx, fy, cx, cy) [px], or "fx,fy,cx,cy" or a JSON file's
+            path (`symgrasp.planner.intrinsics.parse_intrinsics`).
+        gripper: jaws or thin fingers in metres; None: jaws without the accessibility
+            check (and no neighbours' check).
+        mu: friction coefficient; only grasps in force closure at mu are kept.
+        all_objects: plan on every fully visible object (and judge each one's grasps
+            among its neighbours), not only the largest.
+        grasp_mode: one of `GRASP_MODES`: the outer outline's grasps, the holes', or both.
+        config: the object finder's tuning (its ``seed`` seeds the plane's RANSAC).
+
+    Raises:
+        PlannerError: bad inputs, no plane, no object, only partly visible objects, an
+            unknown grasp mode, or internal grasps asked of thin fingers.
+    """
+    if grasp_mode not in GRASP_MODES:
+        raise PlannerError(
+            f"grasp mode must be one of {', '.join(GRASP_MODES)}, got {grasp_mode!r}"
+        )
+    fingers = isinstance(gripper, ThinFingerGripper)
+    if fingers and grasp_mode == "internal":
+        raise PlannerError("internal grasps are planned for flat pads only, not thin fingers")
+    image = as_rgb(color)
+    height, width = image.shape[:2]
+    depth_m = as_depth(depth, (height, width))
+    camera = _as_intrinsics(intrinsics)
+    scene = find_rgbd_objects(image, depth_m, camera, config)
+    visible = [k for k, sil in enumerate(scene.silhouettes) if not sil.touches_border]
+    if not visible:
+        raise PlannerError(
+            "every object in the RGB-D frame touches the image border: only partly visible, "
+            "nothing to plan on"
+        )
+    chosen = range(len(scene.silhouettes)) if all_objects else visible[:1]
+    neighbours_of = _neighbours(scene, camera) if all_objects else {}
+    find_outer = find_finger_grasps if fingers else find_grasps
+    objects = []
+    for index in chosen:
+        sil, top = scene.silhouettes[index], scene.tops[index]
+        outline = _outline(sil.boundary, scene, camera, top)
+        empty = ((), np.zeros((0, 2, 2)), None, None, ())
+        if sil.touches_border or grasp_mode == "internal":
+            outer = empty
+        else:
+            q_obj = _object_points(sil, scene)
+            others = [n for k, n in neighbours_of.items() if k != ("object", index)]
+            outer = _plan(outline, find_outer, gripper, mu, others, camera, scene, q_obj, top)
+        holes, hole_metric = [], []
+        if not sil.touches_border and grasp_mode != "external" and not fingers:
+            q_obj = _object_points(sil, scene)
+            for points in sil.holes:
+                hole = _outline(points, scene, camera, top, inward=-1.0)
+                *plan, metric = _plan(
+                    hole, find_hole_grasps, gripper, mu, [], camera, scene, q_obj, top
+                )
+                holes.append(HolePlan(hole.contour_px, *plan))
+                hole_metric.append(metric)
+        *plan, metric = outer
+        objects.append(
+            RGBDObjectPlan(
+                plan=ObjectPlan(
+                    index, sil, outline.contour_px, sil.touches_border, *plan, holes=tuple(holes)
+                ),
+                metric=metric,
+                hole_metric=tuple(hole_metric),
+                height_m=float(top),
+            )
+        )
+    return RGBDPlan(
+        width=width,
+        height=height,
+        intrinsics=camera,
+        plane=scene.plane,
+        band_m=scene.band_m,
+        relief_m=scene.relief_m,
+        objects=tuple(objects),
+        obstacles=scene.obstacles,
+    )
+
+
+def _neighbours(scene: RGBDObjects, camera: Intrinsics) -> dict[tuple[str, int], Neighbour]:
+    """Every object's and obstacle's outline on the plane as a `Neighbour`."""
+    out = {}
+    named = [("object", k, s) for k, s in enumerate(scene.silhouettes)]
+    named += [("obstacle", k, s) for k, s in enumerate(scene.obstacles)]
+    for kind, k, sil in named:
+        outline = _neighbour_outline(sil, scene, camera, scene.band_m)
+        if outline is not None:
+            out[(kind, k)] = Neighbour(f"{kind} {k}", outline)
+    return out

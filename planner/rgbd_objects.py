@@ -1,0 +1,290 @@
+"""The objects of an RGB-D frame: what stands above the support plane.
+
+Method (`find_rgbd_objects`):
+
+1. Plane. Every pixel is back-projected (`symgrasp.planner.intrinsics`); the valid points
+   of a ``plane_stride`` grid fit the support plane (`symgrasp.planner.support_plane`,
+   RANSAC, seeded); each pixel's height above it follows.
+2. Classes, at the working resolution (every second pixel of images at least 200 px on
+   their short side): support (valid, within the plane's inlier band), above (valid and
+   higher than ``min_height_m`` and twice the band), ambiguous (valid, between the two),
+   invalid (no depth: NaN -- zero, holes, shadows, out of range).
+3. Colour. The support's colour is fitted on the support pixels
+   (`symgrasp.planner.support_colour`): the depth says where the table is, so no image
+   border is assumed to be table. A pixel "differs in colour" when it is farther from
+   that model than its threshold.
+4. Objects. The above pixels, opened (3 x 3: lone flying pixels go), seed regions that
+   grow over the neighbouring invalid and ambiguous pixels that differ in colour (a black
+   or shiny object's missing depth, the low rim of an object, its edge where the sensor
+   saw it in one camera only); holes with no support pixel in them are filled (an
+   object's own missing depth), holes through which the support shows stay. A region is
+   an object when the ring around it (``ring_px`` wide) is at least ``min_support_share``
+   support or invalid, or it touches the image border (then it is partly visible, as in
+   `symgrasp.planner.silhouette`); a region up in the air (a shelf, the robot) is not.
+   Touching objects are cut apart as in clutter (`symgrasp.planner.segmentation`, with the
+   depth's steps as a cue), and the outlines refined in the colour image where it has an
+   edge (`symgrasp.planner.mask_silhouettes`).
+
+Flat objects with no height above the noise (a sheet of paper) do not stand above the
+plane and are not found; transparent ones are found where the sensor sees them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.intrinsics import Intrinsics
+from symgrasp.planner.mask_silhouettes import OutlineConfig, silhouettes_from_mask
+from symgrasp.planner.segmentation import separated_mask
+from symgrasp.planner.segmentation_config import SegmentationConfig
+from symgrasp.planner.silhouette import Silhouette
+from symgrasp.planner.support_colour import SupportColourConfig, fit_support_colour
+from symgrasp.planner.support_plane import SupportPlane, fit_support_plane
+
+TOP_PERCENTILE = 95.0  # an object's top: this percentile of its heights (noise-robust)
+
+
+@dataclass(frozen=True)
+class RGBDConfig:
+    """Tuning of `find_rgbd_objects`.
+
+    Attributes:
+        min_height_m: least height above the support of an object's pixels [m] (and at
+            least twice the noise band).
+        min_low_height_m: least median height of a low object's pixels [m] (and at
+            least half the noise band): a region that differs from the support in colour
+            and stands this high on average, though in the noise pixel by pixel.
+        min_low_pixels: least valid pixels of such a region [working px].
+        relief_sigma_m: scale of the support's relief [m] (a Gaussian of this width on
+            the support at its median distance).
+        k_sigma: the support's noise band in robust standard deviations.
+        min_band_m: narrowest noise band [m].
+        plane_stride: the plane is fitted to every plane_stride-th pixel in u and v.
+        on_support_share: least share of a region inside the support's extent for it to
+            stand on the support (the others are obstacles: walls, clutter beyond it).
+        seed: seed of the plane's RANSAC and of the colour model's subsample.
+        colour: the support colour model's tuning.
+        outline: sizes and the colour refinement of the outlines.
+        segmentation: how touching objects are cut apart, or None to keep regions whole.
+    """
+
+    min_height_m: float = 0.006
+    min_low_height_m: float = 0.003
+    min_low_pixels: int = 40
+    relief_sigma_m: float = 0.03
+    k_sigma: float = 3.0
+    min_band_m: float = 0.002
+    plane_stride: int = 4
+    on_support_share: float = 0.5
+    seed: int = 0
+    colour: SupportColourConfig = field(default_factory=SupportColourConfig)
+    outline: OutlineConfig = field(default_factory=OutlineConfig)
+    segmentation: SegmentationConfig | None = field(default_factory=SegmentationConfig)
+
+
+@dataclass(frozen=True, eq=False)
+class RGBDObjects:
+    """The support plane and what stands on it.
+
+    Attributes:
+        plane: the fitted support plane.
+        points_opt: every pixel's optical-frame point, float32 (H, W, 3) [m], NaN where
+            the depth is invalid.
+        heights: every pixel's height above the support, float32 (H, W) [m], NaN where
+            invalid: above the plane less the support's relief (its smooth deviation
+            from the plane: a sagging tray, a sensor's low-order distortion).
+        band_m: the support's noise band [m]: heights within it are support.
+        relief_m: the largest deviation of the support from its plane over the image [m].
+        silhouettes: the objects standing on the support, largest first (partly visible
+            ones, cut by the image border, flagged).
+        tops: each object's top above the support [m] (`TOP_PERCENTILE` of its heights).
+        obstacles: the regions above the plane beyond the support's extent (a tray's
+            walls, clutter around it): not objects to grasp, but in the jaws' way.
+        object_mask: the objects' pixels at the working resolution, bool.
+        scale: the working resolution's factor (1 or 2).
+    """
+
+    plane: SupportPlane
+    points_opt: np.ndarray
+    heights: np.ndarray
+    band_m: float
+    relief_m: float
+    silhouettes: tuple[Silhouette, ...]
+    tops: tuple[float, ...]
+    obstacles: tuple[Silhouette, ...]
+    object_mask: np.ndarray
+    scale: int
+
+
+def _regions(seeds, differs, valid, residual, low_lift: float, min_valid: int) -> np.ndarray:
+    """The objects' pixels, bool: the 8-connected regions of ``seeds | differs`` that hold
+    a seed (a pixel well above the support), or whose valid pixels (at least
+    ``min_valid``) have a median height over ``low_lift`` [m] (a low object, in the noise
+    pixel by pixel but not on average)."""
+    count, labels = cv2.connectedComponents((seeds | differs).astype(np.uint8), connectivity=8)
+    keep = np.zeros(count, bool)
+    keep[np.unique(labels[seeds])] = True
+    measured = valid & (labels > 0)
+    lab, res = labels[measured], residual[measured]
+    order = np.lexsort((res, lab))
+    lab, res = lab[order], res[order]
+    counts = np.bincount(lab, minlength=count)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    has = counts >= max(min_valid, 1)
+    median = np.full(count, -np.inf)
+    median[has] = res[starts[has] + counts[has] // 2]
+    keep |= median > low_lift
+    keep[0] = False
+    return keep[labels]
+
+
+def _fill_blind_holes(mask: np.ndarray, support: np.ndarray) -> np.ndarray:
+    """The mask with every enclosed hole that holds no support pixel filled."""
+    count, labels = cv2.connectedComponents((~mask).astype(np.uint8), connectivity=4)
+    border = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    has_support = np.zeros(count, bool)
+    has_support[np.unique(labels[support & ~mask])] = True
+    fill = ~has_support
+    fill[border] = False
+    fill[0] = False  # label 0 is the mask itself
+    return mask | fill[labels]
+
+
+def _relief(h: np.ndarray, valid: np.ndarray, plane: SupportPlane, sigma_px: float, config):
+    """(relief, band): the support's smooth deviation from its plane, float32 like ``h``
+    [m], and its noise band [m].
+
+    The relief is the support points' heights averaged by a Gaussian of ``sigma_px``
+    (normalised convolution: the average of the support points near each pixel, objects
+    left out); the band is ``k_sigma`` robust standard deviations (1.4826 MAD) of the
+    support points about it. Three rounds: the support points of each are those within
+    the band of the one before (at first the plane's inliers).
+    """
+    step = max(1, int(sigma_px // 3))  # the relief is smooth: found on a coarser grid
+    values = np.nan_to_num(h[::step, ::step]).astype(np.float32)
+    valid = valid[::step, ::step]
+    weight = (valid & (np.abs(values) < plane.threshold_m)).astype(np.float32)
+    relief, band = np.zeros_like(values), plane.threshold_m
+    for _ in range(3):
+        if weight.sum() < 12:
+            break
+        total = cv2.GaussianBlur(weight, (0, 0), sigma_px / step)
+        blurred = cv2.GaussianBlur(values * weight, (0, 0), sigma_px / step)
+        relief = blurred / np.maximum(total, 1e-6)
+        residual = values - relief
+        r = residual[weight > 0]
+        sigma = 1.4826 * float(np.median(np.abs(r - np.median(r))))
+        band = float(np.clip(config.k_sigma * sigma, config.min_band_m, plane.threshold_m))
+        weight = (valid & (np.abs(residual) < band)).astype(np.float32)
+    rows, cols = h.shape
+    return cv2.resize(relief, (cols, rows), interpolation=cv2.INTER_LINEAR), band
+
+
+def _support_region(support: np.ndarray) -> np.ndarray:
+    """The support's extent: its largest 8-connected region (closed), holes filled."""
+    closed = cv2.morphologyEx(support.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(closed, connectivity=8)
+    if count <= 1:
+        return np.zeros(support.shape, bool)
+    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    region = labels == largest
+    return _fill_blind_holes(region, np.zeros_like(region))
+
+
+def _on_support(mask: np.ndarray, region: np.ndarray, share: float) -> np.ndarray:
+    """Labels of the regions of ``mask`` at least ``share`` inside the support's extent:
+    bool like the mask (the others are obstacles beyond the support)."""
+    count, labels = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
+    inside = np.bincount(labels[region], minlength=count)
+    total = np.bincount(labels.ravel(), minlength=count)
+    keep = inside >= share * np.maximum(total, 1)
+    keep[0] = False
+    return keep[labels]
+
+
+def find_rgbd_objects(
+    color: np.ndarray,
+    depth: np.ndarray,
+    intrinsics: Intrinsics,
+    config: RGBDConfig = RGBDConfig(),
+) -> RGBDObjects:
+    """The support plane of an RGB-D frame and the objects standing on it (module doc).
+
+    Args:
+        color: RGB image (H, W, 3), uint8.
+        depth: registered depth along the optical axis, float32 (H, W) [m], NaN where
+            invalid (`symgrasp.planner.depth_image.as_depth`).
+        intrinsics: the camera's.
+        config: thresholds and sizes.
+
+    Raises:
+        PlannerError: no plane, or nothing stands on it.
+    """
+    height, width = depth.shape
+    points = intrinsics.backproject(depth)
+    stride = config.plane_stride
+    plane = fit_support_plane(points[::stride, ::stride].reshape(-1, 3), seed=config.seed)
+    scale = 2 if min(height, width) >= 200 else 1
+    h = plane.heights(points[::scale, ::scale])
+    valid = np.isfinite(h)
+    z = float(np.nanmedian(points[::stride, ::stride, 2]))
+    sigma_px = float(np.clip(config.relief_sigma_m * intrinsics.fx / (z * scale), 3.0, 60.0))
+    relief, band = _relief(h, valid, plane, sigma_px, config)
+    h = np.where(valid, h - relief, np.nan)
+    image = cv2.GaussianBlur(color.astype(np.float32), (0, 0), 1.0)[::scale, ::scale]
+    values = np.nan_to_num(h)
+    support = valid & (np.abs(values) <= band)
+    lift = max(config.min_height_m, band)
+    above = valid & (values > lift)
+    colour = fit_support_colour(image, support, config.colour, seed=config.seed)
+    kernel = np.ones((3, 3), np.uint8)
+    differs = (colour.distance(image) > colour.threshold).astype(np.uint8)
+    differs = cv2.morphologyEx(differs, cv2.MORPH_OPEN, kernel).astype(bool)
+    seeds = cv2.morphologyEx(above.astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
+    low_lift = max(config.min_low_height_m, 0.5 * band)
+    grown = _regions(seeds, differs, valid, values, low_lift, config.min_low_pixels)
+    grown = cv2.morphologyEx(grown.astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool)
+    grown = _fill_blind_holes(grown, support)
+    mask = _on_support(grown, _support_region(support), config.on_support_share)
+    border = np.zeros(mask.shape, bool)
+    border[0], border[-1], border[:, 0], border[:, -1] = True, True, True, True
+    outline = config.outline
+    obstacles = silhouettes_from_mask(color, grown & ~mask, scale, outline, border, refine=False)
+    if config.segmentation is not None and mask.any():
+        core = mask & (seeds | differs)
+        work_depth = np.where(valid, depth[::scale, ::scale], np.nan).astype(np.float32)
+        mask = separated_mask(mask, image, work_depth, config.segmentation, core=core) > 0
+    found = silhouettes_from_mask(color, mask, scale, outline, border)
+    if not found:
+        raise PlannerError(
+            f"no object found in the RGB-D frame: nothing over {outline.min_area_px:.0f} px^2 "
+            f"stands more than {1e3 * lift:.0f} mm above the support plane"
+        )
+    full = plane.heights(points)
+    if scale > 1:
+        relief = cv2.resize(relief, (width, height), interpolation=cv2.INTER_LINEAR)
+    heights = (full - relief).astype(np.float32)
+    tops = []
+    for sil in found:
+        u0, v0, u1, v1 = sil.box
+        inside = heights[v0:v1, u0:u1][sil.box_mask]
+        inside = inside[np.isfinite(inside)]
+        tops.append(float(np.percentile(inside, TOP_PERCENTILE)) if inside.size else lift)
+    for array in (points, heights, mask):
+        array.setflags(write=False)
+    return RGBDObjects(
+        plane=plane,
+        points_opt=points,
+        heights=heights,
+        band_m=band,
+        relief_m=float(np.abs(relief).max()),
+        silhouettes=tuple(found),
+        tops=tuple(tops),
+        obstacles=tuple(obstacles),
+        object_mask=mask,
+        scale=scale,
+    )
