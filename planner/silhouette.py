@@ -19,14 +19,20 @@ is at least 200 px on its short side):
    holes above ``min_hole_area_px``. The opening (a 3 x 3 cross) removes anything under 3
    pixels wide at the working resolution: when it removes (most of) a region over
    ``min_area_px`` at half resolution (an object under 6 px wide, e.g. a 400 x 4 px bar),
-   or nothing is found there, the whole image is redone at full resolution; a region the
-   opening removes even there (under 3 px wide) is named in the error when no object is
-   left.
-4. Sub-pixel boundary: each traced boundary point is moved along its normal to the peak of
-   the colour-gradient magnitude of the full-resolution image (smoothed by
-   ``refine_sigma_px`` around the object, which averages noise along the edge too; a
-   straight step edge's peak does not move, a curved one's by ~sigma^2 / 2R), sampled on
-   a profile of +-``refine_radius_px`` and located by parabolic interpolation.
+   the image is looked at again at full resolution for those regions: the silhouettes
+   there that meet one replace the half-resolution silhouettes they overlap, and every
+   other half-resolution silhouette stands (at full resolution the table's texture and
+   the shadows' edges are less smoothed, and the segmentation's sizes, tuned in pixels of
+   half resolution, halve: a U on a checker table was cut in two at the edge of the arm's
+   shadow there). When nothing is found at half resolution, every full-resolution
+   silhouette is taken. A region the opening removes even there (under 3 px wide) is
+   named in the error when no object is left.
+4. Sub-pixel boundary (`symgrasp.planner.subpixel`): each traced boundary point is moved
+   along its normal to the peak of the colour-gradient magnitude of the full-resolution
+   image (smoothed by ``refine_sigma_px`` around the object, which averages noise along
+   the edge too; a straight step edge's peak does not move, a curved one's by
+   ~sigma^2 / 2R), sampled on a profile of +-``refine_radius_px`` and located by
+   parabolic interpolation.
 
 Orientation: boundary points are (u, v) pixels (row 0 at the top) ordered
 counter-clockwise in the (u, v) coordinates taken as a right-handed frame (shoelace area
@@ -56,7 +62,8 @@ import numpy as np
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.segmentation import separated_mask
 from symgrasp.planner.segmentation_config import SegmentationConfig
-from symgrasp.planner.shapes import polygon_centroid, signed_area
+from symgrasp.planner.shapes import polygon_centroid
+from symgrasp.planner.subpixel import subpixel_boundary
 from symgrasp.planner.table_model import table_distance
 
 DEFAULT_SEGMENTATION = SegmentationConfig()
@@ -176,45 +183,6 @@ def as_rgb(image: np.ndarray) -> np.ndarray:
     return image
 
 
-def _refine(
-    image: np.ndarray, points: np.ndarray, config: SilhouetteConfig
-) -> tuple[np.ndarray, np.ndarray]:
-    """Move points (N, 2) along their normals to the colour-gradient peak of the RGB uint8
-    image (H, W, 3); returns (points, ok)."""
-    radius = config.refine_radius_px
-    # Smooth (in 2-D, so noise also averages along the edge) only around the points.
-    pad = int(np.ceil(radius + 4 * config.refine_sigma_px)) + 2
-    lo = np.maximum(np.floor(points.min(axis=0)).astype(int) - pad, 0)
-    hi = np.minimum(np.ceil(points.max(axis=0)).astype(int) + pad + 1, image.shape[1::-1])
-    crop = image[lo[1] : hi[1], lo[0] : hi[0]].astype(np.float32)
-    crop = cv2.GaussianBlur(crop, (0, 0), config.refine_sigma_px)
-    ext = np.concatenate([points[-3:], points, points[:3]])
-    kernel = np.array([1, 4, 6, 4, 1], float) / 16
-    smooth = np.stack([np.convolve(ext[:, k], kernel, mode="same")[3:-3] for k in (0, 1)], 1)
-    tangent = np.roll(smooth, -1, axis=0) - np.roll(smooth, 1, axis=0)
-    tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
-    normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
-    step = 0.5
-    offsets = np.arange(-radius, radius + step / 2, step)  # (K,)
-    samples = (points - lo)[:, None, :] + offsets[None, :, None] * normal[:, None, :]  # (N, K, 2)
-    maps = samples.astype(np.float32)
-    profile = cv2.remap(
-        crop, maps[..., 0], maps[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
-    )  # (N, K, 3)
-    g = np.array([1.0, 4.0, 6.0, 4.0, 1.0], np.float32) / 16  # ~Gaussian, sigma 1 sample
-    profile = cv2.filter2D(profile, -1, g[None, :], borderType=cv2.BORDER_REPLICATE)
-    grad = np.linalg.norm(np.diff(profile, axis=1), axis=2)  # (N, K-1) at mid-offsets
-    j = np.argmax(grad, axis=1)
-    ok = (j > 0) & (j < grad.shape[1] - 1)
-    jc = np.clip(j, 1, grad.shape[1] - 2)
-    rows = np.arange(len(points))
-    g0, g1, g2 = grad[rows, jc - 1], grad[rows, jc], grad[rows, jc + 1]
-    denom = g0 - 2 * g1 + g2
-    delta = np.where(denom < 0, 0.5 * (g0 - g2) / np.where(denom < 0, denom, -1.0), 0.0)
-    offset = offsets[0] + step * (jc + 0.5 + np.clip(delta, -0.5, 0.5))
-    return points + offset[:, None] * normal, ok
-
-
 MIN_WIDTH_PX = 3  # the 3 x 3 opening removes anything narrower at the working resolution
 
 
@@ -226,6 +194,7 @@ class _Detection:
     thresh: float
     scale: int
     lost: tuple[tuple[float, float], ...]  # (area [px^2], width [px]) of removed regions
+    lost_mask: np.ndarray | None  # bool, the pixels of those regions (None: there are none)
 
 
 def _detect(img: np.ndarray, config: SilhouetteConfig, scale: int, depth) -> _Detection:
@@ -244,34 +213,19 @@ def _detect(img: np.ndarray, config: SilhouetteConfig, scale: int, depth) -> _De
     count, labels, stats, _ = cv2.connectedComponentsWithStats(raw, connectivity=8)
     big = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] * scale * scale >= config.min_area_px)
     big = big[big > 0]
-    lost = []
+    lost, removed = [], big[:0]
     if big.size:
         kept = np.bincount(labels.ravel(), weights=mask.ravel(), minlength=count)
         # a region the opening (mostly) removed: less than half of it is left
-        for label in big[kept[big] < 0.5 * stats[big, cv2.CC_STAT_AREA]]:
+        removed = big[kept[big] < 0.5 * stats[big, cv2.CC_STAT_AREA]]
+        for label in removed:
             x, y, w, h, area = stats[label]
             region = (labels[y : y + h, x : x + w] == label).astype(np.uint8)
             region = cv2.copyMakeBorder(region, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
             width = 2.0 * float(cv2.distanceTransform(region, cv2.DIST_L2, 3).max()) * scale
             lost.append((float(area * scale * scale), width))
-    return _Detection(mask, thresh, scale, tuple(lost))
-
-
-def _boundary(img, chain, scale, config) -> tuple[np.ndarray, float]:
-    """Sub-pixel boundary of a traced chain (K, 1, 2) and its signed area [px^2].
-
-    Where the refinement folds the boundary (an object so thin that the search profile
-    of one edge reaches the other: the refined area under half the traced one), the
-    traced pixel chain itself is the boundary.
-    """
-    traced = chain[:, 0, :].astype(float) * scale
-    refined, ok = _refine(img, traced, config)
-    if ok.mean() >= 0.5:
-        refined = refined[ok]
-    area = signed_area(refined)
-    if abs(area) < 0.5 * abs(signed_area(traced)):
-        return traced, signed_area(traced)
-    return refined, area
+    lost_mask = np.isin(labels, removed) if removed.size else None
+    return _Detection(mask, thresh, scale, tuple(lost), lost_mask)
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
@@ -299,7 +253,7 @@ def _silhouettes(img, detection: _Detection, config: SilhouetteConfig) -> list[S
             or pts_c[:, 0].max() >= wc - 1
             or pts_c[:, 1].max() >= hc - 1
         )
-        refined, area = _boundary(img, chain, scale, config)
+        refined, area = subpixel_boundary(img, chain, scale, config)
         if area < 0:
             refined, area = refined[::-1].copy(), -area
         if area < config.min_area_px:
@@ -355,9 +309,19 @@ def find_silhouettes(
     detection = _detect(img, config, 2 if min(height, width) >= 200 else 1, depth)
     found = _silhouettes(img, detection, config)
     if detection.scale == 2 and (detection.lost or not found):
-        # thin objects (under 6 px wide) vanish at half resolution: redo at full
+        # thin objects (under 6 px wide) vanish at half resolution: look at full
+        lost = detection.lost_mask
         detection = _detect(img, config, 1, depth)
-        found = _silhouettes(img, detection, config)
+        full = _silhouettes(img, detection, config)
+        if found and lost is not None:
+            lost = lost.repeat(2, axis=0).repeat(2, axis=1)[:height, :width]
+            thin = [s for s in full if _meets(s, lost)]
+            taken = np.zeros((height, width), bool)
+            for s in thin:
+                u0, v0, u1, v1 = s.box
+                taken[v0:v1, u0:u1] |= s.box_mask
+            full = thin + [s for s in found if not _meets(s, taken)]
+        found = full
     if not found:
         if detection.lost:
             area, thin = max(detection.lost)
@@ -374,6 +338,12 @@ def find_silhouettes(
     return found
 
 
+def _meets(silhouette: Silhouette, pixels: np.ndarray) -> bool:
+    """Whether a silhouette's mask shares a pixel with ``pixels`` (bool, image size)."""
+    u0, v0, u1, v1 = silhouette.box
+    return bool((silhouette.box_mask & pixels[v0:v1, u0:u1]).any())
+
+
 def _holes(img, chains, hierarchy, parent, scale, config) -> list[tuple[np.ndarray, float]]:
     """(clockwise sub-pixel boundary, area [px^2]) of each hole of outer chain ``parent``
     over ``min_hole_area_px``, largest first."""
@@ -384,7 +354,7 @@ def _holes(img, chains, hierarchy, parent, scale, config) -> list[tuple[np.ndarr
         child = hierarchy[child, 0]
         if cv2.contourArea(chain) * scale * scale < config.min_hole_area_px or len(chain) < 8:
             continue
-        refined, area = _boundary(img, chain, scale, config)
+        refined, area = subpixel_boundary(img, chain, scale, config)
         if area > 0:
             refined, area = refined[::-1].copy(), -area
         if -area >= config.min_hole_area_px:

@@ -212,3 +212,18 @@ def test_too_thin_a_bar_is_named():
     image = syn.render([_bar(1.0)], [(150, 140, 50)])
     with pytest.raises(PlannerError, match=r"px wide, under the 3 px the silhouette keeps"):
         find_silhouettes(image)
+
+
+def test_a_thin_bar_leaves_the_other_objects_as_half_resolution_found_them():
+    """The full-resolution look for a bar the half-resolution opening lost (2 px wide, low
+    contrast) redoes only the bar: the disc beside it keeps its half-resolution silhouette
+    (redone at full resolution, a U on a checker table was cut in two at a shadow's edge:
+    tests/test_visual.py)."""
+    disc = syn.ellipse_outline((160.0, 120.0), (50.0, 40.0), 0.2)
+    style = syn.SceneStyle(noise_sigma=3.0)
+    alone = find_silhouettes(syn.render([disc], [(30, 30, 200)], style))
+    bar = _bar(2.0, angle=0.0, centre=(380.0, 330.0))
+    sils = find_silhouettes(syn.render([disc, bar], [(30, 30, 200), (150, 140, 50)], style))
+    assert len(alone) == 1 and len(sils) == 2
+    assert sils[1].area == pytest.approx(800, rel=0.2)  # the bar: 798 px^2 measured
+    np.testing.assert_array_equal(sils[0].boundary, alone[0].boundary)

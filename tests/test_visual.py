@@ -165,6 +165,16 @@ def test_silhouette_survives_30_random_looks(name):
     assert extra <= 5
 
 
+@pytest.mark.slow
+def test_a_speck_lost_in_the_shadow_leaves_the_u_whole():
+    """Seed 24 on the U: a speck of the checker table in the arm's shadow, which the
+    half-resolution opening removes, sends the silhouette to full resolution; redone
+    there, the U was cut in two where the shadow's edge crosses its bar (IoU 0.503). The
+    full resolution now redoes only the speck: the U stays as found (0.995 measured)."""
+    iou, count = _largest_iou("u_shape", visual.random_visual(24), count=True)
+    assert iou >= 0.98 and count == 2  # the U, and the speck at the image border
+
+
 # ---------------------------------------------------------------------------- helpers
 
 
