@@ -12,7 +12,9 @@ import sys
 def main() -> None:
     lock_path, rc, last_line = sys.argv[1], int(sys.argv[2]), sys.argv[3]
     locked = {}
-    for line in open(lock_path, encoding="utf-8"):
+    with open(lock_path, encoding="utf-8") as lock:
+        lines = lock.read().splitlines()
+    for line in lines:
         m = re.match(r"^([A-Za-z0-9_.\-]+)==([^\s;]+)", line)
         if m:
             locked[m.group(1).lower().replace("_", "-")] = m.group(2)

@@ -103,5 +103,7 @@ def test_the_installed_wheel_runs_an_episode_and_plans_outside_the_checkout(whee
     cv2.imwrite(str(elsewhere / "ellipse.png"), image)
     plan = json.loads(run(symgrasp, "plan", "ellipse.png", "--json"))
     assert plan["objects"][0]["grasps"]
-    code = "import gymnasium\nenv = gymnasium.make('symgrasp:symgrasp/Grasp-v0')\nprint(env.spec.id)"
+    code = (
+        "import gymnasium\nenv = gymnasium.make('symgrasp:symgrasp/Grasp-v0')\nprint(env.spec.id)"
+    )
     assert run(str(python), "-c", code).strip() == "symgrasp/Grasp-v0"
