@@ -1,6 +1,7 @@
 """The planning and grasping phases of the grasp sequence: plan the grasp, take it, hold it.
 
-4. plan: the world contour (`symgrasp.controllers.looking`) fitted with a B-spline in metres, a grasp
+4. plan: the world contour (`symgrasp.controllers.looking`) fitted with a B-spline in metres, a
+   grasp
    from the planner for the gripper measured in the compiled model (flat pads or thin
    fingers: `closing_line` says where its axis goes), lifted to the contour's heights
    (`WorldGrasp`); with ``grasp_mode`` "internal" (or "any" when the planner has none) an

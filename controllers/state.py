@@ -1,7 +1,8 @@
 """What the grasp sequence knows and learns: its setup, its state, the grasp in the world.
 
 `SequenceSetup` is fixed before the sequence starts; `SequenceState` is filled in by the
-phases as they run (`symgrasp.controllers.looking`, `symgrasp.controllers.grasping`); `WorldGrasp` is the
+phases as they run (`symgrasp.controllers.looking`, `symgrasp.controllers.grasping`); `WorldGrasp`
+is the
 planned grasp in world coordinates, which the grasping phases execute.
 """
 

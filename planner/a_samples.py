@@ -34,7 +34,8 @@ def sampled_a_grasps(
 
     Args:
         contour: the closed curve.
-        anti: its anti-symmetry set (ordered branches; `symgrasp.planner.grasps.default_antisymmetry`).
+        anti: its anti-symmetry set (ordered branches;
+        `symgrasp.planner.grasps.default_antisymmetry`).
         gripper: the parallel-jaw gripper of the access test.
         mu: friction coefficient, or None (then F < sin(atan(`MU_UNKNOWN_LIMIT`))).
 

@@ -137,7 +137,8 @@ class ParallelJawGripper(Opening):
             resolved at construction, so the attribute is always a number.
         torsion_length: torsional friction of a pad contact per unit sliding friction
             [units], > 0: the pad resists a torque mu x torsion_length x N about its normal
-            (`symgrasp.planner.quality`). Default (None): `TORSION_OF_DEPTH` x jaw_depth (5 mm for the
+            (`symgrasp.planner.quality`). Default (None): `TORSION_OF_DEPTH` x jaw_depth (5 mm for
+            the
             25 mm pads: (2/3) of the 7.5 mm radius of the pressed patch, the simulated
             pads' torsional coefficient per mu).
     """

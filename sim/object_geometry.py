@@ -5,7 +5,8 @@ computed by MuJoCo from the density and the exact geometry (primitive formulas, 
 closed triangle mesh with ``inertia="exact"``); *collision* geoms (group 3, mass 0) are
 convex: the primitive itself, or convex pieces, because MuJoCo collides every mesh as its
 convex hull. Extrusions are split by the exact convex partition of their outline
-(`symgrasp.sim.polygon_partition`), non-convex meshes by CoACD (`symgrasp.sim.mesh_decompose`, cached on
+(`symgrasp.sim.polygon_partition`), non-convex meshes by CoACD (`symgrasp.sim.mesh_decompose`,
+cached on
 disk). Collision geoms keep the table's plain friction; the pads' priority decides pad
 contacts (`symgrasp.sim.compose`).
 

@@ -2,7 +2,8 @@
 
 `rest_poses.stable_quats` finds the statically stable orientations from the convex hull;
 `settling_quats` keeps those that MuJoCo's soft contacts actually hold, checked in a
-scratch world stepped with the ADEPT-1 scene's physics options (`symgrasp.sim.robot.physics_options`,
+scratch world stepped with the ADEPT-1 scene's physics options
+(`symgrasp.sim.robot.physics_options`,
 read from the XML). `sample_pose` draws a pose in a workspace region from a seed.
 """
 

@@ -55,7 +55,8 @@ GRIPPERS = ("jaws", "fingers")
 FINGER_RADIUS = 0.003  # default radius of the thin fingers [m]
 FINGER_RADIUS_RANGE = (0.0005, 0.0125)  # a finger radius outside it is refused [m]
 # Torsional friction of a finger contact per unit mu [m], per metre of finger radius: the
-# planner's default (`symgrasp.planner.fingers.TORSION_OF_RADIUS`), a contact strip about r / 3 wide.
+# planner's default (`symgrasp.planner.fingers.TORSION_OF_RADIUS`), a contact strip about r / 3
+# wide.
 FINGER_TORSION_OF_RADIUS = 0.1
 
 
@@ -244,7 +245,8 @@ def gripper_from_model(model: mujoco.MjModel, clearance: float = GRIPPER_CLEARAN
         clearance: stand-off of each open pad from its contact before closing [m].
 
     Returns:
-        symgrasp.planner.gripper.ParallelJawGripper in metres, or symgrasp.planner.fingers.ThinFingerGripper
+        symgrasp.planner.gripper.ParallelJawGripper in metres, or
+        symgrasp.planner.fingers.ThinFingerGripper
         when the pads are cylinders (`fit_fingers`: radius and torsional friction per mu
         read from the pad geom).
     """

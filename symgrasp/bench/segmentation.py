@@ -3,7 +3,8 @@
 Scenes: from seed s, 2 to 8 objects (built-in extrusions and primitives, and novel objects
 of the report range 1000-1999), each 4 to 5.5 cm across and of its own random colour (each
 channel uniform, redrawn until its contrast with the table is at least
-`symgrasp.sim.visual.MIN_CONTRAST`), laid out by `symgrasp.sim.layout.layout_scene` (each object after the
+`symgrasp.sim.visual.MIN_CONTRAST`), laid out by `symgrasp.sim.layout.layout_scene` (each object
+after the
 first touching an earlier one with probability 0.6) in `VIEW_REGION`, settled, and seen
 by the wrist camera straight down from above the workspace centre (quill raised, 0.30 m
 above the table: its view covers x 0.401 .. 0.619 m, y -0.145 .. 0.145 m of the table,

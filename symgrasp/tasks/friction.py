@@ -89,7 +89,8 @@ def best_type2(contour: Contour, gripper: ParallelJawGripper | ThinFingerGripper
     cannot carry; the 2s grasps of least mu_required lie across the bell's thin tails, 1
     mm from its corners, 34 mm from the centre of mass, where the fingers squeeze the
     piece out at any mu, or across the smile's tips). Not the grip per weight of
-    `symgrasp.planner.quality`: without a mu it rates every grasp above its `MU_UNKNOWN` infinite."""
+    `symgrasp.planner.quality`: without a mu it rates every grasp above its `MU_UNKNOWN`
+    infinite."""
     if isinstance(gripper, ThinFingerGripper):
         grasps = [
             g for g in find_finger_grasps(contour, gripper) if g.kind == "2s" and g.accessible
