@@ -4,6 +4,13 @@ polyline (`symgrasp.planner.bspline.Contour.fit`), and its smoothing constants.
 By default sharp corners stay sharp and straight sides straight
 (`symgrasp.planner.corner_fit`, ``corner_angle=CORNER_ANGLE``); an outline with no corner
 gets the smooth ring fit, a penalised least-squares fit on chord-length parameters.
+
+The fit's cost is bounded on any outline: a polyline of more than `MAX_FIT_POINTS` samples
+is resampled to that many, evenly along its length (the boundary of a huge image), and an
+outline with more than `MAX_CORNERS` sharp samples gets the smooth ring fit: so many
+"corners" are a pixel staircase (a small image scaled up without smoothing) or noise at the
+fit's resolution, not a polygon, and each corner costs the corner fit about seven spans
+(the planner's cost grows faster than the spans: 1,600 spans took minutes).
 """
 
 from __future__ import annotations
@@ -15,6 +22,8 @@ from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.spline_basis import MIN_SPANS, design_matrix
 
 MIN_POINTS = 6  # distinct samples a fit needs at least
+MAX_FIT_POINTS = 8192  # a longer polyline is resampled to this many samples (by length)
+MAX_CORNERS = 64  # an outline with more sharp samples gets the smooth ring fit
 # Smoothing of `Contour.fit`: the weight of its second-difference penalty. It is
 # dimensionless (the same value serves pixels and metres) and shrinks a circle of L spans
 # by about smoothing (2 pi / L)^4 of its radius. One value per kind of input:
@@ -91,6 +100,8 @@ def fit_control_points(
     if xy.shape[0] > 0:
         step = np.linalg.norm(np.roll(xy, -1, axis=0) - xy, axis=1)
         xy = xy[step > 1e-12 * max(float(np.ptp(xy, axis=0).max()), 1e-300)]
+    if xy.shape[0] > MAX_FIT_POINTS:
+        xy = resample_closed(xy, MAX_FIT_POINTS)
     n_points = xy.shape[0]
     if n_points < MIN_POINTS:
         raise PlannerError(f"a contour needs at least {MIN_POINTS} distinct points, got {n_points}")
@@ -102,7 +113,7 @@ def fit_control_points(
     n_spans = int(n_spans)
     if corner_angle is not None:
         with_corners, corners = corner_samples(xy, corner_angle)
-        if len(corners) >= 2:
+        if 2 <= len(corners) <= MAX_CORNERS:
             try:
                 control = fit_with_corners(with_corners, corners, n_spans, smoothing)
             except np.linalg.LinAlgError as err:  # a degenerate piece between corners
@@ -129,3 +140,12 @@ def fit_control_points(
             f"too few points per span to fit {n_spans} spans; use fewer spans or smoothing > 0"
         )
     return np.linalg.solve(normal, design.T @ (xy - centre)) + centre
+
+
+def resample_closed(xy: np.ndarray, n: int) -> np.ndarray:
+    """``n`` samples evenly spaced along the length of a closed polyline (N, 2), the first
+    at its first point: array of shape (n, 2)."""
+    closed = np.vstack([xy, xy[:1]])
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(closed, axis=0), axis=1))]
+    at = np.linspace(0.0, s[-1], n, endpoint=False)
+    return np.column_stack([np.interp(at, s, closed[:, 0]), np.interp(at, s, closed[:, 1])])

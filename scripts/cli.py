@@ -82,7 +82,10 @@ def main(argv: list[str] | None = None) -> int:
         raise
     sub_parser = OneLineParser(prog=f"symgrasp {name}", description=help_text)
     module.add_arguments(sub_parser)
-    args = sub_parser.parse_args(argv[1:])
+    try:
+        args = sub_parser.parse_args(argv[1:])
+    except SystemExit as exit_:  # --help (0), or a bad option, said in one line (2)
+        return int(exit_.code or 0)
     from symgrasp.planner.errors import SymgraspError
 
     try:

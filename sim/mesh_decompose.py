@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from symgrasp.sim.atomic import staged
 from symgrasp.sim.errors import SimError
 
 # Above this many faces CoACD always remeshes first (its voxel pre-processing at
@@ -175,14 +176,6 @@ def _read_cache(path: Path) -> tuple[np.ndarray, ...] | None:
 
 
 def _write_cache(path: Path, pieces: tuple[np.ndarray, ...]) -> None:
-    """Writes the pieces atomically: a temporary file in the same folder, synced, renamed."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp")
-    try:
-        with tmp.open("wb") as f:
-            np.savez(f, **{f"p{i}": p for i, p in enumerate(pieces)})
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    """Writes the pieces atomically (`symgrasp.sim.atomic`: staged beside it, renamed)."""
+    with staged(path) as tmp, tmp.open("wb") as f:
+        np.savez(f, **{f"p{i}": p for i, p in enumerate(pieces)})

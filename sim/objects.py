@@ -198,7 +198,8 @@ def _file_geometry(path: Path, size: float | None, scale: float | None) -> Objec
     if scale is None and size is None and extent.max() > MAX_SIZE:
         raise SimError(
             f"mesh {path} is {extent.max():g} units across, taken as metres; if its units "
-            f"are millimetres give --scale 0.001 (or --size in metres)"
+            f"are millimetres give --size {extent.max() * 1e-3:g} (its largest extent in "
+            "metres; scale=0.001 from Python)"
         )
     if scale is not None:
         loaded.apply_scale(scale)
@@ -249,7 +250,7 @@ def load_object(
     Raises:
         SimError: unknown name, unreadable, empty or flat mesh file, bad size or density;
             a largest extent outside [`MIN_SIZE`, `MAX_SIZE`] (a mesh over `MAX_SIZE` in
-            its own units, likely millimetres, names ``--scale 0.001``) or a mesh thinner
+            its own units, likely millimetres, names the ``--size`` in metres) or a mesh thinner
             than `MIN_THICKNESS`.
     """
     if size is not None and scale is not None:

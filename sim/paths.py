@@ -78,7 +78,7 @@ def output_file(path: str | Path, what: str = "output", suffix: str | None = Non
     """
     path = Path(path)
     if suffix is not None and path.suffix.lower() != suffix.lower():
-        raise PathError(f"{what} {str(path)!r} must end in {suffix}")
+        raise PathError(f"{what} {str(path)!r} does not end in {suffix}")
     try:
         mode = path.stat().st_mode
     except FileNotFoundError:

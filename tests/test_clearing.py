@@ -88,7 +88,7 @@ def test_bad_tables_are_one_line_errors(capsys):
     with pytest.raises(SimError, match="unknown planner"):
         ClearConfig(("egg",), planner="nope")
     assert main(["clear", "--random", "0"]) == 2
-    assert "1 to 10 objects" in capsys.readouterr().err
+    assert "--random must be from 1 to 10, got 0" in capsys.readouterr().err
     assert main(["clear", "--objects", "egg,no_such_object"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no_such_object" in err

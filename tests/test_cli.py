@@ -22,9 +22,10 @@ def test_unknown_command_is_an_error():
 
 def test_negative_seed_is_a_one_line_error(capsys):
     assert main(["episode", "--seed", "-1"]) == 2
-    assert "seed must be a non-negative integer" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--seed: a seed is an integer from 0" in err and err.count("\n") == 1
     assert main(["evaluate", "--objects", "box", "--trials", "1", "--seed", "-1"]) == 2
-    assert "seed must be a non-negative integer" in capsys.readouterr().err
+    assert "--seed: a seed is an integer from 0" in capsys.readouterr().err
 
 
 def test_pictures_must_be_png(tmp_path, capsys):

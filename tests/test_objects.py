@@ -217,7 +217,7 @@ def test_a_size_below_5_mm_is_refused_naming_the_smallest(name):
 
 def test_mesh_sizes_units_and_thin_plates(tmp_path):
     mm = _box_file(tmp_path, (50.0, 30.0, 20.0), "mm.stl")  # a 5 cm box drawn in millimetres
-    with pytest.raises(SimError, match=r"is 50 units across.*--scale 0\.001"):
+    with pytest.raises(SimError, match=r"is 50 units across.*--size 0\.05 \(its largest"):
         load_object(mm)
     assert load_object(mm, scale=0.001).extent == pytest.approx([0.05, 0.03, 0.02])
     assert load_object(mm, size=0.05).extent.max() == pytest.approx(0.05)

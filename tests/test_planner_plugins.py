@@ -34,12 +34,12 @@ def _undirected(a: float, b: float) -> float:
     return abs((a - b + np.pi / 2) % np.pi - np.pi / 2)
 
 
-def test_an_image_level_plug_in_runs_an_episode_from_the_command_line(capsys):
+def test_an_image_level_plug_in_runs_an_episode_and_its_grasp_is_executed():
+    # in this process (the API); `episode` runs it in its own process (the entry-point
+    # test below, and tests/test_bad_inputs.py for plug-ins that exit or crash)
     plugin_planner.PLANNED.clear()
-    assert main(["episode", "--object", "box", "--planner", CENTROID, "--json"]) == 0
-    out, err = capsys.readouterr()
-    record = json.loads(out)
-    assert record["planner"] == CENTROID and f"mu 1 {CENTROID}: success" in err
+    record = run_episode(EpisodeConfig("box", planner=CENTROID)).to_dict()
+    assert record["planner"] == CENTROID
     assert record["success"] is True, record["failure_reason"]
     (planned,) = plugin_planner.PLANNED  # called once, on the inspection view
     grasp = record["grasp"]
@@ -238,9 +238,11 @@ def test_an_installed_distributions_planner_is_a_plain_name_everywhere(
     assert check_planner("centroid") == "centroid"
     plugin_planner.PLANNED.clear()
     assert main(["episode", "--object", "box", "--planner", "centroid", "--json"]) == 0
-    record = json.loads(capsys.readouterr().out)
+    out, err = capsys.readouterr()
+    record = json.loads(out)
     assert record["planner"] == "centroid" and record["success"] is True
-    assert record["grasp"]["kind"] == "centroid" and len(plugin_planner.PLANNED) == 1
+    assert "mu 1 centroid: success" in err
+    assert record["grasp"]["kind"] == "centroid"  # planned in its own process
     out = tmp_path / "r.jsonl"
     args = ["evaluate", "--objects", "box", "--trials", "1", "--planner", "centroid"]
     assert main([*args, "--out", str(out)]) == 0  # in a spawned worker (isolated)

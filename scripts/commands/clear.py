@@ -3,7 +3,9 @@
 Prints a line per pick and a summary line; with ``--json`` the record goes to stdout as
 one JSON document and the summary to stderr; ``--record PATH`` writes the same document
 to a file; ``--video OUT.mp4`` also films it. A table that is not cleared is a result, not
-an error (exit 0); a bad argument exits 2 with one line.
+an error (exit 0); a bad argument or an output path that cannot be written exits 2 with
+one line before the table is built. The record and the video are written atomically
+(`symgrasp.sim.atomic`).
 """
 
 from __future__ import annotations
@@ -13,7 +15,9 @@ import json
 import sys
 from pathlib import Path
 
-from symgrasp.tasks.clear_config import ClearConfig, random_objects
+from symgrasp.scripts.options import count, positive, probability, seed
+from symgrasp.sim import atomic
+from symgrasp.tasks.clear_config import MAX_OBJECTS, ClearConfig, random_objects
 from symgrasp.tasks.clear_record import ClearRecord
 from symgrasp.tasks.clearing import run_clear
 from symgrasp.tasks.planners import add_planner_option
@@ -26,24 +30,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     which.add_argument(
         "--random",
-        type=int,
+        type=count(1, MAX_OBJECTS, "--random"),
         metavar="N",
         help="N objects drawn from the seed, built-in and novel mixed (default 5)",
     )
-    parser.add_argument("--size", type=float, help="every object's largest extent [m]")
-    parser.add_argument("--seed", type=int, default=0, help="layout seed (default 0)")
-    parser.add_argument("--mu", type=float, default=1.0, help="pad friction (default 1.0)")
+    parser.add_argument("--size", type=positive, help="every object's largest extent [m]")
+    parser.add_argument("--seed", type=seed, default=0, help="layout seed (default 0)")
+    parser.add_argument("--mu", type=positive, default=1.0, help="pad friction (default 1.0)")
     add_planner_option(parser)
     parser.add_argument(
         "--touching",
-        type=float,
+        type=probability,
         default=0.0,
         help="probability that an object is laid against an earlier one (default 0: apart)",
     )
-    parser.add_argument("--max-picks", type=int, help="most picks tried (default 2 N + 2)")
-    parser.add_argument("--video", metavar="OUT.mp4", help="also record an H.264 video")
+    parser.add_argument(
+        "--max-picks",
+        type=count(1, MAX_PICKS, "--max-picks"),
+        help="most picks tried (default 2 N + 2)",
+    )
+    parser.add_argument("--video", metavar="OUT.mp4", type=Path, help="also record an H.264 video")
     parser.add_argument("--json", action="store_true", help="print the record as JSON")
     parser.add_argument("--record", metavar="OUT.json", type=Path, help="write the record here")
+
+
+MAX_PICKS = 1000  # --max-picks at most
 
 
 def config_of(args: argparse.Namespace) -> ClearConfig:
@@ -93,6 +104,9 @@ def summary(record: ClearRecord) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from symgrasp.scripts.commands.episode import check_outputs
+
+    check_outputs(args)
     config = config_of(args)
     if args.video:
         from symgrasp.tasks.clear_video import record_clear
@@ -111,6 +125,5 @@ def run(args: argparse.Namespace) -> int:
         json.dump(document, sys.stdout, indent=1)
         print()
     if args.record:
-        args.record.parent.mkdir(parents=True, exist_ok=True)
-        args.record.write_text(json.dumps(document, indent=1) + "\n")
+        atomic.write_text(args.record, json.dumps(document, indent=1) + "\n")
     return 0

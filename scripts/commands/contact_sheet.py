@@ -3,7 +3,9 @@
 Each object gets its own scene (seeded pose in the workspace, settled); the arm is then
 posed with the quill raised so that the wrist camera is straight above the object's
 centre of mass (closed-form SCARA inverse kinematics, `symgrasp.controllers.scara`), and the wrist
-camera's 640 x 480 image is shrunk into a labelled grid cell. Output: one PNG.
+camera's 640 x 480 image is shrunk into a labelled grid cell. Output: one PNG, its path
+checked before the first scene is built and the file written atomically
+(`symgrasp.sim.atomic`).
 """
 
 from __future__ import annotations
@@ -17,9 +19,12 @@ import numpy as np
 
 from symgrasp.controllers.scara import ScaraKinematics
 from symgrasp.controllers.wrist import Wrist
+from symgrasp.scripts.options import seed
+from symgrasp.sim.atomic import staged
 from symgrasp.sim.compose import build_scene
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.objects import list_objects, load_object
+from symgrasp.sim.paths import output_file
 from symgrasp.sim.render import SceneRenderer
 from symgrasp.sim.scene import Scene
 
@@ -33,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", type=Path, default=Path("out/contact_sheet.png"), help="PNG file to write"
     )
-    parser.add_argument("--seed", type=int, default=0, help="pose seed (default 0)")
+    parser.add_argument("--seed", type=seed, default=0, help="pose seed (default 0)")
 
 
 def camera_over(scene: Scene, p_world: np.ndarray) -> None:
@@ -79,11 +84,12 @@ def contact_sheet(seed: int = 0) -> np.ndarray:
 
 
 def run(args: argparse.Namespace) -> int:
-    sheet = contact_sheet(args.seed)
     if args.out.suffix.lower() != ".png":
         raise SimError(f"the contact sheet is a PNG: {str(args.out)!r} does not end in .png")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(args.out), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR)):
-        raise SimError(f"cannot write {str(args.out)!r}")
+    output_file(args.out, "--out")
+    sheet = contact_sheet(args.seed)
+    with staged(args.out) as tmp:
+        if not cv2.imwrite(str(tmp), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR)):
+            raise SimError(f"cannot write {str(args.out)!r}")
     print(f"wrote {args.out} ({len(list_objects())} objects, {sheet.shape[1]}x{sheet.shape[0]})")
     return 0

@@ -2,8 +2,13 @@
 
 Prints a one-line summary; with ``--json`` the episode record goes to stdout as one JSON
 document and the summary to stderr; ``--record PATH`` writes the same document to a file.
-A failed episode is a result, not an error: the exit status is 0 with its record. A bad
-argument (unknown object, bad mu or size) exits 2.
+A failed episode is a result, not an error: the exit status is 0 with its record; a
+plug-in planner runs in its own process, so one that raises, exits or crashes is the
+episode's planning failure (`symgrasp.tasks.plugin_process`). A bad
+argument (unknown object, bad mu or size, an output path that cannot be written) exits 2
+with one line before the episode starts. The record and the video are written atomically
+(`symgrasp.sim.atomic`): an episode that fails or is interrupted leaves files already at
+those paths as they were.
 """
 
 from __future__ import annotations
@@ -15,9 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
+from symgrasp.scripts.options import positive, seed
+from symgrasp.sim import atomic
 from symgrasp.sim.objects import DEFAULT_OBJECT
+from symgrasp.sim.paths import output_file
 from symgrasp.tasks.episode import EpisodeConfig, EpisodeRecord, run_episode
-from symgrasp.tasks.planners import add_planner_option
+from symgrasp.tasks.planners import add_planner_option, make_planner
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,13 +34,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_OBJECT,
         help=f"built-in object name or mesh file path (default {DEFAULT_OBJECT})",
     )
-    parser.add_argument("--size", type=float, help="largest extent of the object [m]")
-    parser.add_argument("--seed", type=int, default=0, help="pose seed (default 0)")
-    parser.add_argument("--mu", type=float, default=1.0, help="pad friction (default 1.0)")
+    parser.add_argument("--size", type=positive, help="largest extent of the object [m]")
+    parser.add_argument("--seed", type=seed, default=0, help="pose seed (default 0)")
+    parser.add_argument("--mu", type=positive, default=1.0, help="pad friction (default 1.0)")
     add_planner_option(parser)
     add_adversity_options(parser)
     add_gripper_options(parser)
-    parser.add_argument("--video", metavar="OUT.mp4", help="also record an H.264 video")
+    parser.add_argument("--video", metavar="OUT.mp4", type=Path, help="also record an H.264 video")
     parser.add_argument("--json", action="store_true", help="print the record as JSON")
     parser.add_argument("--record", metavar="OUT.json", type=Path, help="write the record here")
 
@@ -47,7 +55,7 @@ def add_gripper_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--finger-radius",
-        type=float,
+        type=positive,
         default=0.003,
         help="thin fingers' radius [m] (default 0.003)",
     )
@@ -71,9 +79,9 @@ def gripper_fields(args: argparse.Namespace) -> dict:
 
 def add_adversity_options(parser: argparse.ArgumentParser) -> None:
     """--mass, --grip-force, --camera-error, --visual (one episode's; `adversity`)."""
-    parser.add_argument("--mass", type=float, help="object mass [kg] (default: its density)")
+    parser.add_argument("--mass", type=positive, help="object mass [kg] (default: its density)")
     parser.add_argument(
-        "--grip-force", type=float, help="squeeze force limit of each pad [N] (default 30)"
+        "--grip-force", type=positive, help="squeeze force limit of each pad [N] (default 30)"
     )
     parser.add_argument(
         "--camera-error",
@@ -127,7 +135,20 @@ def summary(record: EpisodeRecord) -> str:
     return f"{head}: {outcome} ({record.wall_time:.2f} s wall, {record.sim_time:.2f} s simulated)"
 
 
+def check_outputs(args: argparse.Namespace) -> None:
+    """The ``--video`` and ``--record`` paths, checked before the episode
+    (`symgrasp.sim.paths.output_file`); PathError otherwise."""
+    if args.video:
+        from symgrasp.sim.mp4 import thumbnail_path
+
+        output_file(args.video, "--video", suffix=".mp4")
+        output_file(thumbnail_path(args.video), "--video's thumbnail")
+    if args.record:
+        output_file(args.record, "--record")
+
+
 def run(args: argparse.Namespace) -> int:
+    check_outputs(args)
     config = EpisodeConfig(
         object=args.object,
         size=args.size,
@@ -137,20 +158,21 @@ def run(args: argparse.Namespace) -> int:
         **adversity(args),
         **gripper_fields(args),
     )
+    # a plug-in runs in its own process: one that exits or crashes is a planning failure
+    planner = make_planner(config.planner, config.seed, isolate=True)
     if args.video:
         from symgrasp.sim.mp4 import mp4_path
         from symgrasp.tasks.video import record_episode
 
-        record = record_episode(config, mp4_path(args.video))
+        record = record_episode(config, mp4_path(args.video), planner=planner)
     else:
-        record = run_episode(config)
+        record = run_episode(config, planner=planner)
     document = json.dumps(record.to_dict(), indent=2)
     if args.json:
         print(document)
     print(summary(record), file=sys.stderr if args.json else sys.stdout)
     if args.record:
-        args.record.parent.mkdir(parents=True, exist_ok=True)
-        args.record.write_text(document + "\n")
+        atomic.write_text(args.record, document + "\n")
     for label, path in (("video", args.video), ("record", args.record)):
         if path:
             print(f"{label}: {path}", file=sys.stderr if args.json else sys.stdout)

@@ -27,6 +27,14 @@ mu_required executed at mu = ratio x mu_required for each ``--ratios`` value (se
 `symgrasp.tasks.friction`; with ``--gripper jaws`` the type 2a grasps, with
 ``--gripper fingers`` the type 2s ones; squeezed from outside only); ``--objects all``
 means its default objects there.
+
+Every option is checked before the first episode: counts, seeds, probabilities and
+ranges as they are parsed (`symgrasp.scripts.options`), the plan's size (at most
+`symgrasp.running.plan.MAX_EPISODES` episodes), and the outputs: ``--out`` must be a
+results file of symgrasp's or none (a file of other text is never written, ``--restart``
+included), and the summary and report beside it may replace only files symgrasp wrote
+(`symgrasp.reporting.owned_files`). Results files are read by the one reader
+(`symgrasp.reporting.results_reader`): a malformed line is skipped and named.
 """
 
 from __future__ import annotations
@@ -36,7 +44,10 @@ from pathlib import Path
 from typing import NamedTuple
 
 from symgrasp.scripts.commands.episode import add_gripper_options, gripper_fields
+from symgrasp.scripts.options import count, positive, probability, seed
 from symgrasp.tasks.errors import EvaluationError
+
+MAX_COUNT = 1_000_000  # --trials, --scenes at most (`symgrasp.running.plan.MAX_EPISODES`)
 
 
 def _floats(text: str) -> tuple[float, ...]:
@@ -131,7 +142,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "the bin (uses --scenes, --objects-per-table, --objects, --planner, --mu, --seed)",
     )
     parser.add_argument(
-        "--scenes", type=int, default=20, help="clear: number of tables (default 20)"
+        "--scenes",
+        type=count(1, MAX_COUNT, "--scenes"),
+        default=20,
+        help="clear: number of tables (default 20)",
     )
     parser.add_argument(
         "--objects-per-table",
@@ -142,7 +156,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--touching",
-        type=float,
+        type=probability,
         default=0.0,
         help="clear: probability that an object is laid against an earlier one (default 0)",
     )
@@ -159,7 +173,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="'all' (the built-in objects) or comma-separated object names and mesh paths "
         "(default: the suite's)",
     )
-    parser.add_argument("--trials", type=int, default=10, help="poses per object (default 10)")
+    parser.add_argument(
+        "--trials",
+        type=count(1, MAX_COUNT, "--trials"),
+        default=10,
+        help="poses per object (default 10)",
+    )
     parser.add_argument(
         "--mu",
         type=_mus,
@@ -190,12 +209,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="comma-separated planners: symmetry, paper, brute, pca, random, or 'all'; "
         "module:Class or module:function runs one of your own",
     )
-    parser.add_argument("--seed", type=int, default=0, help="base seed of the poses")
+    parser.add_argument("--seed", type=seed, default=0, help="base seed of the poses")
     parser.add_argument(
         "--out", type=Path, default=Path("out/results.jsonl"), help="JSON lines results file"
     )
     parser.add_argument(
-        "--jobs", type=int, default=1, help="worker processes (output order is unchanged)"
+        "--jobs",
+        type=count(1, 4096, "--jobs"),
+        default=1,
+        help="worker processes (output order is unchanged)",
     )
     parser.add_argument(
         "--restart",
@@ -216,7 +238,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--timeout",
-        type=float,
+        type=positive,
         default=600.0,
         help="wall-time limit of one episode [s] (default 600); a longer one is a crash",
     )
@@ -240,13 +262,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def check_outputs(results: Path, restart: bool = False) -> None:
+    """Before any work: the results file is symgrasp's or none (``restart`` or not), and
+    the summary and report files beside it are none or symgrasp's."""
+    from symgrasp.reporting.html_report import check_report_folder, report_dir
+    from symgrasp.reporting.report import check_summary
+    from symgrasp.running.results_file import check_results_file
+
+    check_results_file(results)
+    check_summary(results)
+    check_report_folder(report_dir(results))
+
+
 def _run_options(args: argparse.Namespace) -> dict:
     """The `run_batch` options of the command line: resume, isolation, time limit, backend."""
     from symgrasp.reporting import report
+    from symgrasp.running.batch import max_jobs
 
-    report.discard_summary(args.out)  # the old summary no longer describes --out
     if args.address and args.backend != "ray":
         raise EvaluationError("--address needs --backend ray")
+    if args.jobs > max_jobs(args.backend):
+        raise EvaluationError(f"--jobs must be from 1 to {max_jobs(args.backend)}")
+    report.discard_summary(args.out)  # the old summary no longer describes --out
     return {
         "restart": args.restart,
         "isolate": True,
@@ -303,12 +340,15 @@ def run(args: argparse.Namespace) -> int:
     from symgrasp.running.clear_batch import is_clear_results
     from symgrasp.tasks.planners import PLANNERS
 
+    check_outputs(args.summary_of or args.out)
     if args.task == "clear" or (args.summary_of is not None and is_clear_results(args.summary_of)):
         return run_clear(args)
     _apply_suite(args)
     if args.summary_of is not None:
         records = batch.load_records(args.summary_of)
-        sweep = bool(records) and all("ratio" in r for r in records)
+        if not records:
+            raise EvaluationError(f"{args.summary_of}: no episodes to summarise")
+        sweep = all("ratio" in r for r in records)
         write = friction_report.write_report if sweep else report.write_summary
         paths = write(records, args.summary_of)
     elif args.friction_sweep:

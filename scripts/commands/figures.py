@@ -36,6 +36,8 @@ from symgrasp.planner.bspline import Contour
 from symgrasp.planner.grasps import Grasp, find_grasps
 from symgrasp.planner.gripper import ParallelJawGripper
 from symgrasp.planner.symmetry import SymmetrySet, symmetry_set
+from symgrasp.sim.atomic import staged
+from symgrasp.sim.paths import output_dir
 
 SHAPES = ("egg", "ellipse", "smile", "gaussian_bell", "cookie_cutter_bell")
 GRIPPER = ParallelJawGripper(jaw_thickness=0.08, jaw_depth=0.5, max_opening=2.6, clearance=0.05)
@@ -48,8 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    out: Path = output_dir(args.out, "--out")
     for name in SHAPES:
         contour = Contour.fit(getattr(shapes, name)(600))
         anti = antisymmetry_set(contour)
@@ -64,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
             fig = Figure(figsize=(7.6, 6.4), layout="constrained")
             draw(fig.add_subplot(), name, contour, anti, sym, grasps)
             path = out / f"{name}_{kind}.png"
-            fig.savefig(path, dpi=110)
+            with staged(path) as tmp:
+                fig.savefig(tmp, dpi=110)
             print(path)
     from symgrasp.tasks.affine_views import affine_views  # renders: only when drawn
 
@@ -72,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
     fig = Figure(figsize=(12.0, 5.4), layout="constrained")
     _figure4(fig, views)
     path = out / "figure4_rendered.png"
-    fig.savefig(path, dpi=110)
+    with staged(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     print(path)
     return 0
 

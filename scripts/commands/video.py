@@ -7,6 +7,11 @@ thumbnail per object into the ``--out`` folder (``<object>_seed<N>.mp4``), one e
 time, each with the same seed, mu, planner and adversity (``--mass``, ``--grip-force``,
 ``--camera-error``, ``--visual``, as in ``symgrasp episode``). Each episode's record is
 printed as one JSON line (``--json``) or as a one-line outcome.
+
+Every option and output path is checked before the first episode (`--resolution` from
+320x240 to 1280x960, even; a folder or FIFO where the MP4 goes is refused). Each video and
+its thumbnail are written atomically, together (`symgrasp.sim.atomic`): a render that fails
+or is interrupted leaves files already at those paths as they were.
 """
 
 from __future__ import annotations
@@ -16,7 +21,9 @@ import json
 from pathlib import Path
 
 from symgrasp.scripts.commands.episode import add_adversity_options, adversity
+from symgrasp.scripts.options import positive, resolution, seed
 from symgrasp.sim.errors import SimError
+from symgrasp.sim.paths import output_dir, output_file
 from symgrasp.tasks.planners import add_planner_option
 
 
@@ -24,9 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     which = parser.add_mutually_exclusive_group(required=True)
     which.add_argument("--object", help="built-in object name or mesh file path")
     which.add_argument("--objects", help="batch: comma-separated names or paths, or 'all'")
-    parser.add_argument("--size", type=float, default=None, help="object size [m]")
-    parser.add_argument("--seed", type=int, default=0, help="pose seed (default 0)")
-    parser.add_argument("--mu", type=float, default=1.0, help="pad friction (default 1.0)")
+    parser.add_argument("--size", type=positive, default=None, help="object size [m]")
+    parser.add_argument("--seed", type=seed, default=0, help="pose seed (default 0)")
+    parser.add_argument("--mu", type=positive, default=1.0, help="pad friction (default 1.0)")
     add_planner_option(parser)
     add_adversity_options(parser)
     parser.add_argument(
@@ -35,28 +42,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="MP4 file (one object; default out/episode.mp4) or folder (batch; out/videos)",
     )
-    parser.add_argument("--fps", type=float, default=30.0, help="playback rate (30 = real time)")
+    parser.add_argument("--fps", type=positive, default=30.0, help="playback rate (30 = real time)")
     parser.add_argument(
-        "--resolution", default="960x540", help="video WIDTHxHEIGHT, even (default 960x540)"
+        "--resolution",
+        type=resolution,
+        default=(960, 540),
+        help="video WIDTHxHEIGHT, even, 320x240 to 1280x960 (default 960x540)",
     )
     parser.add_argument("--json", action="store_true", help="print each record as JSON")
-
-
-def _resolution(text: str) -> tuple[int, int]:
-    try:
-        width, height = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise SimError(f"--resolution must look like 640x480, got {text!r}") from None
-    return width, height
 
 
 def run(args: argparse.Namespace) -> int:
     from symgrasp.sim.mp4 import mp4_path, thumbnail_path
     from symgrasp.sim.objects import list_objects
     from symgrasp.tasks.episode import EpisodeConfig
-    from symgrasp.tasks.video import record_episode
+    from symgrasp.tasks.video import check_size, record_episode
 
-    size = _resolution(args.resolution)
+    size = args.resolution
+    check_size(size)
     if args.object is not None:
         jobs = [(args.object, mp4_path(args.out or Path("out/episode.mp4")))]
     else:
@@ -64,11 +67,18 @@ def run(args: argparse.Namespace) -> int:
         folder = args.out or Path("out/videos")
         if folder.suffix.lower() == ".mp4":
             raise SimError("a batch writes one video per object: --out must be a folder")
+        output_dir(folder, "--out")
         jobs = [
             (name.strip(), folder / f"{Path(name.strip()).stem}_seed{args.seed}.mp4")
             for name in names
             if name.strip()
         ]
+        if not jobs:
+            raise SimError("--objects names no object")
+    for _, out in jobs:
+        output_file(out, "--out", suffix=".mp4")
+        output_file(thumbnail_path(out), "the thumbnail")
+    configs = []
     for name, out in jobs:
         config = EpisodeConfig(
             object=name,
@@ -78,6 +88,8 @@ def run(args: argparse.Namespace) -> int:
             planner=args.planner,
             **adversity(args),
         )
+        configs.append((name, out, config))  # every episode's options checked first
+    for name, out, config in configs:
         record = record_episode(config, out, fps=args.fps, size=size)
         if args.json:
             print(json.dumps(record.to_dict(), sort_keys=True))

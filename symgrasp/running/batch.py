@@ -11,6 +11,7 @@ resumes: the episodes already there are skipped (`run_batch`).
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import sys
 from collections.abc import Callable, Iterator, Sequence
@@ -24,6 +25,8 @@ from symgrasp.running.results_file import ResultsFile
 from symgrasp.running.workers import WorkerPool
 from symgrasp.tasks.errors import EvaluationError
 from symgrasp.tasks.spec import EpisodeSpec, run_spec
+
+MAX_RAY_JOBS = 4096  # Ray tasks in flight at most (--jobs with --backend ray)
 
 
 def _matches(record: dict[str, Any], spec: EpisodeSpec) -> bool:
@@ -98,8 +101,8 @@ def run_batch(
     Returns:
         Every record of the plan, the earlier ones included, in batch order.
     """
-    if jobs < 1:
-        raise EvaluationError(f"--jobs must be at least 1, got {jobs}")
+    if not 1 <= jobs <= max_jobs(backend):
+        raise EvaluationError(f"--jobs must be from 1 to {max_jobs(backend)}, got {jobs}")
     if timeout is not None and not timeout > 0:
         raise EvaluationError(f"--timeout must be positive, got {timeout}")
     if backend not in ("pool", "ray"):
@@ -130,6 +133,12 @@ def run_batch(
                 bar.update(record)
         bar.close()
     return [done[spec.index] for spec in specs]
+
+
+def max_jobs(backend: str = "pool") -> int:
+    """Most ``--jobs``: for local worker processes 4 x this machine's CPUs (more only
+    thrash), for Ray tasks `MAX_RAY_JOBS`."""
+    return MAX_RAY_JOBS if backend == "ray" else 4 * (os.cpu_count() or 1)
 
 
 def _run(

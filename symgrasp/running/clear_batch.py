@@ -27,6 +27,7 @@ from symgrasp.reporting.report import results_provenance, summary_folder, summar
 from symgrasp.reporting.results_reader import read_results
 from symgrasp.reporting.statistics import Z_95, wilson_interval
 from symgrasp.running.batch import EvaluationError, load_records
+from symgrasp.running.plan import check_episodes
 from symgrasp.tasks.clear_config import MAX_OBJECTS, ClearConfig, random_objects
 from symgrasp.tasks.clearing import run_clear
 from symgrasp.tasks.planners import check_planner
@@ -116,6 +117,15 @@ class ClearPlan:
     def __post_init__(self) -> None:
         if self.scenes < 1:
             raise EvaluationError(f"--scenes must be at least 1, got {self.scenes}")
+        check_episodes(self.scenes * len(self.planners), "a clear evaluation")
+        if not (math.isfinite(self.mu) and self.mu > 0):
+            raise EvaluationError(f"mu must be a positive number, got {self.mu}")
+        if int(self.seed) != self.seed or self.seed < 0:
+            raise EvaluationError(f"seed must be a non-negative integer, got {self.seed}")
+        if not 0.0 <= self.touching <= 1.0:
+            raise EvaluationError(
+                f"--touching must be a probability in [0, 1], got {self.touching}"
+            )
         low, high = self.sizes
         if not 1 <= low <= high <= MAX_OBJECTS:
             raise EvaluationError(
@@ -147,9 +157,13 @@ def load_clear_records(path: str | Path) -> list[dict[str, Any]]:
         EvaluationError: unreadable, not JSON lines, or lines of another task.
     """
     records = load_records(path)
+    if not records:
+        raise EvaluationError(f"{path}: no clear episodes in it")
     other = next((i for i, r in enumerate(records, 1) if r.get("task") != "clear"), None)
     if other is not None:
-        raise EvaluationError(f"{path}:{other}: not a clear episode (run with --task grasp)")
+        raise EvaluationError(
+            f"{path}: record {other} is not a clear episode (summarise it with --task grasp)"
+        )
     return records
 
 

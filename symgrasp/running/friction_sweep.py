@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from symgrasp.running.batch import run_batch
+from symgrasp.running.plan import check_episodes
 from symgrasp.sim.objects import load_object
 from symgrasp.sim.robot import FINGER_RADIUS
 from symgrasp.tasks.errors import EvaluationError
@@ -38,6 +39,7 @@ def sweep_specs(
         raise EvaluationError(f"--trials must be at least 1, got {trials}")
     if not ratios or any(not (r > 0 and np.isfinite(r)) for r in ratios):
         raise EvaluationError(f"every ratio must be positive and finite, got {list(ratios)}")
+    check_episodes(len(objects) * trials * len(ratios), "a friction sweep")
     specs: list[EpisodeSpec] = []
     for name in objects:
         mu_required = reference_for(name, gripper, finger_radius).mu_required

@@ -22,6 +22,23 @@ from symgrasp.tasks.record import VISUAL_MODES, adversity_seed
 from symgrasp.tasks.spec import EpisodeSpec, trial_seed
 
 MU_STREAM = 7  # third seed word of the per-trial mu draw (independent of the pose seed)
+# Most episodes of one evaluation (a million: weeks of one core's time), and most objects
+# one --objects argument names; a larger request is refused before anything is built.
+MAX_EPISODES = 1_000_000
+MAX_OBJECTS = 10_000
+
+
+def check_episodes(n: int, what: str = "an evaluation") -> None:
+    """Refuses a plan of more than `MAX_EPISODES` episodes (one line, before it is built).
+
+    Raises:
+        EvaluationError: ``n`` is over the limit.
+    """
+    if n > MAX_EPISODES:
+        raise EvaluationError(
+            f"{what} of {n:,} episodes is over the limit of {MAX_EPISODES:,}: "
+            "ask for fewer trials, objects or conditions"
+        )
 
 
 def resolve_objects(text: str) -> list[tuple[str, bool]]:
@@ -42,6 +59,8 @@ def resolve_objects(text: str) -> list[tuple[str, bool]]:
     names = [name for item in text.split(",") for name in _expand(item.strip())]
     if not names:
         raise EvaluationError("--objects names no object")
+    if len(names) > MAX_OBJECTS:
+        raise EvaluationError(f"--objects names {len(names):,} objects, over {MAX_OBJECTS:,}")
     return [(name, bool(load_object(name).concave)) for name in names]
 
 
@@ -62,6 +81,8 @@ def _expand(item: str) -> list[str]:
         raise EvaluationError(f"--objects: {item!r} is not novel:N or novel:A..B") from None
     if low < 0 or high < low:
         raise EvaluationError(f"--objects: {item!r} names no novel object")
+    if high - low >= MAX_OBJECTS:
+        raise EvaluationError(f"--objects: {item!r} names over {MAX_OBJECTS:,} objects")
     return [f"{novel.NOVEL_PREFIX}{k}" for k in range(low, high + 1)]
 
 
@@ -109,6 +130,11 @@ class EvaluationPlan:
             raise EvaluationError("need one concavity flag per object")
         if self.trials < 1:
             raise EvaluationError(f"--trials must be at least 1, got {self.trials}")
+        if int(self.seed) != self.seed or self.seed < 0:
+            raise EvaluationError(f"seed must be a non-negative integer, got {self.seed}")
+        n_mus = 1 if self.mu_range is not None else len(self.mus)
+        sizes = (self.masses, self.grip_forces, self.camera_errors, self.planners)
+        check_episodes(len(self.objects) * self.trials * n_mus * math.prod(map(len, sizes)))
         if self.mu_range is None and not self.mus:
             raise EvaluationError("no mu values to evaluate")
         if any(not (mu > 0 and math.isfinite(mu)) for mu in self.mus):

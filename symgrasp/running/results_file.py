@@ -139,6 +139,21 @@ class ResultsFile:
             self._lock = None
 
 
+def check_results_file(path: str | Path) -> Path:
+    """``path`` if an evaluation may write its results there (`check_results_out`) and, when
+    it exists, it is a results file of symgrasp's (checked before any work; `ResultsFile`
+    checks again under its lock).
+
+    Raises:
+        EvaluationError: not a regular file, a folder it cannot write in, a binary file or
+            a file of other text (one line; the file is left as it is).
+    """
+    path = check_results_out(path)
+    if path.exists():
+        ResultsFile(path)._read()
+    return path
+
+
 def check_results_out(path: str | Path) -> Path:
     """``path`` if an evaluation may write its results there: a regular file or none, in
     a folder it can write in (`symgrasp.sim.paths.output_file`), before any episode runs.

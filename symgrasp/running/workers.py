@@ -24,6 +24,8 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
+from symgrasp.tasks.plugin_process import die_with_parent, exit_text
+
 _POLL_S = 0.5  # longest wait between checks of the wall-time limits [s]
 _STOP_S = 2.0  # a stopping worker gets this long before SIGKILL [s]
 
@@ -44,34 +46,11 @@ class EpisodeTimeout(WorkerDied):
     """An item ran longer than the pool's wall-time limit; its worker was killed."""
 
 
-def exit_text(exitcode: int | None) -> str:
-    """A process exit status as text: ``signal SIGSEGV`` or ``exit status 3``."""
-    if exitcode is None:
-        return "unknown exit status"
-    if exitcode < 0:
-        try:
-            return f"signal {signal.Signals(-exitcode).name}"
-        except ValueError:
-            return f"signal {-exitcode}"
-    return f"exit status {exitcode}"
-
-
-def _die_with_parent() -> None:
-    """Asks Linux to SIGKILL this process when its parent dies (a no-op elsewhere)."""
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-
-
 def _worker_main(conn: Connection, pickled_fn: bytes, parent: int) -> None:
     """A worker's loop: receive (number, item); send ("start", number) then
     ("done", number, result or exception)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _die_with_parent()
+    die_with_parent()
     if os.getppid() != parent:  # the parent died before the request above
         return
     fn = pickle.loads(pickled_fn)  # imports fn's module: seconds, hence after the request

@@ -114,7 +114,8 @@ def ranking(name: str, seed: int) -> GraspRanking:
 
 def optimal_grasps(contour: Contour, gripper, mu: float | None, antisymmetry=None) -> list[Grasp]:
     """The optimal grasps for the gripper: `find_grasps` for flat pads (grasps on A),
-    `symgrasp.planner.fingers.find_finger_grasps` for thin fingers (on A and S, type 2s included)."""
+    `symgrasp.planner.fingers.find_finger_grasps` for thin fingers (on A and S, type 2s
+    included)."""
     if isinstance(gripper, ThinFingerGripper):
         return find_finger_grasps(contour, gripper, mu, antisymmetry)
     return find_grasps(contour, gripper, mu, antisymmetry=antisymmetry)
@@ -202,12 +203,15 @@ def check_planner(name: str) -> str:
     return name
 
 
-def make_planner(name: str, seed: int) -> GraspPlanner:
+def make_planner(name: str, seed: int, isolate: bool = False) -> GraspPlanner:
     """The contour-level planner an episode runs for `name` (module doc).
 
     Args:
         name: one of `PLANNERS`, or a plug-in ``module:attr``.
         seed: the episode's seed: seeds "random", and a plug-in class taking ``seed=``.
+        isolate: run a plug-in in its own process (`symgrasp.tasks.plugin_process`): one
+            that exits or crashes its process is then the episode's planning failure
+            too (in-process, an exception or ``sys.exit`` is); built-ins run here.
 
     Returns:
         The `GraspPlanner`; for an image-level plug-in a `ViewPlanner`, to be shown the
@@ -222,7 +226,15 @@ def make_planner(name: str, seed: int) -> GraspPlanner:
             return lambda contour, gripper, mu: first_executable(rank(contour, gripper, mu))
         return lambda contour, gripper, mu: next(iter(rank(contour, gripper, mu)), None)
     obj, kind = _plugin(name)
-    if isinstance(obj, type):
+    if isolate:
+        from symgrasp.tasks.plugin_process import IsolatedPlugin
+
+        made = obj
+        obj = IsolatedPlugin(
+            (lambda: instantiate(made, seed, name)) if isinstance(made, type) else (lambda: made),
+            name,
+        )
+    elif isinstance(obj, type):
         obj = instantiate(obj, seed, name)
     if kind == "contour":
         return ContourPlugin(obj, name)

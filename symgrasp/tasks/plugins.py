@@ -34,6 +34,13 @@ def first_line(err: BaseException) -> str:
     return f"{name}: {text.splitlines()[0]}" if text else name
 
 
+def plugin_failure(name: str, err: BaseException) -> PlannerError:
+    """The planning failure of a plug-in that raised ``err`` (or called sys.exit)."""
+    if isinstance(err, SystemExit):
+        return PlannerError(f"planner {name} called sys.exit({err.code!r})")
+    return PlannerError(f"planner {name} raised {first_line(err)}")
+
+
 class ViewPlanner:
     """An image-level planner run as the episode's contour-level `GraspPlanner`.
 
@@ -74,10 +81,10 @@ class ViewPlanner:
         plan = getattr(self.planner, "plan", self.planner)
         try:
             grasps = list(plan(observation))
-        except SymgraspError:
+        except (SymgraspError, KeyboardInterrupt):
             raise
-        except Exception as err:  # a plug-in's bug is the episode's planning failure
-            raise PlannerError(f"planner {self.name} raised {first_line(err)}") from err
+        except BaseException as err:  # a plug-in's bug (sys.exit too) fails the planning
+            raise plugin_failure(self.name, err) from err
         bad = [type(g).__name__ for g in grasps if not isinstance(g, PlanarGrasp)]
         if bad:
             raise PlannerError(
@@ -109,10 +116,10 @@ class ContourPlugin:
     ) -> Grasp | None:
         try:
             grasp = self.planner(contour, gripper, mu)
-        except SymgraspError:
+        except (SymgraspError, KeyboardInterrupt):
             raise
-        except Exception as err:  # a plug-in's bug is the episode's planning failure
-            raise PlannerError(f"planner {self.name} raised {first_line(err)}") from err
+        except BaseException as err:  # a plug-in's bug (sys.exit too) fails the planning
+            raise plugin_failure(self.name, err) from err
         if isinstance(grasp, PlanarGrasp):
             return grasp_on_contour(grasp, contour, gripper)
         if grasp is None or isinstance(grasp, Grasp):
@@ -202,5 +209,7 @@ def instantiate(cls: type, seed: int, spec: str) -> object:
         takes_seed = False
     try:
         return cls(seed=seed) if takes_seed else cls()
-    except Exception as err:
+    except KeyboardInterrupt:
+        raise
+    except BaseException as err:  # sys.exit in a constructor too: a bad planner
         raise SimError(f"planner {spec!r}: {cls.__name__}() raised {first_line(err)}") from None

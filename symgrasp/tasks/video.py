@@ -34,6 +34,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from symgrasp.controllers.sequence import WorldGrasp
+from symgrasp.controllers.state import GraspPlanner
 from symgrasp.sim.atomic import StagedFile
 from symgrasp.sim.mp4 import Mp4Writer, VideoError, thumbnail_path, write_png
 from symgrasp.sim.overlay import FrameLayout, GraspPixels, compose_frame
@@ -153,6 +154,7 @@ def record_episode(
     out_path: str | Path,
     fps: float = 30.0,
     size: tuple[int, int] = (960, 540),
+    planner: GraspPlanner | None = None,
 ) -> EpisodeRecord:
     """Runs one episode and records it as an H.264 MP4 plus a PNG thumbnail beside it.
 
@@ -160,7 +162,8 @@ def record_episode(
         config: the episode.
         out_path: the ``.mp4`` file; the thumbnail is `thumbnail_path(out_path)`.
         fps: playback rate; frames come at 30 Hz of simulated time.
-        size: (width, height) of the video [px], even, from `MIN_SIZE` to 1280 x 960.
+        size: (width, height) of the video [px], even, from `MIN_SIZE` to `MAX_SIZE`.
+        planner: the planner to run (`GraspEpisode`'s), None for ``config.planner``'s.
 
     Returns:
         The episode's record (the same as `run_episode` gives without video).
@@ -175,7 +178,7 @@ def record_episode(
 
     def start(writer: Mp4Writer, layout: FrameLayout) -> _EpisodeFilm:
         film = _EpisodeFilm(config, writer, layout)
-        film.episode = GraspEpisode(config, on_frame=film)
+        film.episode = GraspEpisode(config, planner=planner, on_frame=film)
         return film
 
     return record_film(out_path, size, fps, start)
