@@ -10,6 +10,12 @@ apart by `symgrasp.planner.segmentation` (inside `find_silhouettes`, optionally 
 With ``all_objects`` every object is returned and every fully visible one is planned on;
 otherwise only the largest fully visible object is. An object touching the image border
 is partly visible: it is reported (``partly_visible``) with no grasps, never planned on.
+When the border is not table (a board or tray on a bench, clutter at the frame's edges:
+no silhouette is found, or every one touches the border), the objects are those lying on
+the support surface found inside the image (`symgrasp.planner.support_surface`; method
+"support"); when there is none either, the error says so. With ``all_objects`` and jaws,
+each object's grasps are judged among the other objects' outlines as the clearing robot
+judges them (`among_neighbours_plans`).
 
 Units. Without a camera the plan is in pixels: the contour is the pixel contour, the
 gripper (if any) is in pixels, and grasps are in pixels. Given a camera and the height
@@ -38,6 +44,7 @@ flat pads only (the hole planner models two pads back to back).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,14 +56,17 @@ from symgrasp.planner.fingers import ThinFingerGripper, find_finger_grasps
 from symgrasp.planner.grasps import Grasp, find_grasps
 from symgrasp.planner.gripper import ParallelJawGripper
 from symgrasp.planner.holes import find_hole_grasps
+from symgrasp.planner.neighbours import Neighbour, among_neighbours_ordered
 from symgrasp.planner.silhouette import Silhouette, as_rgb, find_silhouettes
 from symgrasp.planner.snake import implode
 from symgrasp.planner.spline_fit import SMOOTHING_IMAGE
+from symgrasp.planner.support_surface import find_support_silhouettes
 
 BORDER_MARGIN_PX = 2.0  # a snake this close to the image edge is cut by it
 SNAKE_BOX_MARGIN = 0.15  # snake start box: silhouette box grown by this fraction ...
 SNAKE_BOX_PAD_PX = 8.0  # ... plus this many pixels
 GRASP_MODES = ("external", "internal", "any")  # outer outline, holes, both
+NEIGHBOUR_POINTS = 200  # outline points of a neighbour (`among_neighbours_plans`)
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,7 +169,7 @@ def _outlines(image, use_snake: bool, all_objects: bool, depth=None):
         chosen = [(0, None, contour, _touches_border(contour, width, height))]
     else:
         chosen = []
-        silhouettes = find_silhouettes(image, depth=depth)
+        silhouettes, on_support = _silhouettes_or_support(image, depth)
         visible = [k for k, sil in enumerate(silhouettes) if not sil.touches_border]
         for index in range(len(silhouettes)) if all_objects else visible[:1]:
             sil = silhouettes[index]
@@ -170,12 +180,40 @@ def _outlines(image, use_snake: bool, all_objects: bool, depth=None):
             else:
                 contour = Contour.fit(sil.boundary, smoothing=SMOOTHING_IMAGE)
             chosen.append((index, sil, contour, sil.touches_border))
+        if on_support:
+            return chosen, True
     if all(partly for *_, partly in chosen):
         raise PlannerError(
             "every object in the image touches the image border: only partly visible, "
             "nothing to plan on"
         )
-    return chosen
+    return chosen, False
+
+
+def _silhouettes_or_support(image, depth) -> tuple[list[Silhouette], bool]:
+    """(silhouettes, on a support): the silhouettes against the table the image border
+    shows; or, when none is found or every one touches the border (clutter at the
+    frame's edges), the objects on the support surface found inside the image
+    (`symgrasp.planner.support_surface`).
+
+    Raises:
+        PlannerError: neither finds a fully visible object (one line: both reasons).
+    """
+    try:
+        silhouettes = find_silhouettes(image, depth=depth)
+    except PlannerError as err:
+        silhouettes, first = [], err
+    if any(not sil.touches_border for sil in silhouettes):
+        return silhouettes, False
+    try:
+        return find_support_silhouettes(image), True
+    except PlannerError as err:
+        if not silhouettes:
+            raise PlannerError(f"{first}; and {err}") from None
+        raise PlannerError(
+            "every object in the image touches the image border (only partly visible, "
+            f"nothing to plan on), and {err}"
+        ) from None
 
 
 def _plan_one(contour_px, camera, plane_height, gripper, mu, find=find_grasps):
@@ -203,6 +241,51 @@ def _plan_arrays(contour_px, camera, plane_height, gripper, mu, find):
         camera.project(contacts_world).reshape(-1, 2, 2) if len(xy) else np.zeros((0, 2, 2))
     )
     return grasps, contacts_px, contour_world, contacts_world.reshape(-1, 2, 3)
+
+
+def among_neighbours_plans(
+    plans: list[ObjectPlan],
+    gripper: ParallelJawGripper,
+    camera: PinholeCamera | None = None,
+    plane_height: float | None = None,
+) -> list[ObjectPlan]:
+    """Each planned object's grasps judged among the other objects' outlines (in pixels,
+    or on the plane z = plane_height in world (x, y) for a metric plan) as the clearing
+    robot judges them (`symgrasp.planner.neighbours.among_neighbours`), its arrays kept
+    in step with the re-ranked grasps."""
+    outlines = []
+    for o in plans:
+        if camera is None:
+            outlines.append(o.contour.sample(NEIGHBOUR_POINTS)[1])
+        elif o.contour_world is not None:
+            outlines.append(o.contour_world.sample(NEIGHBOUR_POINTS)[1])
+        else:  # partly visible: its outline on the plane all the same
+            try:
+                points = camera.intersect_plane(o.contour.sample(NEIGHBOUR_POINTS)[1], plane_height)
+                outlines.append(points[:, :2])
+            except PlannerError:
+                outlines.append(None)
+    judged = []
+    for k, obj in enumerate(plans):
+        others = [
+            Neighbour(f"object {o.index}", outlines[j])
+            for j, o in enumerate(plans)
+            if j != k and outlines[j] is not None
+        ]
+        if not obj.grasps or not others:
+            judged.append(obj)
+            continue
+        grasps, order = among_neighbours_ordered(obj.grasps, gripper, others)
+        arrays = [a if a is None else a[order] for a in (obj.contacts_px, obj.contacts_world)]
+        for a in arrays:
+            if a is not None:
+                a.setflags(write=False)
+        judged.append(
+            dataclasses.replace(
+                obj, grasps=tuple(grasps), contacts_px=arrays[0], contacts_world=arrays[1]
+            )
+        )
+    return judged
 
 
 def plan_image(
@@ -255,7 +338,8 @@ def plan_image(
             f"camera is {camera.width}x{camera.height} px but the image is {width}x{height}"
         )
     plans = []
-    for index, sil, contour, partly in _outlines(image, use_snake, all_objects, depth):
+    chosen, on_support = _outlines(image, use_snake, all_objects, depth)
+    for index, sil, contour, partly in chosen:
         holes = ()
         if partly or grasp_mode == "internal":
             plan = ((), np.zeros((0, 2, 2)), None, None)
@@ -273,10 +357,12 @@ def plan_image(
                 )
             )
         plans.append(ObjectPlan(index, sil, contour, partly, *plan, holes=holes))
+    if all_objects and isinstance(gripper, ParallelJawGripper) and len(plans) > 1:
+        plans = among_neighbours_plans(plans, gripper, camera, plane_height)
     return PlanResult(
         width=width,
         height=height,
-        method="snake" if use_snake else "silhouette",
+        method="snake" if use_snake else "support" if on_support else "silhouette",
         metric=camera is not None,
         plane_height=None if plane_height is None else float(plane_height),
         objects=tuple(plans),

@@ -6,8 +6,10 @@ the heights (above the support, `symgrasp.planner.rgbd_objects`) a few pixels in
 object along the outline's normal (`INSET_PX`: the outline pixel itself mixes object and
 background) and extrapolated to the outline by a straight line through them (a side wall
 seen at a tilt rises from the support at the outline, a top is flat: either way the line
-gives the height at the edge); gaps (no valid depth there) are interpolated along the
-outline, and a median filter of `HEIGHT_FILTER` points runs along it.
+gives the height at the edge); where none of them has depth (the sensor's shadow along an
+edge), the same line through reads deeper inside (`DEEP_INSET_PX`); remaining gaps are
+interpolated along the outline, and a median filter of `HEIGHT_FILTER` points runs along
+it.
 
 Metric outline (`outline_on_plane`): the ray through each outline pixel meets the plane
 parallel to the support at that point's height; the point found is dropped along the
@@ -36,6 +38,7 @@ from symgrasp.planner.rgbd_objects import TOP_PERCENTILE
 from symgrasp.planner.support_plane import SupportPlane
 
 INSET_PX = (2.0, 3.0, 4.0, 5.0)  # outline heights are read this far inside the object [px]
+DEEP_INSET_PX = (8.0, 11.0, 14.0)  # ... or, where none of those has depth, this far
 HEIGHT_FILTER = 9  # points in the median filter of the heights along an outline
 GRASP_FRACTION = 0.5  # the centre closes at this fraction of the object's local top
 MIN_HALF_BAND_M = 0.003  # the local top is read at least this far either side of the line
@@ -73,6 +76,23 @@ def _circular_median(values: np.ndarray, size: int) -> np.ndarray:
     return np.median([np.roll(values, k) for k in range(-half, half + 1)], axis=0)
 
 
+def _at_the_edge(reads: np.ndarray, insets) -> tuple[np.ndarray, np.ndarray]:
+    """(height at inset 0 (N,), known (N,) bool) from heights read at ``insets`` (K, N): a
+    least-squares line through the valid reads (one read: that read), never above the
+    highest of them nor below 0."""
+    x = np.asarray(insets, dtype=float)[:, None]
+    w = np.isfinite(reads).astype(float)
+    r = np.nan_to_num(reads)
+    s0, s1, s2 = w.sum(0), (w * x).sum(0), (w * x * x).sum(0)
+    t0, t1 = (w * r).sum(0), (w * x * r).sum(0)
+    det = s0 * s2 - s1 * s1
+    known = s0 > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = np.where(det > 1e-9, (s2 * t0 - s1 * t1) / det, t0 / s0)
+    h = np.minimum(h, np.max(np.where(w > 0, r, -np.inf), axis=0))
+    return np.where(known, np.maximum(h, 0.0), np.nan), known
+
+
 def boundary_heights(
     points_px: np.ndarray, heights: np.ndarray, fallback: float, inward: float = 1.0
 ) -> np.ndarray:
@@ -90,24 +110,20 @@ def boundary_heights(
     tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
     normal = inward * np.column_stack([-tangent[:, 1], tangent[:, 0]])
     rows, cols = heights.shape
-    reads = []
-    for inset in INSET_PX:
-        p = np.round(points_px + inset * normal).astype(int)
-        u, v = np.clip(p[:, 0], 0, cols - 1), np.clip(p[:, 1], 0, rows - 1)
-        reads.append(heights[v, u])
-    reads = np.array(reads)  # (K, N)
-    # the height at the outline itself: a line through the insets' heights, at inset 0
-    # (a side wall seen at a tilt rises from the support at the outline; a top is flat)
-    x = np.asarray(INSET_PX)[:, None]
-    w = np.isfinite(reads).astype(float)
-    r = np.nan_to_num(reads)
-    s0, s1, s2 = w.sum(0), (w * x).sum(0), (w * x * x).sum(0)
-    t0, t1 = (w * r).sum(0), (w * x * r).sum(0)
-    det = s0 * s2 - s1 * s1
-    known = s0 > 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        h = np.where(det > 1e-9, (s2 * t0 - s1 * t1) / det, t0 / s0)[known]
-    h = np.minimum(h, np.max(np.where(w > 0, r, -np.inf), axis=0)[known])  # not over a read
+
+    def read(insets) -> np.ndarray:
+        out = []
+        for inset in insets:
+            p = np.round(points_px + inset * normal).astype(int)
+            u, v = np.clip(p[:, 0], 0, cols - 1), np.clip(p[:, 1], 0, rows - 1)
+            out.append(heights[v, u])
+        return np.array(out)  # (K, N)
+
+    h, known = _at_the_edge(read(INSET_PX), INSET_PX)
+    deep_h, deep_known = _at_the_edge(read(DEEP_INSET_PX), DEEP_INSET_PX)
+    h = np.where(known, h, deep_h)  # a missing edge (a sensor's shadow): look deeper
+    known |= deep_known
+    h = h[known]
     if not known.any():
         return np.full(len(points_px), float(fallback))
     index = np.arange(len(points_px))

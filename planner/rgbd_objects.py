@@ -120,14 +120,11 @@ class RGBDObjects:
     scale: int
 
 
-def _regions(seeds, differs, valid, residual, low_lift: float, min_valid: int) -> np.ndarray:
-    """The objects' pixels, bool: the 8-connected regions of ``seeds | differs`` that hold
-    a seed (a pixel well above the support), or whose valid pixels (at least
-    ``min_valid``) have a median height over ``low_lift`` [m] (a low object, in the noise
-    pixel by pixel but not on average)."""
-    count, labels = cv2.connectedComponents((seeds | differs).astype(np.uint8), connectivity=8)
-    keep = np.zeros(count, bool)
-    keep[np.unique(labels[seeds])] = True
+def _low_objects(differs, valid, residual, low_lift: float, min_valid: int) -> np.ndarray:
+    """The 8-connected regions of ``differs`` whose valid pixels (at least ``min_valid``)
+    have a median ``residual`` (a height, scaled) over ``low_lift``: low objects, in the
+    noise pixel by pixel but not on average. Bool like ``differs``."""
+    count, labels = cv2.connectedComponents(differs.astype(np.uint8), connectivity=8)
     measured = valid & (labels > 0)
     lab, res = labels[measured], residual[measured]
     order = np.lexsort((res, lab))
@@ -137,7 +134,16 @@ def _regions(seeds, differs, valid, residual, low_lift: float, min_valid: int) -
     has = counts >= max(min_valid, 1)
     median = np.full(count, -np.inf)
     median[has] = res[starts[has] + counts[has] // 2]
-    keep |= median > low_lift
+    keep = median > low_lift
+    keep[0] = False
+    return keep[labels]
+
+
+def _grow(seeds: np.ndarray, allowed: np.ndarray) -> np.ndarray:
+    """The 8-connected components of ``allowed | seeds`` that hold a seed pixel, bool."""
+    count, labels = cv2.connectedComponents((allowed | seeds).astype(np.uint8), connectivity=8)
+    keep = np.zeros(count, bool)
+    keep[np.unique(labels[seeds])] = True
     keep[0] = False
     return keep[labels]
 
@@ -154,9 +160,10 @@ def _fill_blind_holes(mask: np.ndarray, support: np.ndarray) -> np.ndarray:
     return mask | fill[labels]
 
 
-def _relief(h: np.ndarray, valid: np.ndarray, plane: SupportPlane, sigma_px: float, config):
+def _relief(h, valid, growth, plane: SupportPlane, sigma_px: float, config):
     """(relief, band): the support's smooth deviation from its plane, float32 like ``h``
-    [m], and its noise band [m].
+    [m], and its noise band [m] where ``growth`` (float32 like ``h``) is 1; the band at a
+    pixel is ``band * growth`` there.
 
     The relief is the support points' heights averaged by a Gaussian of ``sigma_px``
     (normalised convolution: the average of the support points near each pixel, objects
@@ -166,8 +173,8 @@ def _relief(h: np.ndarray, valid: np.ndarray, plane: SupportPlane, sigma_px: flo
     """
     step = max(1, int(sigma_px // 3))  # the relief is smooth: found on a coarser grid
     values = np.nan_to_num(h[::step, ::step]).astype(np.float32)
-    valid = valid[::step, ::step]
-    weight = (valid & (np.abs(values) < plane.threshold_m)).astype(np.float32)
+    valid, growth = valid[::step, ::step], growth[::step, ::step]
+    weight = (valid & (np.abs(values) < plane.threshold_m * growth)).astype(np.float32)
     relief, band = np.zeros_like(values), plane.threshold_m
     for _ in range(3):
         if weight.sum() < 12:
@@ -176,23 +183,26 @@ def _relief(h: np.ndarray, valid: np.ndarray, plane: SupportPlane, sigma_px: flo
         blurred = cv2.GaussianBlur(values * weight, (0, 0), sigma_px / step)
         relief = blurred / np.maximum(total, 1e-6)
         residual = values - relief
-        r = residual[weight > 0]
+        r = (residual / growth)[weight > 0]
         sigma = 1.4826 * float(np.median(np.abs(r - np.median(r))))
         band = float(np.clip(config.k_sigma * sigma, config.min_band_m, plane.threshold_m))
-        weight = (valid & (np.abs(residual) < band)).astype(np.float32)
+        weight = (valid & (np.abs(residual) < band * growth)).astype(np.float32)
     rows, cols = h.shape
     return cv2.resize(relief, (cols, rows), interpolation=cv2.INTER_LINEAR), band
 
 
 def _support_region(support: np.ndarray) -> np.ndarray:
-    """The support's extent: its largest 8-connected region (closed), holes filled."""
+    """The support's extent: the convex hull of its largest 8-connected region (closed),
+    bool (a table, a tray, a board is convex; an object's depth shadow can open a bay in
+    the region itself)."""
     closed = cv2.morphologyEx(support.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
     count, labels, stats, _ = cv2.connectedComponentsWithStats(closed, connectivity=8)
-    if count <= 1:
-        return np.zeros(support.shape, bool)
-    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    region = labels == largest
-    return _fill_blind_holes(region, np.zeros_like(region))
+    extent = np.zeros(support.shape, np.uint8)
+    if count > 1:
+        largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        points = cv2.findNonZero((labels == largest).astype(np.uint8))
+        cv2.fillConvexPoly(extent, cv2.convexHull(points), 1)
+    return extent.astype(bool)
 
 
 def _on_support(mask: np.ndarray, region: np.ndarray, share: float) -> np.ndarray:
@@ -231,22 +241,31 @@ def find_rgbd_objects(
     scale = 2 if min(height, width) >= 200 else 1
     h = plane.heights(points[::scale, ::scale])
     valid = np.isfinite(h)
-    z = float(np.nanmedian(points[::stride, ::stride, 2]))
-    sigma_px = float(np.clip(config.relief_sigma_m * intrinsics.fx / (z * scale), 3.0, 60.0))
-    relief, band = _relief(h, valid, plane, sigma_px, config)
+    z = depth[::scale, ::scale]
+    z_ref = float(np.nanmedian(z[valid & (np.abs(np.nan_to_num(h)) < plane.threshold_m)]))
+    growth = np.clip((np.nan_to_num(z, nan=z_ref) / z_ref) ** 2, 0.25, 9.0).astype(np.float32)
+    sigma_px = float(np.clip(config.relief_sigma_m * intrinsics.fx / (z_ref * scale), 3.0, 60.0))
+    relief, band = _relief(h, valid, growth, plane, sigma_px, config)
     h = np.where(valid, h - relief, np.nan)
     image = cv2.GaussianBlur(color.astype(np.float32), (0, 0), 1.0)[::scale, ::scale]
     values = np.nan_to_num(h)
-    support = valid & (np.abs(values) <= band)
+    band_map = band * growth  # the noise grows as depth^2 (structured light, stereo)
+    support = valid & (np.abs(values) <= band_map)
     lift = max(config.min_height_m, band)
-    above = valid & (values > lift)
+    above = valid & (values > np.maximum(config.min_height_m, band_map))
     colour = fit_support_colour(image, support, config.colour, seed=config.seed)
     kernel = np.ones((3, 3), np.uint8)
     differs = (colour.distance(image) > colour.threshold).astype(np.uint8)
     differs = cv2.morphologyEx(differs, cv2.MORPH_OPEN, kernel).astype(bool)
-    seeds = cv2.morphologyEx(above.astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
+    # lone flying pixels go; scattered missing depth inside an object does not break it
+    seeds = above & cv2.morphologyEx(
+        (above | ~valid).astype(np.uint8), cv2.MORPH_OPEN, kernel
+    ).astype(bool)
+    # a low object: its median height over the noise there (heights scaled to z_ref)
     low_lift = max(config.min_low_height_m, 0.5 * band)
-    grown = _regions(seeds, differs, valid, values, low_lift, config.min_low_pixels)
+    grown = _grow(seeds, differs & ~support) | _low_objects(
+        differs & ~above, valid, values / growth, low_lift, config.min_low_pixels
+    )
     grown = cv2.morphologyEx(grown.astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool)
     grown = _fill_blind_holes(grown, support)
     mask = _on_support(grown, _support_region(support), config.on_support_share)
@@ -257,7 +276,8 @@ def find_rgbd_objects(
     if config.segmentation is not None and mask.any():
         core = mask & (seeds | differs)
         work_depth = np.where(valid, depth[::scale, ::scale], np.nan).astype(np.float32)
-        mask = separated_mask(mask, image, work_depth, config.segmentation, core=core) > 0
+        flat = np.full_like(image, 128.0)  # cut by necks and depth steps, not print or shading
+        mask = separated_mask(mask, flat, work_depth, config.segmentation, core=core) > 0
     found = silhouettes_from_mask(color, mask, scale, outline, border)
     if not found:
         raise PlannerError(

@@ -138,7 +138,11 @@ def _rays(scene: PlaneScene, u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def render_rgbd(
-    scene: PlaneScene, noise_m: float = 0.0, noise_rgb: float = 3.0, seed: int = 0
+    scene: PlaneScene,
+    noise_m: float = 0.0,
+    noise_rgb: float = 3.0,
+    seed: int = 0,
+    supersample: int = SUPERSAMPLE,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(colour RGB uint8 (H, W, 3), depth float32 (H, W) [m], labels int (H, W): the
     object index hit at each pixel centre, -1 for the plane).
@@ -147,16 +151,17 @@ def render_rgbd(
         noise_m: Gaussian noise added to the depth [m].
         noise_rgb: Gaussian noise added to the colour [grey levels].
         seed: the noise's seed.
+        supersample: colour rays per pixel side (1: the pixel centre's, as the depth).
     """
     rng = np.random.default_rng(seed)
     vv, uu = np.mgrid[0 : scene.height, 0 : scene.width].astype(float)
-    depth, which, _ = _hits(scene, _rays(scene, uu, vv))
+    depth, which, top = _hits(scene, _rays(scene, uu, vv))
     colours = np.array([o.rgb for o in scene.objects] + [scene.table_rgb], float)
     image = np.zeros((scene.height * scene.width, 3))
-    n = SUPERSAMPLE
+    n = supersample
     for du in (np.arange(n) + 0.5) / n - 0.5:
         for dv in (np.arange(n) + 0.5) / n - 0.5:
-            _, w, on_top = _hits(scene, _rays(scene, uu + du, vv + dv))
+            w, on_top = (which, top) if n == 1 else _hits(scene, _rays(scene, uu + du, vv + dv))[1:]
             shade = np.where(w < 0, 1.0, np.where(on_top, 1.0, 0.8))
             image += colours[w] * shade[:, None]
     image /= n * n
