@@ -157,6 +157,25 @@ def _touches_border(contour: Contour, width: int, height: int) -> bool:
     )
 
 
+def _cut_by_border(image: np.ndarray, contour: Contour) -> bool:
+    """Whether a snake's outline is of an object the image border cuts: a silhouette that
+    touches the border overlaps the outline's box. (The snake implodes from the border, so
+    where the object runs off the image it stops short of it and folds, within the margin
+    `_touches_border` looks at or not.)"""
+    try:
+        silhouettes = find_silhouettes(image)
+    except PlannerError:  # no silhouette: the snake's outline is all there is
+        return False
+    _, points = contour.sample(256)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    for sil in silhouettes:
+        if sil.touches_border:
+            s_lo, s_hi = sil.boundary.min(axis=0), sil.boundary.max(axis=0)
+            if np.all(s_lo <= hi) and np.all(lo <= s_hi):
+                return True
+    return False
+
+
 def _outlines(image, use_snake: bool, all_objects: bool, depth=None):
     """(index, silhouette or None, pixel contour, partly visible) of the chosen objects.
 
@@ -166,7 +185,8 @@ def _outlines(image, use_snake: bool, all_objects: bool, depth=None):
     height, width = image.shape[:2]
     if use_snake and not all_objects:
         contour = _snake_contour(image, None)
-        chosen = [(0, None, contour, _touches_border(contour, width, height))]
+        partly = _touches_border(contour, width, height) or _cut_by_border(image, contour)
+        chosen = [(0, None, contour, partly)]
     else:
         chosen = []
         silhouettes, on_support = _silhouettes_or_support(image, depth)

@@ -15,8 +15,12 @@ errors only (no banner or statistics on stderr), and a failure of ffmpeg is one 
 
 from __future__ import annotations
 
+import os
+import re
+import tempfile
 from pathlib import Path
 from types import TracebackType
+from typing import IO
 
 import cv2
 import imageio_ffmpeg
@@ -67,9 +71,11 @@ class Mp4Writer:
         self.frames_written = 0
         self._gen = None
         self._staged: StagedFile | None = None
+        self._log: IO[bytes] | None = None
 
     def _start(self) -> None:
         self._staged = StagedFile(self.path)
+        self._log = tempfile.TemporaryFile()  # noqa: SIM115  (ffmpeg's stderr, read back)
         self._gen = imageio_ffmpeg.write_frames(
             str(self._staged.tmp),
             self.size,
@@ -82,16 +88,32 @@ class Mp4Writer:
             ffmpeg_log_level="error",
             output_params=["-crf", "23", "-preset", "veryfast", "-movflags", "+faststart"],
         )
-        self._ffmpeg(lambda: self._gen.send(None))
+        saved = os.dup(2)  # ffmpeg inherits stderr when it starts, here: give it the log
+        os.dup2(self._log.fileno(), 2)
+        try:
+            self._ffmpeg(lambda: self._gen.send(None))
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
 
     def _ffmpeg(self, step) -> None:
-        """Runs one step of ffmpeg; its failure is one line naming the file."""
+        """Runs one step of ffmpeg; its failure is one line naming the file and the last
+        thing ffmpeg said (its own log is kept off the terminal)."""
         try:
             step()
         except (OSError, RuntimeError, StopIteration) as err:
-            text = str(err).strip().splitlines()
-            reason = text[-1] if text else type(err).__name__
+            said = [line for line in self._said() if line]
+            first = str(err).strip().splitlines()
+            reason = said[-1] if said else first[0] if first else type(err).__name__
             raise VideoError(f"cannot write video {self.path}: ffmpeg failed ({reason})") from None
+
+    def _said(self) -> list[str]:
+        """ffmpeg's log lines, each without its ``[muxer @ 0x...]`` prefix."""
+        if self._log is None:
+            return []
+        self._log.seek(0)
+        text = self._log.read().decode("utf-8", errors="replace")
+        return [re.sub(r"^(\[[^]]*\]\s*)+", "", line).strip() for line in text.splitlines()]
 
     def write(self, frame_rgb: np.ndarray) -> None:
         """Appends one frame, uint8 array of shape (height, width, 3)."""
@@ -120,6 +142,9 @@ class Mp4Writer:
         if self._staged is not None:
             self._staged.commit()
             self._staged = None
+        if self._log is not None:
+            self._log.close()
+            self._log = None
 
     def close(self) -> None:
         """Finishes the file and puts it in place (`finish`, then `commit`)."""
@@ -135,6 +160,9 @@ class Mp4Writer:
         if self._staged is not None:
             self._staged.discard()
             self._staged = None
+        if self._log is not None:
+            self._log.close()
+            self._log = None
 
     def __enter__(self) -> Mp4Writer:
         return self

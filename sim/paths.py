@@ -81,7 +81,7 @@ def output_file(path: str | Path, what: str = "output", suffix: str | None = Non
         raise PathError(f"{what} {str(path)!r} does not end in {suffix}")
     try:
         mode = path.stat().st_mode
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # the folder check names the cause
         mode = None
     except OSError as err:
         raise PathError(f"{what} {path}: {err.strerror}") from None
@@ -101,7 +101,7 @@ def output_dir(path: str | Path, what: str = "output folder") -> Path:
     path = Path(path)
     try:
         mode = path.stat().st_mode
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):
         mode = None
     except OSError as err:
         raise PathError(f"{what} {path}: {err.strerror}") from None
@@ -119,7 +119,7 @@ def _check_folder(folder: Path, what: str, target: Path) -> None:
         try:
             mode = folder.stat().st_mode
             break
-        except FileNotFoundError:
+        except (FileNotFoundError, NotADirectoryError):
             if folder.parent == folder:
                 raise PathError(f"{what} {target}: no folder to write it in") from None
             folder = folder.parent

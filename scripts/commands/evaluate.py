@@ -45,21 +45,21 @@ from typing import NamedTuple
 
 from symgrasp.scripts.commands.episode import add_gripper_options, gripper_fields
 from symgrasp.scripts.options import count, positive, probability, seed
+from symgrasp.sim.paths import input_file
 from symgrasp.tasks.errors import EvaluationError
 
 MAX_COUNT = 1_000_000  # --trials, --scenes at most (`symgrasp.running.plan.MAX_EPISODES`)
 
 
 def _floats(text: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(x) for x in text.split(",") if x.strip())
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(
-            f"not a comma-separated list of numbers: {text!r}"
-        ) from err
-    if not values:
+    """A comma-separated list of positive finite numbers (mu, masses, forces, ratios)."""
+    items = [x for x in text.split(",") if x.strip()]
+    if not items:
         raise argparse.ArgumentTypeError("empty list")
-    return values
+    try:
+        return tuple(positive(x) for x in items)
+    except argparse.ArgumentTypeError as err:
+        raise argparse.ArgumentTypeError(f"{text!r}: every value {err}") from None
 
 
 class MuRange(NamedTuple):
@@ -74,9 +74,11 @@ def _mus(text: str) -> tuple[float, ...] | MuRange:
     if ":" not in text:
         return _floats(text)
     try:
-        low, high = (float(x) for x in text.split(":"))
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"not a range LOW:HIGH: {text!r}") from err
+        low, high = (positive(x) for x in text.split(":"))
+    except (ValueError, argparse.ArgumentTypeError):
+        raise argparse.ArgumentTypeError(f"not a range LOW:HIGH of mu > 0: {text!r}") from None
+    if low > high:
+        raise argparse.ArgumentTypeError(f"a range LOW:HIGH needs LOW <= HIGH: {text!r}")
     return MuRange(low, high)
 
 
@@ -130,6 +132,12 @@ def _sizes(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(f"not N or LOW:HIGH: {text!r}") from err
     if len(parts) not in (1, 2):
         raise argparse.ArgumentTypeError(f"not N or LOW:HIGH: {text!r}")
+    from symgrasp.tasks.clear_config import MAX_OBJECTS
+
+    if not 1 <= parts[0] <= parts[-1] <= MAX_OBJECTS:
+        raise argparse.ArgumentTypeError(
+            f"needs 1 <= LOW <= HIGH <= {MAX_OBJECTS}, got {text!r}"
+        )
     return (parts[0], parts[-1])
 
 
@@ -262,14 +270,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def check_outputs(results: Path, restart: bool = False) -> None:
-    """Before any work: the results file is symgrasp's or none (``restart`` or not), and
+def check_outputs(results: Path, option: str = "--out") -> None:
+    """Before any work: the results file is symgrasp's or none (``--restart`` or not), and
     the summary and report files beside it are none or symgrasp's."""
     from symgrasp.reporting.html_report import check_report_folder, report_dir
     from symgrasp.reporting.report import check_summary
     from symgrasp.running.results_file import check_results_file
 
-    check_results_file(results)
+    check_results_file(results, option)
     check_summary(results)
     check_report_folder(report_dir(results))
 
@@ -340,7 +348,10 @@ def run(args: argparse.Namespace) -> int:
     from symgrasp.running.clear_batch import is_clear_results
     from symgrasp.tasks.planners import PLANNERS
 
-    check_outputs(args.summary_of or args.out)
+    if args.summary_of is not None:
+        check_outputs(input_file(args.summary_of, "--summary-of"), "--summary-of")
+    else:
+        check_outputs(args.out)
     if args.task == "clear" or (args.summary_of is not None and is_clear_results(args.summary_of)):
         return run_clear(args)
     _apply_suite(args)

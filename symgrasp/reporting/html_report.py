@@ -144,7 +144,7 @@ def check_report_folder(out_dir: str | Path) -> None:
     names = ["index.html", "per_object.png", *(f"success_vs_{n}.png" for n in ("mu", *VARIED))]
     gallery = out_dir / "gallery"
     if gallery.is_dir():
-        names += sorted(f"gallery/{p.name}" for p in gallery.glob("*.jpg"))
+        names += sorted(f"gallery/{p.name}" for p in gallery.glob("[0-9]*_*.jpg"))
     report_folder(out_dir).check(names)
 
 

@@ -88,13 +88,13 @@ class ResultsFile:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def _read(self) -> ResultsRead:
+    def _read(self, option: str = "--out") -> ResultsRead:
         read = parse_results(self.path.read_bytes(), self.path)
         if not read.ours:
             first = read.skipped[0]
             raise EvaluationError(
                 f"{self.path} is not a results file (line {first.number}: {first.problem}); "
-                "it is left as it is: choose another --out"
+                f"it is left as it is: choose another {option}"
             )
         return read
 
@@ -139,7 +139,7 @@ class ResultsFile:
             self._lock = None
 
 
-def check_results_file(path: str | Path) -> Path:
+def check_results_file(path: str | Path, option: str = "--out") -> Path:
     """``path`` if an evaluation may write its results there (`check_results_out`) and, when
     it exists, it is a results file of symgrasp's (checked before any work; `ResultsFile`
     checks again under its lock).
@@ -148,17 +148,17 @@ def check_results_file(path: str | Path) -> Path:
         EvaluationError: not a regular file, a folder it cannot write in, a binary file or
             a file of other text (one line; the file is left as it is).
     """
-    path = check_results_out(path)
+    path = check_results_out(path, option)
     if path.exists():
-        ResultsFile(path)._read()
+        ResultsFile(path)._read(option)
     return path
 
 
-def check_results_out(path: str | Path) -> Path:
+def check_results_out(path: str | Path, option: str = "--out") -> Path:
     """``path`` if an evaluation may write its results there: a regular file or none, in
     a folder it can write in (`symgrasp.sim.paths.output_file`), before any episode runs.
 
     Raises:
         PathError: a directory, a FIFO, a device, or a folder it cannot write in.
     """
-    return output_file(path, "--out")
+    return output_file(path, option)

@@ -78,8 +78,10 @@ def _answer(err: BaseException) -> tuple:
     return ("raised", _first_line(err))
 
 
-def _serve(conn: Connection, make: Callable[[], object]) -> None:
-    """The child's loop: build the planner, then answer (method, args) requests."""
+def _serve(conn: Connection, parent_end: Connection, make: Callable[[], object]) -> None:
+    """The child's loop: build the planner, then answer (method, args) requests until the
+    parent closes its end."""
+    parent_end.close()  # the parent's end, inherited: else no EOF when the parent closes
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     die_with_parent()
     try:
@@ -133,7 +135,7 @@ class IsolatedPlugin:
         self.name = name
         context = multiprocessing.get_context("fork")
         conn, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(child, make), daemon=True)
+        self._process = context.Process(target=_serve, args=(child, conn, make), daemon=True)
         self._process.start()
         child.close()
         self._conn = conn
