@@ -36,14 +36,16 @@ from symgrasp.sim.object_geometry import (
     outline_extrusion,
     primitive_geometry,
 )
+from symgrasp.sim.paths import input_file
 
 DEFAULT_OBJECT = "egg"  # the paper's generic egg: what `make run` grasps
 EXTRUSION_SIZE = 0.07  # default largest extent of an extrusion's outline [m]
 EXTRUSION_HEIGHT = 0.04  # default extrusion height [m]
 # Extrusions of their own size and height: name -> (largest extent, height) [m]. The
-# washer: 78 mm across (its 62.4 mm hole takes the closed jaws, `symgrasp.planner.shapes.WASHER_INNER`;
-# squeezed from outside it needs an opening of 98 mm of the jaws' 100), 16 mm thick (the
-# catalogue's thinnest: every built-in is over 15 mm thick, tests/test_objects).
+# washer: 78 mm across (its 62.4 mm hole takes the closed jaws,
+# `symgrasp.planner.shapes.WASHER_INNER`; squeezed from outside it needs an opening of
+# 98 mm of the jaws' 100), 16 mm thick (the catalogue's thinnest: every built-in is over
+# 15 mm thick, tests/test_objects).
 _EXTRUSION_SIZES: dict[str, tuple[float, float]] = {"washer": (0.078, 0.016)}
 MESH_FILE_SUFFIXES = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
 MIN_SIZE = 0.005  # smallest largest extent of an object [m]: below it nothing is seen or held
@@ -142,7 +144,8 @@ _COLOURS = {
 
 
 def list_objects() -> tuple[str, ...]:
-    """Names of the built-in objects: the extrusions of `symgrasp.planner.shapes`, then the solids."""
+    """Names of the built-in objects: the extrusions of `symgrasp.planner.shapes`, then the
+    solids."""
     return tuple(shapes.OUTLINE_NAMES) + tuple(_SOLIDS)
 
 
@@ -171,8 +174,8 @@ def clear_cache(disk: bool = True) -> int:
 
     For timing builds: ``clear_cache()`` makes the next load cold; ``clear_cache(False)``
     makes it what a fresh process sees, decompositions read from the disk cache
-    (`symgrasp.sim.mesh_decompose.cache_dir` says where it is; point ``$SYMGRASP_CACHE`` at a scratch
-    directory to keep the user's).
+    (`symgrasp.sim.mesh_decompose.cache_dir` says where it is; point ``$SYMGRASP_CACHE`` at
+    a scratch directory to keep the user's).
 
     Returns:
         The number of cache files removed.
@@ -183,8 +186,9 @@ def clear_cache(disk: bool = True) -> int:
 
 
 def _file_geometry(path: Path, size: float | None, scale: float | None) -> ObjectGeometry:
-    if not path.is_file():
+    if not path.exists():
         raise SimError(f"no such mesh file: {path}")
+    input_file(path, "mesh file")  # a FIFO or a device: refused unopened (it would block)
     try:
         loaded = trimesh.load(str(path), force="mesh")
     except Exception as err:
@@ -250,8 +254,8 @@ def load_object(
     Raises:
         SimError: unknown name, unreadable, empty or flat mesh file, bad size or density;
             a largest extent outside [`MIN_SIZE`, `MAX_SIZE`] (a mesh over `MAX_SIZE` in
-            its own units, likely millimetres, names the ``--size`` in metres) or a mesh thinner
-            than `MIN_THICKNESS`.
+            its own units, likely millimetres, names the ``--size`` in metres) or a mesh
+            thinner than `MIN_THICKNESS`.
     """
     if size is not None and scale is not None:
         raise SimError("give either size or scale, not both")
