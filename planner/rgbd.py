@@ -37,10 +37,9 @@ from symgrasp.planner.neighbours import Neighbour, among_neighbours_ordered
 from symgrasp.planner.pipeline import GRASP_MODES, HolePlan, ObjectPlan, PlanResult
 from symgrasp.planner.rgbd_metric import (
     MetricGrasp,
-    boundary_heights,
     contacts_in_plane,
+    edge_points,
     metric_fields,
-    outline_on_plane,
     plane_to_pixels,
     tidy_outline,
 )
@@ -50,6 +49,10 @@ from symgrasp.planner.spline_fit import SMOOTHING_IMAGE, SMOOTHING_WORLD
 from symgrasp.planner.support_plane import SupportPlane
 
 NEIGHBOUR_POINTS = 200  # outline points of a neighbour or obstacle (at most)
+SPAN_M = 0.008  # a metric outline's B-spline spans are about this long [m] ...
+MIN_SPANS = 8  # ... and at least this many (never more than its pixel outline's)
+MIN_STEP_M = 0.002  # outline points closer than this on the plane are one [m]
+OBJECT_POINTS = 3000  # an object's points kept for its footprint and local tops
 DEFAULT_CONFIG = RGBDConfig()
 
 
@@ -119,13 +122,21 @@ class _Outline:
     q_plane: np.ndarray
 
 
-def _outline(points_px: np.ndarray, scene: RGBDObjects, intrinsics, fallback, inward=1.0):
+def _outline(points_px, scene: RGBDObjects, intrinsics, fallback, footprint, inward=1.0):
     contour = Contour.fit(points_px, smoothing=SMOOTHING_IMAGE)
     _, samples = contour.sample(max(256, 16 * contour.n_spans))
-    h = boundary_heights(samples, scene.heights, fallback, inward)
-    q = outline_on_plane(samples, h, intrinsics, scene.plane)
+    q = edge_points(
+        samples,
+        scene.points_opt,
+        scene.heights,
+        intrinsics,
+        scene.plane,
+        fallback,
+        inward,
+        footprint,
+    )
     spacing = float(np.median(np.linalg.norm(np.diff(q[:, :2], axis=0), axis=1)))
-    return _Outline(contour, samples, tidy_outline(q, 0.5 * spacing))
+    return _Outline(contour, samples, tidy_outline(q, max(0.5 * spacing, MIN_STEP_M)))
 
 
 def _neighbour_outline(sil: Silhouette, scene: RGBDObjects, intrinsics, fallback):
@@ -133,27 +144,43 @@ def _neighbour_outline(sil: Silhouette, scene: RGBDObjects, intrinsics, fallback
     points = sil.boundary[:: max(1, len(sil.boundary) // NEIGHBOUR_POINTS)]
     if len(points) < 3:
         return None
-    h = boundary_heights(points, scene.heights, fallback)
+    footprint = _object_points(sil, scene)[:, :2]
     try:
-        return outline_on_plane(points, h, intrinsics, scene.plane)[:, :2]
+        q = edge_points(
+            points,
+            scene.points_opt,
+            scene.heights,
+            intrinsics,
+            scene.plane,
+            fallback,
+            footprint=footprint,
+        )
     except PlannerError:
         return None
+    return q[:, :2]
 
 
 def _object_points(sil: Silhouette, scene: RGBDObjects) -> np.ndarray:
-    """The object's valid pixels' points in the plane frame (M, 3) [m], z its height."""
+    """The object's valid pixels' points in the plane frame (M, 3) [m], z its height; at
+    most `OBJECT_POINTS` of them (every k-th)."""
     u0, v0, u1, v1 = sil.box
     inside = sil.box_mask & np.isfinite(scene.heights[v0:v1, u0:u1])
     p = scene.points_opt[v0:v1, u0:u1][inside]
-    q = scene.plane.to_plane(p)
-    q[:, 2] = scene.heights[v0:v1, u0:u1][inside]
+    h = scene.heights[v0:v1, u0:u1][inside]
+    step = max(1, len(p) // OBJECT_POINTS)
+    q = scene.plane.to_plane(p[::step])
+    q[:, 2] = h[::step]
     return q
 
 
 def _plan(outline: _Outline, find, gripper, mu, neighbours, intrinsics, scene, q_obj, top):
     """(grasps, contacts_px, contour_world, contacts_world, metric) on one outline."""
-    n_spans = max(4, min(outline.contour_px.n_spans, len(outline.q_plane) // 4))
-    contour_m = Contour.fit(outline.q_plane[:, :2], n_spans=n_spans, smoothing=SMOOTHING_WORLD)
+    q = outline.q_plane[:, :2]
+    length = float(np.linalg.norm(np.diff(q, axis=0, append=q[:1]), axis=1).sum())
+    n_spans = int(np.clip(round(length / SPAN_M), MIN_SPANS, outline.contour_px.n_spans))
+    n_spans = max(4, min(n_spans, len(q) // 4))
+    # noisy metres: the smooth ring (no sharp corners kept: the depth's noise is not one)
+    contour_m = Contour.fit(q, n_spans=n_spans, smoothing=SMOOTHING_WORLD, corner_angle=None)
     # a width within the depth's noise band is a ripple of the outline, not a grasp
     grasps = tuple(g for g in find(contour_m, gripper=gripper, mu=mu) if g.width > scene.band_m)
     if neighbours and isinstance(gripper, ParallelJawGripper) and grasps:
@@ -246,19 +273,18 @@ def plan_rgbd(
     objects = []
     for index in chosen:
         sil, top = scene.silhouettes[index], scene.tops[index]
-        outline = _outline(sil.boundary, scene, camera, top)
+        q_obj = _object_points(sil, scene)
+        outline = _outline(sil.boundary, scene, camera, top, q_obj[:, :2])
         empty = ((), np.zeros((0, 2, 2)), None, None, ())
         if sil.touches_border or grasp_mode == "internal":
             outer = empty
         else:
-            q_obj = _object_points(sil, scene)
             others = [n for k, n in neighbours_of.items() if k != ("object", index)]
             outer = _plan(outline, find_outer, gripper, mu, others, camera, scene, q_obj, top)
         holes, hole_metric = [], []
         if not sil.touches_border and grasp_mode != "external" and not fingers:
-            q_obj = _object_points(sil, scene)
             for points in sil.holes:
-                hole = _outline(points, scene, camera, top, inward=-1.0)
+                hole = _outline(points, scene, camera, top, q_obj[:, :2], inward=-1.0)
                 *plan, metric = _plan(
                     hole, find_hole_grasps, gripper, mu, [], camera, scene, q_obj, top
                 )

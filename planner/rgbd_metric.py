@@ -11,13 +11,15 @@ edge), the same line through reads deeper inside (`DEEP_INSET_PX`); remaining ga
 interpolated along the outline, and a median filter of `HEIGHT_FILTER` points runs along
 it.
 
-Metric outline (`outline_on_plane`): the ray through each outline pixel meets the plane
-parallel to the support at that point's height; the point found is dropped along the
-normal onto the support: its plane-frame (x, y). A tilted camera sees an object's sides,
-and its image outline runs along the bottom edge on the near side and the top edge on the
-far side: with each point's own height both land on the object's footprint, where one
-height for the whole outline (`symgrasp.planner.pipeline`'s metric plans) would stretch
-it by height x tan(tilt).
+Metric outline (`edge_points`): the measured points just inside each outline pixel are
+dropped along the normal onto the support, and their footprint extrapolated to the edge.
+A tilted camera sees an object's sides, and its image outline runs along the bottom edge
+on the near side and the top edge on the far side: dropped, both land on the object's
+footprint, where one height for the whole outline (`symgrasp.planner.pipeline`'s metric
+plans) would stretch it by height x tan(tilt). (Intersecting each pixel's ray with the
+plane at the point's height, `outline_on_plane`, is the same in exact arithmetic but
+multiplies a height's error by 1 / tan of the ray's elevation: a grazing ray and a tall
+object's top throw the point metres away.)
 
 Grasps (`metric_fields`): the jaws close parallel to the support. The grasp's centre lies
 between the contacts at half the object's local top (the `TOP_PERCENTILE` of the heights
@@ -39,6 +41,8 @@ from symgrasp.planner.support_plane import SupportPlane
 
 INSET_PX = (2.0, 3.0, 4.0, 5.0)  # outline heights are read this far inside the object [px]
 DEEP_INSET_PX = (8.0, 11.0, 14.0)  # ... or, where none of those has depth, this far
+FOOTPRINT_PERCENTILES = (2.0, 98.0)  # an object's footprint box: these percentiles ...
+FOOTPRINT_MARGIN_M = 0.01  # ... of its points on the plane, grown by this much [m]
 HEIGHT_FILTER = 9  # points in the median filter of the heights along an outline
 GRASP_FRACTION = 0.5  # the centre closes at this fraction of the object's local top
 MIN_HALF_BAND_M = 0.003  # the local top is read at least this far either side of the line
@@ -131,6 +135,88 @@ def boundary_heights(
     if len(filled) >= HEIGHT_FILTER:
         filled = _circular_median(filled, HEIGHT_FILTER)
     return np.maximum(filled, 0.0)
+
+
+def _line_at_zero(values: np.ndarray, insets) -> tuple[np.ndarray, np.ndarray]:
+    """(value at inset 0 (N,), known (N,)) of a least-squares line through the finite
+    ``values`` (K, N) read at ``insets`` (one read: that read)."""
+    x = np.asarray(insets, dtype=float)[:, None]
+    w = np.isfinite(values).astype(float)
+    r = np.nan_to_num(values)
+    s0, s1, s2 = w.sum(0), (w * x).sum(0), (w * x * x).sum(0)
+    t0, t1 = (w * r).sum(0), (w * x * r).sum(0)
+    det = s0 * s2 - s1 * s1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        value = np.where(det > 1e-9, (s2 * t0 - s1 * t1) / det, t0 / s0)
+    return value, s0 > 0
+
+
+def edge_points(
+    points_px: np.ndarray,
+    points_opt: np.ndarray,
+    heights: np.ndarray,
+    intrinsics: Intrinsics,
+    plane: SupportPlane,
+    fallback: float,
+    inward: float = 1.0,
+    footprint: np.ndarray | None = None,
+) -> np.ndarray:
+    """The outline's points on the plane, (N, 3) plane frame [m]: x, y the footprint, z
+    the height at the edge (module docstring).
+
+    Each point's measured neighbours inside the object (`INSET_PX`, else `DEEP_INSET_PX`)
+    are dropped onto the support along its normal; a line through their (x, y) against
+    the inset, at inset 0, is the footprint point (a side wall drops onto one point at any
+    inset, a top recedes with it). Dropping measured points never amplifies the depth's
+    noise, where intersecting a ray with a height would (by 1 / tan of the ray's
+    elevation). Points with no depth near them are interpolated along the outline; with
+    none at all, the rays meet the plane at the ``fallback`` height.
+
+    Args:
+        points_px: the outline (N, 2) [px], counter-clockwise in (u, v).
+        points_opt: every pixel's optical-frame point (H, W, 3) [m], NaN where invalid.
+        heights: every pixel's height above the support (H, W) [m], NaN where invalid.
+        intrinsics, plane: the camera's and the support's.
+        fallback: the height where no depth is known along the whole outline [m].
+        inward: +1 when the object is inside the outline, -1 when outside it (a hole).
+        footprint: the object's own points on the plane (M, 2) [m], or None: a read
+            outside their `FOOTPRINT_PERCENTILES` box grown by `FOOTPRINT_MARGIN_M` is a
+            flying pixel or the background seen past the edge, and left out.
+    """
+    box = None
+    if footprint is not None and len(footprint):
+        lo, hi = np.percentile(footprint, FOOTPRINT_PERCENTILES, axis=0)
+        box = (lo - FOOTPRINT_MARGIN_M, hi + FOOTPRINT_MARGIN_M)
+    tangent = np.roll(points_px, -1, axis=0) - np.roll(points_px, 1, axis=0)
+    tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
+    normal = inward * np.column_stack([-tangent[:, 1], tangent[:, 0]])
+    rows, cols = heights.shape
+    n = len(points_px)
+    out = np.full((n, 3), np.nan)
+    known = np.zeros(n, bool)
+    for insets in (INSET_PX, DEEP_INSET_PX):
+        p = np.round(points_px[None] + np.asarray(insets)[:, None, None] * normal[None]).astype(int)
+        u, v = np.clip(p[..., 0], 0, cols - 1), np.clip(p[..., 1], 0, rows - 1)
+        h = heights[v, u]  # (K, N)
+        q = plane.to_plane(points_opt[v, u].reshape(-1, 3)).reshape(*h.shape, 3)
+        q[..., 2] = h
+        q[~np.isfinite(h)] = np.nan
+        if box is not None:
+            outside = np.any((q[..., :2] < box[0]) | (q[..., :2] > box[1]), axis=-1)
+            q[outside], h = np.nan, np.where(outside, np.nan, h)
+        fit = [_line_at_zero(q[..., c], insets) for c in range(2)]
+        z, ok = _at_the_edge(h, insets)
+        new = ok & ~known
+        out[new] = np.column_stack([fit[0][0], fit[1][0], z])[new]
+        known |= ok
+    if not known.any():
+        return outline_on_plane(points_px, np.full(n, float(fallback)), intrinsics, plane)
+    index = np.arange(n)
+    for c in range(3):
+        out[:, c] = np.interp(index, index[known], out[known, c], period=n)
+        if n >= HEIGHT_FILTER:
+            out[:, c] = _circular_median(out[:, c], HEIGHT_FILTER)
+    return out
 
 
 def outline_on_plane(

@@ -4,26 +4,35 @@ Method (`find_rgbd_objects`):
 
 1. Plane. Every pixel is back-projected (`symgrasp.planner.intrinsics`); the valid points
    of a ``plane_stride`` grid fit the support plane (`symgrasp.planner.support_plane`,
-   RANSAC, seeded); each pixel's height above it follows.
-2. Classes, at the working resolution (every second pixel of images at least 200 px on
-   their short side): support (valid, within the plane's inlier band), above (valid and
-   higher than ``min_height_m`` and twice the band), ambiguous (valid, between the two),
-   invalid (no depth: NaN -- zero, holes, shadows, out of range).
-3. Colour. The support's colour is fitted on the support pixels
+   RANSAC, seeded).
+2. Relief and noise (`_relief`, at the working resolution: every second pixel of images at
+   least 200 px on their short side). A real support is not flat to the sensor: a tray
+   sags, a depth camera bends a plane by a centimetre. The support points' heights
+   averaged by a Gaussian ``relief_sigma_m`` wide (normalised convolution, three rounds)
+   are the support's relief; a pixel's height is measured from it. The noise band is
+   ``k_sigma`` robust standard deviations of the support points about it at their median
+   distance, and grows as depth^2 (structured light, stereo).
+3. Classes: support (valid, within the band), above (valid, higher than the band and
+   ``min_height_m``), invalid (no depth: NaN -- zeros, holes, shadows, out of range).
+4. Colour. The support's colour is fitted on the support pixels
    (`symgrasp.planner.support_colour`): the depth says where the table is, so no image
-   border is assumed to be table. A pixel "differs in colour" when it is farther from
-   that model than its threshold.
-4. Objects. The above pixels, opened (3 x 3: lone flying pixels go), seed regions that
-   grow over the neighbouring invalid and ambiguous pixels that differ in colour (a black
-   or shiny object's missing depth, the low rim of an object, its edge where the sensor
-   saw it in one camera only); holes with no support pixel in them are filled (an
-   object's own missing depth), holes through which the support shows stay. A region is
-   an object when the ring around it (``ring_px`` wide) is at least ``min_support_share``
-   support or invalid, or it touches the image border (then it is partly visible, as in
-   `symgrasp.planner.silhouette`); a region up in the air (a shelf, the robot) is not.
-   Touching objects are cut apart as in clutter (`symgrasp.planner.segmentation`, with the
-   depth's steps as a cue), and the outlines refined in the colour image where it has an
-   edge (`symgrasp.planner.mask_silhouettes`).
+   border is assumed to be table. A pixel "differs" when it is farther from that model
+   than its threshold.
+5. Objects. The above pixels (lone flying pixels opened away, speckled missing depth kept)
+   seed regions that grow over the neighbouring pixels that differ in colour and that the
+   depth does not call support (a black or shiny object's missing depth, an edge the
+   sensor saw from one camera only); a region that differs in colour and is not above,
+   but whose valid pixels (at least ``min_low_pixels``) stand on average over
+   ``min_low_height_m`` and half the band, is a low object (in the noise pixel by pixel,
+   not on average). Holes with no support pixel in them are filled (an object's own
+   missing depth); holes through which the support shows stay. A region at least
+   ``on_support_share`` inside the support's extent (the convex hull of its largest
+   region) stands on it; the others are obstacles (a tray's walls, clutter beyond it).
+   Touching objects are cut apart as in clutter (`symgrasp.planner.segmentation`, on
+   necks and depth steps only: an object's print and shading are not cuts), and their
+   outlines refined in the colour image where it has an edge
+   (`symgrasp.planner.mask_silhouettes`). One cut by the image border is partly visible,
+   as in `symgrasp.planner.silhouette`.
 
 Flat objects with no height above the noise (a sheet of paper) do not stand above the
 plane and are not found; transparent ones are found where the sensor sees them.
@@ -78,7 +87,7 @@ class RGBDConfig:
     relief_sigma_m: float = 0.03
     k_sigma: float = 3.0
     min_band_m: float = 0.002
-    plane_stride: int = 4
+    plane_stride: int = 6
     on_support_share: float = 0.5
     seed: int = 0
     colour: SupportColourConfig = field(default_factory=SupportColourConfig)

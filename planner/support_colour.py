@@ -118,7 +118,7 @@ def fit_support_colour(
     keep = np.ones(len(u), bool)
     for _ in range(2):
         a, b = features[keep], pixels[keep]
-        coefficients = np.linalg.lstsq(a, b, rcond=None)[0]
+        coefficients = np.linalg.solve(a.T @ a + 1e-9 * np.eye(6), a.T @ b)  # 6 x 6 normal eqs
         dist = _distance(pixels, features @ coefficients, config)
         med = float(np.median(dist[keep]))
         mad = float(np.median(np.abs(dist[keep] - med)))

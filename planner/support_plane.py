@@ -23,8 +23,8 @@ import numpy as np
 
 from symgrasp.planner.errors import PlannerError
 
-SAMPLE_POINTS = 4000  # points scoring the hypotheses
-ITERATIONS = 300  # hypotheses (three points each)
+SAMPLE_POINTS = 2000  # points scoring the hypotheses
+ITERATIONS = 200  # hypotheses (three points each)
 COARSE_THRESHOLD_M = 0.015  # inlier band of the hypotheses [m]
 MIN_THRESHOLD_M = 0.002  # the final band is never narrower [m]
 K_SIGMA = 3.0  # the final band in robust standard deviations

@@ -85,7 +85,7 @@ def _clusters(lab: np.ndarray, seed: int) -> np.ndarray:
 
 def _filled(region: np.ndarray) -> np.ndarray:
     """The region with every hole (a background part that does not reach the border) filled."""
-    count, labels = cv2.connectedComponents((~region).astype(np.uint8), connectivity=4)
+    _, labels = cv2.connectedComponents((~region).astype(np.uint8), connectivity=4)
     border = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
     outside = np.isin(labels, border) & ~region
     return ~outside

@@ -13,6 +13,9 @@ planning from a photo never imports mujoco)::
 
 - `plan_image(image, camera=None, gripper=None, mu=None, ...) -> PlanResult`: grasps
   planned from an RGB (H, W, 3) or grey (H, W) uint8 image (`symgrasp.planner.pipeline`).
+- `plan_rgbd(color, depth, intrinsics, gripper=None, mu=None, ...) -> RGBDPlan`: the same
+  from an RGB-D frame, in pixels and in metres in the camera's optical frame
+  (`symgrasp.planner.rgbd`: the support plane by RANSAC, the objects standing on it).
 - `run_episode(config) -> EpisodeRecord` and `EpisodeConfig`: one simulated episode.
 - `evaluate(plan, out_path, jobs=1, ...) -> list[dict]` and `EvaluationPlan`: many episodes,
   one JSON line each in ``out_path`` (resumable).
@@ -49,6 +52,7 @@ __version__ = "0.1.0"
 # public name -> the module that defines it
 _API = {
     "plan_image": "symgrasp.planner.pipeline",
+    "plan_rgbd": "symgrasp.planner.rgbd",
     "PlanResult": "symgrasp.planner.pipeline",
     "Planner": "symgrasp.planner.protocol",
     "Observation": "symgrasp.planner.protocol",

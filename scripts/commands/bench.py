@@ -19,6 +19,7 @@ SECTIONS: dict[str, str] = {
     "segmentation": "symgrasp.bench.segmentation",
     "ranking": "symgrasp.bench.ranking",
     "scale": "symgrasp.bench.scale",
+    "rgbd": "symgrasp.bench.rgbd",
 }
 
 
