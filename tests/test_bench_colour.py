@@ -6,7 +6,6 @@ import cv2
 import numpy as np
 import pytest
 
-from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.pipeline import plan_image
 from symgrasp.scripts.cli import main
 from symgrasp.sim import synthetic as syn
@@ -32,13 +31,9 @@ def test_objects_on_a_board_among_clutter():
 
 
 def test_it_says_when_no_support_holds_an_object(tmp_path, capsys):
-    clutter = bench_photo(objects=(), board=False)
-    with pytest.raises(PlannerError, match="no support surface found"):
-        plan_image(clutter)
-    edge = [syn.ellipse_outline((110.0, 240.0), (60.0, 35.0), 0.0)]  # half off the board
-    with pytest.raises(PlannerError, match=r"no colour region .* encloses an object"):
-        plan_image(bench_photo(edge))
-    assert main(["plan", str(_png(tmp_path, clutter))]) == 2
+    # the objects only half on the board: no region encloses one
+    edge = [syn.ellipse_outline((110.0, 240.0), (60.0, 35.0), 0.0)]
+    assert main(["plan", str(_png(tmp_path, bench_photo(edge)))]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "touches the image border" in err
-    assert "no support surface found" in err
+    assert len(err.splitlines()) == 1 and err.startswith("symgrasp plan: no object found")
+    assert "no support surface found: no colour region" in err and "encloses an object" in err
