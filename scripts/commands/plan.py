@@ -5,7 +5,7 @@ Prints the ranked grasps of the largest fully visible object (every fully visibl
 with ``--all-objects``; touching objects are cut apart first, `symgrasp.planner.segmentation`), or
 one JSON document with ``--json``::
 
-    {"image": {"path", "width", "height"}, "method": "silhouette" | "snake",
+    {"image": {"path", "width", "height"}, "method": "silhouette" | "snake" | "support",
      "mu": float | null,
      "gripper": {"type": "jaws", jaw_thickness, jaw_depth, max_opening, clearance}
               | {"type": "fingers", finger_radius, max_opening, clearance} | null,
