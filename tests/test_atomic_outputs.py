@@ -117,7 +117,10 @@ def _results(path: Path, records: list[dict]) -> Path:
     return path
 
 
-def test_report_out_dir_removes_only_the_files_it_wrote(tmp_path, capsys):
+def test_report_out_dir_removes_only_the_files_it_wrote(tmp_path, capsys, monkeypatch):
+    from symgrasp.reporting import html_report
+
+    monkeypatch.setattr(html_report, "write_plots", lambda records, write: [])  # not the point
     out = tmp_path / "report"
     (out / "gallery").mkdir(parents=True)
     (out / "gallery" / "holiday.jpg").write_bytes(b"the user's picture")

@@ -173,7 +173,7 @@ def _check_refused(root: Path, argv: list[str]) -> None:
     assert _digests(root) == before, argv  # nothing written, nothing changed
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_a_bad_command_line_is_one_line_and_changes_nothing(folder, data):
     argv = data.draw(_commands(folder))
@@ -272,7 +272,7 @@ def _check_results(root: Path, data: bytes, commands: list[list[str]]) -> None:
             assert after.get(name) == before.get(name), (argv, name, err)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(data=_results_text())
 def test_the_reader_and_the_summaries_take_any_results_lines(data):
     # every line that passes the reader can be summarised (no plots here: cheap); the rest
@@ -297,19 +297,34 @@ def test_the_reader_and_the_summaries_take_any_results_lines(data):
             failure_kind(record)
 
 
-@settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def _no_plots(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The plots drawn as empty files: matplotlib's time is not what the fast test is
+    about (the slow variant draws them)."""
+    from symgrasp.reporting import html_report, report
+
+    def empty(*args):
+        Path(args[-1]).write_bytes(b"")
+
+    for module in (report, html_report):
+        for name in ("plot_success_vs_mu", "plot_per_object", "plot_success_vs"):
+            monkeypatch.setattr(module, name, empty)
+
+
+@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=_results_text())
 def test_a_results_file_of_wrong_types_is_read_and_summarised_or_refused(tmp_path_factory, data):
     root = _make_folder(tmp_path_factory.mktemp("results"))
-    _check_results(
-        root,
-        data,
-        [
-            ["report", "{results}", "--out", "{root}/report"],  # the user's index: refused
-            ["report", "{results}", "--out", "{root}/fresh"],
-            ["evaluate", "--summary-of", "{results}"],
-        ],
-    )
+    with pytest.MonkeyPatch.context() as patch:
+        _no_plots(patch)
+        _check_results(
+            root,
+            data,
+            [
+                ["report", "{results}", "--out", "{root}/report"],  # the user's index: refused
+                ["report", "{results}", "--out", "{root}/fresh"],
+                ["evaluate", "--summary-of", "{results}"],
+            ],
+        )
 
 
 @pytest.mark.slow

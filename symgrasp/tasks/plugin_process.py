@@ -23,6 +23,7 @@ in-process).
 
 from __future__ import annotations
 
+import faulthandler
 import multiprocessing
 import pickle
 import signal
@@ -82,6 +83,7 @@ def _serve(conn: Connection, parent_end: Connection, make: Callable[[], object])
     """The child's loop: build the planner, then answer (method, args) requests until the
     parent closes its end."""
     parent_end.close()  # the parent's end, inherited: else no EOF when the parent closes
+    faulthandler.disable()  # a crash here is reported by the parent, in one line
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     die_with_parent()
     try:
