@@ -163,6 +163,8 @@ class FolderUpdate:
                 self.remove(name)
 
     def commit(self) -> None:
+        if not self.staged and not self.removed:
+            return  # nothing written or removed: the manifest stays as it is
         new = {name: _digest(staged.tmp) for name, staged in self.staged.items()}
         both = {name: [*self.manifest.get(name, []), digest] for name, digest in new.items()}
         self._save({**self.manifest, **both})

@@ -157,8 +157,12 @@ def check_summary(out_path: str | Path) -> None:
 def discard_summary(out_path: str | Path) -> None:
     """Removes the summary and plots of ``out_path`` (before a run changes the results):
     only files symgrasp wrote."""
-    with summary_folder(out_path).updating() as update:
-        for name in _summary_names(out_path):
+    folder = summary_folder(out_path)
+    names = [n for n in _summary_names(out_path) if (folder.folder / n).exists()]
+    if not names:
+        return
+    with folder.updating() as update:
+        for name in names:
             update.remove(name)
 
 
