@@ -151,7 +151,8 @@ def test_only_partly_visible_object(tmp_path, capsys):
 
 
 def test_bad_gripper_option(ellipse_png, capsys):
-    assert "jaw_thickness" in _error(["plan", str(ellipse_png), "--jaw-thickness", "-1"], capsys)
+    err = _error(["plan", str(ellipse_png), "--jaw-thickness", "-1"], capsys)
+    assert "--jaw-thickness: must be a positive number" in err
 
 
 @pytest.fixture

@@ -51,6 +51,13 @@ what stands above it, and the gripper options in metres.
 Exit status 2 with a one-line message for an unreadable file, an image with no object, or
 when no planned object has an accessible grasp (for internal grasps: an executable one,
 accessible or bridging).
+
+Before any planning: the image must be a regular file (a FIFO is refused unopened) of at
+most ``--max-pixels`` pixels (read from its header where Pillow can, so a huge file is not
+decoded first), every number in range, and ``--overlay`` and ``--cspace`` writable PNG
+paths; both pictures are written atomically (`symgrasp.sim.atomic`). The planning cost is
+bounded on any outline (`symgrasp.planner.spline_fit`: huge boundaries resampled, pixel
+staircases fitted smooth).
 """
 
 from __future__ import annotations
@@ -63,7 +70,14 @@ from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.fingers import ThinFingerGripper
 from symgrasp.planner.gripper import ParallelJawGripper
 from symgrasp.planner.pipeline import GRASP_MODES, PlanResult, plan_image
-from symgrasp.scripts.plan_files import read_image, write_png
+from symgrasp.scripts.options import count, non_negative, positive
+from symgrasp.scripts.plan_files import (
+    MAX_PIXELS,
+    MAX_PIXELS_LIMIT,
+    png_path,
+    read_image,
+    write_png,
+)
 from symgrasp.scripts.plan_output import plan_document, summary
 from symgrasp.scripts.plan_overlay import draw_cspace, draw_overlay
 from symgrasp.scripts.plan_rgbd import (
@@ -85,25 +99,25 @@ DEFAULT_FINGER_RADIUS_PX = 6.6
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("image", type=Path, help="photo of objects on a table (PNG, JPEG, ...)")
     parser.add_argument(
-        "--mu", type=float, help="friction coefficient: keep grasps in force closure"
+        "--mu", type=non_negative, help="friction coefficient: keep grasps in force closure"
     )
     parser.add_argument(
         "--jaw-thickness",
-        type=float,
+        type=positive,
         metavar="PX",
         help=f"pad thickness along the closing line [px; m with --depth] (default "
         f"{DEFAULT_JAW_THICKNESS_PX:g} px, {DEFAULT_JAWS_M['jaw_thickness']:g} m)",
     )
     parser.add_argument(
         "--jaw-depth",
-        type=float,
+        type=positive,
         metavar="PX",
         help=f"pad face width across the closing line [px; m with --depth] (default "
         f"{DEFAULT_JAW_DEPTH_PX:g} px, {DEFAULT_JAWS_M['jaw_depth']:g} m)",
     )
     parser.add_argument(
         "--max-opening",
-        type=float,
+        type=positive,
         metavar="PX",
         help="largest jaw opening [px; m with --depth] (default: the image's larger side, "
         f"{DEFAULT_JAWS_M['max_opening']:g} m)",
@@ -116,7 +130,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--finger-radius",
-        type=float,
+        type=positive,
         metavar="PX",
         help=f"thin fingers' radius [px; m with --depth] (default {DEFAULT_FINGER_RADIUS_PX:g}"
         f" px, {DEFAULT_FINGER_RADIUS_M:g} m)",
@@ -136,6 +150,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--cspace", type=Path, metavar="OUT.png", help="draw A, S, grasps in C-space"
+    )
+    parser.add_argument(
+        "--max-pixels",
+        type=count(1, MAX_PIXELS_LIMIT, "--max-pixels"),
+        default=MAX_PIXELS,
+        metavar="N",
+        help=f"refuse larger images (default {MAX_PIXELS:,}: 40 megapixels)",
     )
     add_depth_arguments(parser)
 
@@ -188,8 +209,11 @@ def _check_has_grasp(result: PlanResult, mu: float | None) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    for picture in (args.overlay, args.cspace):
+        if picture is not None:
+            png_path(picture)
     rgbd = depth_requested(args)
-    image = read_image(args.image)
+    image = read_image(args.image, args.max_pixels)
     if rgbd:
         plan, gripper, valid = plan_from_depth(args, image)
         result = plan.pixel_result()
