@@ -60,7 +60,6 @@ from symgrasp.planner.neighbours import Neighbour, among_neighbours_ordered
 from symgrasp.planner.silhouette import Silhouette, as_rgb, find_silhouettes
 from symgrasp.planner.snake import implode
 from symgrasp.planner.spline_fit import SMOOTHING_IMAGE
-from symgrasp.planner.support_surface import find_support_silhouettes
 
 BORDER_MARGIN_PX = 2.0  # a snake this close to the image edge is cut by it
 SNAKE_BOX_MARGIN = 0.15  # snake start box: silhouette box grown by this fraction ...
@@ -225,6 +224,8 @@ def _silhouettes_or_support(image, depth) -> tuple[list[Silhouette], bool]:
         silhouettes, first = [], err
     if any(not sil.touches_border for sil in silhouettes):
         return silhouettes, False
+    from symgrasp.planner.support_surface import find_support_silhouettes  # rarely needed
+
     try:
         return find_support_silhouettes(image), True
     except PlannerError as err:

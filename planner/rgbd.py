@@ -89,7 +89,8 @@ class RGBDPlan:
         relief_m: the support's largest deviation from its plane [m].
         objects: the objects in silhouette order (largest first); partly visible ones
             (cut by the image border) have no grasps.
-        obstacles: regions above the plane beyond the support's extent (not planned on).
+        obstacles: regions above the plane beyond the support's extent (not planned on;
+            found with ``all_objects`` only, where they are neighbours).
     """
 
     width: int
@@ -123,7 +124,8 @@ class _Outline:
 
 
 def _outline(points_px, scene: RGBDObjects, intrinsics, fallback, footprint, inward=1.0):
-    contour = Contour.fit(points_px, smoothing=SMOOTHING_IMAGE)
+    # the pixel outline is drawn and measured, not planned on: the smooth ring will do
+    contour = Contour.fit(points_px, smoothing=SMOOTHING_IMAGE, corner_angle=None)
     _, samples = contour.sample(max(256, 16 * contour.n_spans))
     q = edge_points(
         samples,
@@ -260,7 +262,7 @@ def plan_rgbd(
     height, width = image.shape[:2]
     depth_m = as_depth(depth, (height, width))
     camera = _as_intrinsics(intrinsics)
-    scene = find_rgbd_objects(image, depth_m, camera, config)
+    scene = find_rgbd_objects(image, depth_m, camera, config, obstacles=all_objects)
     visible = [k for k, sil in enumerate(scene.silhouettes) if not sil.touches_border]
     if not visible:
         raise PlannerError(

@@ -230,6 +230,7 @@ def find_rgbd_objects(
     depth: np.ndarray,
     intrinsics: Intrinsics,
     config: RGBDConfig = RGBDConfig(),
+    obstacles: bool = True,
 ) -> RGBDObjects:
     """The support plane of an RGB-D frame and the objects standing on it (module doc).
 
@@ -239,6 +240,7 @@ def find_rgbd_objects(
             invalid (`symgrasp.planner.depth_image.as_depth`).
         intrinsics: the camera's.
         config: thresholds and sizes.
+        obstacles: trace the obstacles beyond the support too (False: ``obstacles`` empty).
 
     Raises:
         PlannerError: no plane, or nothing stands on it.
@@ -281,7 +283,10 @@ def find_rgbd_objects(
     border = np.zeros(mask.shape, bool)
     border[0], border[-1], border[:, 0], border[:, -1] = True, True, True, True
     outline = config.outline
-    obstacles = silhouettes_from_mask(color, grown & ~mask, scale, outline, border, refine=False)
+    outside = []
+    if obstacles:
+        beyond = grown & ~mask
+        outside = silhouettes_from_mask(color, beyond, scale, outline, border, refine=False)
     if config.segmentation is not None and mask.any():
         core = mask & (seeds | differs)
         work_depth = np.where(valid, depth[::scale, ::scale], np.nan).astype(np.float32)
@@ -313,7 +318,7 @@ def find_rgbd_objects(
         relief_m=float(np.abs(relief).max()),
         silhouettes=tuple(found),
         tops=tuple(tops),
-        obstacles=tuple(obstacles),
+        obstacles=tuple(outside),
         object_mask=mask,
         scale=scale,
     )

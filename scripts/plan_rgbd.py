@@ -16,16 +16,17 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from symgrasp.planner.depth_image import read_depth
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.fingers import ThinFingerGripper
 from symgrasp.planner.gripper import ParallelJawGripper
-from symgrasp.planner.intrinsics import parse_intrinsics
-from symgrasp.planner.rgbd import RGBDPlan, plan_rgbd
 from symgrasp.scripts.options import positive
+
+if TYPE_CHECKING:  # the RGB-D planner loads with --depth only: plan's start-up stays lean
+    from symgrasp.planner.rgbd import RGBDPlan
 
 # the simulated ADEPT-1's pads: 15 mm thick, 25 mm faces, opening to 10 cm, 3 mm off
 DEFAULT_JAWS_M = {
@@ -105,6 +106,10 @@ def plan_from_depth(
         PlannerError: an unreadable depth or intrinsics file, a depth that is not the
             image's size, bad gripper sizes, or anything `plan_rgbd` refuses.
     """
+    from symgrasp.planner.depth_image import read_depth
+    from symgrasp.planner.intrinsics import parse_intrinsics
+    from symgrasp.planner.rgbd import plan_rgbd
+
     depth = read_depth(args.depth, args.depth_scale)
     intrinsics = parse_intrinsics(args.intrinsics)
     gripper = metric_gripper(args)

@@ -22,14 +22,17 @@ in pixels.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from symgrasp.planner.fingers import ThinFingerGripper
 from symgrasp.planner.gripper import ParallelJawGripper
-from symgrasp.planner.rgbd import RGBDObjectPlan, RGBDPlan
-from symgrasp.planner.rgbd_metric import MetricGrasp
 from symgrasp.scripts.plan_output import gripper_document, object_document, rounded
+
+if TYPE_CHECKING:
+    from symgrasp.planner.rgbd import RGBDObjectPlan, RGBDPlan
+    from symgrasp.planner.rgbd_metric import MetricGrasp
 
 _DIGITS_M = 5  # metres to 10 um
 
