@@ -8,6 +8,8 @@ Each is an ``argparse`` ``type=``: a bad value is a one-line error with exit 2
 - `positive`: a finite number > 0 (mu, sizes, masses, forces, fps, time limits);
 - `non_negative`: a finite number >= 0;
 - `probability`: a number in [0, 1];
+- `positives`: a comma-separated list of them; `mu_values`: that, or ``LOW:HIGH``
+  (`MuRange`); `table_sizes`: ``N`` or ``LOW:HIGH`` objects on a table;
 - `resolution`: ``WIDTHxHEIGHT``, two positive integers (the video's range is checked by
   `symgrasp.tasks.video.check_size` before the episode).
 """
@@ -18,6 +20,7 @@ import argparse
 import math
 import sys
 from collections.abc import Callable
+from typing import NamedTuple
 
 MAX_SEED = 2**63 - 1
 
@@ -102,3 +105,49 @@ def resolution(text: str) -> tuple[int, int]:
     if width <= 0 or height <= 0:
         raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
     return width, height
+
+
+def positives(text: str) -> tuple[float, ...]:
+    """A comma-separated list of positive finite numbers (mu, masses, forces, ratios)."""
+    items = [x for x in text.split(",") if x.strip()]
+    if not items:
+        raise argparse.ArgumentTypeError("empty list")
+    try:
+        return tuple(positive(x) for x in items)
+    except argparse.ArgumentTypeError as err:
+        raise argparse.ArgumentTypeError(f"{text!r}: every value {err}") from None
+
+
+class MuRange(NamedTuple):
+    """``--mu LOW:HIGH``: one mu per trial drawn uniformly (checked by the plan)."""
+
+    low: float
+    high: float
+
+
+def mu_values(text: str) -> tuple[float, ...] | MuRange:
+    """A comma-separated mu list, or a range ``LOW:HIGH``."""
+    if ":" not in text:
+        return positives(text)
+    try:
+        low, high = (positive(x) for x in text.split(":"))
+    except (ValueError, argparse.ArgumentTypeError):
+        raise argparse.ArgumentTypeError(f"not a range LOW:HIGH of mu > 0: {text!r}") from None
+    if low > high:
+        raise argparse.ArgumentTypeError(f"a range LOW:HIGH needs LOW <= HIGH: {text!r}")
+    return MuRange(low, high)
+
+
+def table_sizes(text: str) -> tuple[int, int]:
+    """``--objects-per-table N`` or ``LOW:HIGH``."""
+    try:
+        parts = [int(x) for x in text.split(":")]
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"not N or LOW:HIGH: {text!r}") from err
+    if len(parts) not in (1, 2):
+        raise argparse.ArgumentTypeError(f"not N or LOW:HIGH: {text!r}")
+    from symgrasp.tasks.clear_config import MAX_OBJECTS
+
+    if not 1 <= parts[0] <= parts[-1] <= MAX_OBJECTS:
+        raise argparse.ArgumentTypeError(f"needs 1 <= LOW <= HIGH <= {MAX_OBJECTS}, got {text!r}")
+    return (parts[0], parts[-1])

@@ -41,45 +41,22 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import NamedTuple
 
 from symgrasp.scripts.commands.episode import add_gripper_options, gripper_fields
-from symgrasp.scripts.options import count, positive, probability, seed
+from symgrasp.scripts.options import (
+    MuRange,
+    count,
+    mu_values,
+    positive,
+    positives,
+    probability,
+    seed,
+    table_sizes,
+)
 from symgrasp.sim.paths import input_file
 from symgrasp.tasks.errors import EvaluationError
 
 MAX_COUNT = 1_000_000  # --trials, --scenes at most (`symgrasp.running.plan.MAX_EPISODES`)
-
-
-def _floats(text: str) -> tuple[float, ...]:
-    """A comma-separated list of positive finite numbers (mu, masses, forces, ratios)."""
-    items = [x for x in text.split(",") if x.strip()]
-    if not items:
-        raise argparse.ArgumentTypeError("empty list")
-    try:
-        return tuple(positive(x) for x in items)
-    except argparse.ArgumentTypeError as err:
-        raise argparse.ArgumentTypeError(f"{text!r}: every value {err}") from None
-
-
-class MuRange(NamedTuple):
-    """``--mu LOW:HIGH``: one mu per trial drawn uniformly (checked by the plan)."""
-
-    low: float
-    high: float
-
-
-def _mus(text: str) -> tuple[float, ...] | MuRange:
-    """A comma-separated mu list, or a range ``LOW:HIGH``."""
-    if ":" not in text:
-        return _floats(text)
-    try:
-        low, high = (positive(x) for x in text.split(":"))
-    except (ValueError, argparse.ArgumentTypeError):
-        raise argparse.ArgumentTypeError(f"not a range LOW:HIGH of mu > 0: {text!r}") from None
-    if low > high:
-        raise argparse.ArgumentTypeError(f"a range LOW:HIGH needs LOW <= HIGH: {text!r}")
-    return MuRange(low, high)
 
 
 def _names(text: str) -> tuple[str, ...]:
@@ -124,23 +101,6 @@ def _camera_errors(text: str | None) -> tuple[tuple[float, float] | None, ...]:
     return tuple(parse_camera_error(item.strip()) for item in text.split(";"))
 
 
-def _sizes(text: str) -> tuple[int, int]:
-    """``--objects-per-table N`` or ``LOW:HIGH``."""
-    try:
-        parts = [int(x) for x in text.split(":")]
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"not N or LOW:HIGH: {text!r}") from err
-    if len(parts) not in (1, 2):
-        raise argparse.ArgumentTypeError(f"not N or LOW:HIGH: {text!r}")
-    from symgrasp.tasks.clear_config import MAX_OBJECTS
-
-    if not 1 <= parts[0] <= parts[-1] <= MAX_OBJECTS:
-        raise argparse.ArgumentTypeError(
-            f"needs 1 <= LOW <= HIGH <= {MAX_OBJECTS}, got {text!r}"
-        )
-    return (parts[0], parts[-1])
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--task",
@@ -157,7 +117,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--objects-per-table",
-        type=_sizes,
+        type=table_sizes,
         default=(5, 8),
         metavar="LOW:HIGH",
         help="clear: objects on a random table, drawn per scene (default 5:8)",
@@ -189,14 +149,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--mu",
-        type=_mus,
+        type=mu_values,
         help="comma-separated mu values (default 1.0), or a range LOW:HIGH sampled per trial",
     )
     parser.add_argument(
-        "--mass", type=_floats, help="comma-separated object masses [kg] (default: densities)"
+        "--mass", type=positives, help="comma-separated object masses [kg] (default: densities)"
     )
     parser.add_argument(
-        "--grip-force", type=_floats, help="comma-separated pad force limits [N] (default 30)"
+        "--grip-force", type=positives, help="comma-separated pad force limits [N] (default 30)"
     )
     parser.add_argument(
         "--camera-error",
@@ -258,7 +218,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_gripper_options(parser)  # --gripper, --finger-radius, --grasp-mode, as an episode's
     parser.add_argument(
         "--ratios",
-        type=_floats,
+        type=positives,
         default=(0.5, 0.7, 0.85, 1.0, 1.15, 1.3, 1.6, 2.0),
         help="friction sweep: values of mu / mu_required",
     )
