@@ -112,7 +112,8 @@ class RGBDObjects:
             ones, cut by the image border, flagged).
         tops: each object's top above the support [m] (`TOP_PERCENTILE` of its heights).
         obstacles: the regions above the plane beyond the support's extent (a tray's
-            walls, clutter around it): not objects to grasp, but in the jaws' way.
+            walls, clutter around it): not objects to grasp, but in the jaws' way (empty
+            when not asked for).
         object_mask: the objects' pixels at the working resolution, bool.
         scale: the working resolution's factor (1 or 2).
     """
