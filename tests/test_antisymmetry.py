@@ -147,16 +147,25 @@ def test_null_test_never_discards_a_box_with_points() -> None:
     assert aset.box_empty.mean() > 0.7
 
 
-def test_fast_matches_brute_force_on_200_random_curves() -> None:
+def _fast_matches_brute_force(curves: int) -> None:
     rng = np.random.default_rng(12)
     worst = np.zeros(2)
-    for i in range(200):
+    for i in range(curves):
         contour = random_fourier_contour(rng, convex=i % 2 == 0)
         worst = np.maximum(worst, compare_with_brute(contour, 512))
     print(
         f"\nworst distances in grid steps: brute->fast {worst[0]:.3f}, fast->brute {worst[1]:.3f}"
     )
     assert worst[0] < 1.0 and worst[1] < 1.0
+
+
+def test_fast_matches_brute_force_on_60_random_curves() -> None:
+    _fast_matches_brute_force(60)  # the first 60 of the slow test's 200
+
+
+@pytest.mark.slow
+def test_fast_matches_brute_force_on_200_random_curves() -> None:
+    _fast_matches_brute_force(200)
 
 
 def test_cusps_are_equal_curvature_points_of_a() -> None:
@@ -241,7 +250,6 @@ def _check_polygon_or_noisy_curve(
         assert np.abs(parallel).max() < 1e-6
 
 
-
 _polygons_and_curves = given(
     seed=st.integers(0, 2**32 - 1),
     scale=st.sampled_from([1e-6, 1.0, 1e6]),
@@ -250,9 +258,9 @@ _polygons_and_curves = given(
     polygon=st.booleans(),
 )
 # 6 draws in the fast suite, 60 in `make test-all`.
-test_polygons_and_noisy_curves_raise_only_planner_errors = settings(
-    max_examples=6, deadline=None
-)(_polygons_and_curves(_check_polygon_or_noisy_curve))
+test_polygons_and_noisy_curves_raise_only_planner_errors = settings(max_examples=6, deadline=None)(
+    _polygons_and_curves(_check_polygon_or_noisy_curve)
+)
 test_many_polygons_and_noisy_curves_raise_only_planner_errors = pytest.mark.slow(
     settings(max_examples=60, deadline=None)(_polygons_and_curves(_check_polygon_or_noisy_curve))
 )

@@ -33,10 +33,16 @@ def test_importing_the_module_registers_the_environment():
     "code",
     [
         "import gymnasium\nenv = gymnasium.make('symgrasp:symgrasp/Grasp-v0', object='box')",
-        "import gymnasium, symgrasp\ngymnasium.register_envs(symgrasp)\n"
-        "env = gymnasium.make('symgrasp/Grasp-v0', object='box')",
-        "import symgrasp, gymnasium\nsymgrasp.register_envs()\n"
-        "env = gymnasium.make('symgrasp/Grasp-v0', object='box')",
+        pytest.param(
+            "import gymnasium, symgrasp\ngymnasium.register_envs(symgrasp)\n"
+            "env = gymnasium.make('symgrasp/Grasp-v0', object='box')",
+            marks=pytest.mark.slow,
+        ),
+        pytest.param(
+            "import symgrasp, gymnasium\nsymgrasp.register_envs()\n"
+            "env = gymnasium.make('symgrasp/Grasp-v0', object='box')",
+            marks=pytest.mark.slow,
+        ),
     ],
 )
 def test_a_fresh_interpreter_makes_the_env_the_gymnasium_way(code):
