@@ -24,7 +24,7 @@ from symgrasp.scripts.commands.episode import add_adversity_options, adversity
 from symgrasp.scripts.options import positive, resolution, seed
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.paths import output_dir, output_file
-from symgrasp.tasks.planners import add_planner_option
+from symgrasp.tasks.planners import add_planner_option, make_planner
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -90,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
         )
         configs.append((name, out, config))  # every episode's options checked first
     for name, out, config in configs:
-        record = record_episode(config, out, fps=args.fps, size=size)
+        planner = make_planner(config.planner, config.seed, isolate=True)  # as `episode`
+        record = record_episode(config, out, fps=args.fps, size=size, planner=planner)
         if args.json:
             print(json.dumps(record.to_dict(), sort_keys=True))
         else:
