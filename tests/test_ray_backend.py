@@ -62,6 +62,7 @@ def test_ray_tasks_give_the_records_and_the_file_of_the_pool(tmp_path, ray_runti
     assert ray_runtime.is_initialized()  # a runtime the caller started is left up
 
 
+@pytest.mark.slow  # the fast suite checks crash records on the pool (test_batch_robustness)
 def test_dead_hanging_and_raising_tasks_are_crash_records_and_the_batch_goes_on(
     tmp_path, ray_runtime
 ):
@@ -89,6 +90,7 @@ def test_dead_hanging_and_raising_tasks_are_crash_records_and_the_batch_goes_on(
     assert all(r["pid"] != os.getpid() for r in ok)  # ran in Ray workers
 
 
+@pytest.mark.slow  # the fast suite checks resume on the pool (test_evaluation)
 def test_a_ray_rerun_resumes_the_pools_file(tmp_path, ray_runtime):
     """The pool's first 3 lines are kept (their worker pids), Ray runs the other 3."""
     plan = EvaluationPlan(("ok",), (False,), 6, (1.0,), ("symmetry",))

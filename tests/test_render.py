@@ -221,6 +221,7 @@ def _fresh_images(scene):
     return rgb, depth, seg
 
 
+@pytest.mark.slow  # 12 renders through evicted and remade contexts (about 8 s)
 def test_shared_contexts_render_what_a_fresh_renderer_does(monkeypatch):
     """Three scenes with different assets rendered in turn, twice, through the process's one
     GL context with room for two MjrContexts (so contexts are evicted and remade): every
