@@ -52,6 +52,10 @@ def test_address_needs_the_ray_backend(tmp_path, capsys):
     assert capsys.readouterr().err.strip() == "symgrasp evaluate: --address needs --backend ray"
 
 
+# Starting a Ray runtime costs about 20 s of CPU on this 2-core machine, a sixth of the
+# fast suite: every test that needs one runs in `make test-all` (the batch semantics they
+# check on Ray are checked fast on the local pool; the refusals above stay fast).
+@pytest.mark.slow
 def test_ray_tasks_give_the_records_and_the_file_of_the_pool(tmp_path, ray_runtime):
     plan = EvaluationPlan(("egg", "smile"), (False, True), 1, (0.5, 1.0), ("symmetry", "pca"))
     kwargs = {"jobs": 2, "progress": io.StringIO(), "runner": fake_runner}
@@ -115,7 +119,7 @@ def _without_wall_times(record: dict) -> dict:
     return record
 
 
-@pytest.mark.slow  # the fast suite checks the same equality on the fake runner's records
+@pytest.mark.slow
 def test_real_episodes_on_ray_are_those_of_the_pool(tmp_path, ray_runtime):
     """A real episode: every record field but the wall times is identical (the seeds come
     from the base seed, object, trial, condition and planner alone)."""
