@@ -182,15 +182,14 @@ def _alive(pid: int) -> bool:
 
 @pytest.mark.slow
 def test_sigterm_exits_143_with_the_lines_intact_and_a_rerun_completes(tmp_path):
+    # (a stale summary symgrasp wrote is removed at the start: tests/test_atomic_outputs.py;
+    # one it did not write is refused, never removed)
     out = tmp_path / "r.jsonl"
-    stale = tmp_path / "r.summary.md"
-    stale.write_text("# Grasp-success evaluation: 99 episodes\n")
     proc = _start(out, trials=40)
     _wait_for_lines(out, 4)
-    assert not stale.exists()  # a summary no longer describing the file is removed
     proc.send_signal(signal.SIGTERM)
     done = _check_stopped(proc, out, 128 + signal.SIGTERM)
-    assert 4 <= len(done) < 40 and not stale.exists()
+    assert 4 <= len(done) < 40
 
     proc = _start(out, trials=40)
     _, err = proc.communicate(timeout=60)
@@ -199,7 +198,7 @@ def test_sigterm_exits_143_with_the_lines_intact_and_a_rerun_completes(tmp_path)
     records = load_records(out)
     assert [r["index"] for r in records] == list(range(40))
     assert records[: len(done)] == done
-    summary = stale.read_text()
+    summary = (tmp_path / "r.summary.md").read_text()
     assert summary.startswith("# Grasp-success evaluation: 40 episodes\n\nResults: `r.jsonl`, 40")
 
 
