@@ -24,12 +24,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from symgrasp.planner.boundary_noise import noise_model
+from symgrasp.planner.corner_model import (
+    ARM_SAMPLES,
+    MAX_HALF_GAP,
+    Corner,
+    corners_in_noise,
+    straight_corners,
+)
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.spline_basis import BSPLINE_BASIS, second_difference
 
 CORNER_ANGLE = np.radians(30.0)  # turn at one sample above which `fit` may keep a corner
 CORNER_ROUNDING = 1e-3  # corner spans lie within 2 x this x extent of the corner
-STRAIGHT_TOLERANCE = 1e-9  # a piece within this x extent of its chord is straight
 
 
 def _turn(xy: np.ndarray, k: int) -> np.ndarray:
@@ -41,50 +48,132 @@ def _turn(xy: np.ndarray, k: int) -> np.ndarray:
     return np.abs(np.arctan2(cross, np.sum(d_in * d_out, axis=1)))
 
 
-def corner_samples(xy: np.ndarray, corner_angle: float) -> tuple[np.ndarray, np.ndarray]:
-    """The closed polyline (N', 2) with its corners as samples, and their indices.
+def _sample_runs(xy: np.ndarray, corner_angle: float) -> list[tuple[int, int, np.ndarray]]:
+    """The one-sample corners: (first, last, corner point) of every run of sharp samples
+    (indices into xy, last < first when the run wraps round the end).
 
-    A corner is a sample where the polyline turns by more than ``corner_angle`` between
-    its neighbouring segments and also between its chords to the second and to the third
-    samples before and after: noise of standard deviation sigma on samples h apart turns a
-    straight side's segments by about 2.4 sigma / h rad, its k-sample chords by 1 / k of
-    that, while a real corner turns all three (on a parallelogram with sigma = h / 10 the
-    one-sample test alone found 18 to 26 corners instead of 4). A run of such samples (a corner that
-    falls between samples) becomes one sample where the lines of the segments before and
-    after the run meet, when they meet within the run's reach (its extent and one segment
-    either side); otherwise the run's sharpest sample.
+    A sharp sample turns by more than ``corner_angle`` between its neighbouring segments
+    and also between its chords to the second and to the third samples before and after:
+    noise of standard deviation sigma on samples h apart turns a straight side's segments
+    by about 2.4 sigma / h rad, its k-sample chords by 1 / k of that, while a real corner
+    turns all three (on a parallelogram with sigma = h / 10 the one-sample test alone found
+    18 to 26 corners instead of 4). A run (a corner that falls between samples) becomes
+    the point where the lines of the segments before and after it meet, when they meet
+    within the run's reach (its extent and one segment either side); otherwise its
+    sharpest sample.
     """
     n = len(xy)
     turn = _turn(xy, 1)
     sharp = (turn > corner_angle) & (_turn(xy, 2) > corner_angle) & (_turn(xy, 3) > corner_angle)
-    if sharp.all() or not sharp.any():
-        return xy, np.flatnonzero(sharp)
-    start = int(np.flatnonzero(~sharp)[0])  # roll so that no run wraps round the end
-    xy, sharp, turn = np.roll(xy, -start, axis=0), np.roll(sharp, -start), np.roll(turn, -start)
-    points, corners, i = [], [], 0
-    while i < n:
-        if not sharp[i]:
-            points.append(xy[i])
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and sharp[j + 1]:
-            j += 1
-        corner = xy[i + int(np.argmax(turn[i : j + 1]))]
-        if j > i:  # meet the line into the run with the line out of it
+    if sharp.all():  # every sample a corner (a polygon given by its vertices)
+        return [(k, k, xy[k]) for k in range(n)]
+    if not sharp.any():
+        return []
+    runs, i = [], int(np.flatnonzero(~sharp)[0])
+    for step in range(n):
+        k = (i + step) % n
+        if sharp[k] and not sharp[k - 1]:
+            j = k
+            while sharp[(j + 1) % n]:
+                j = (j + 1) % n
+            runs.append((k, j))
+    found = []
+    for i, j in runs:
+        span = np.arange(i, j + 1 if j >= i else j + n + 1) % n
+        corner = xy[span[int(np.argmax(turn[span]))]]
+        if len(span) > 1:  # meet the line into the run with the line out of it
             a, da = xy[i], xy[i] - xy[i - 1]
             b, db = xy[j], xy[(j + 1) % n] - xy[j]
             det = da[0] * db[1] - da[1] * db[0]
             if abs(det) > 1e-6 * np.linalg.norm(da) * np.linalg.norm(db):
                 k = ((b - a)[0] * db[1] - (b - a)[1] * db[0]) / det
                 meet = a + k * da
-                run = xy[i : j + 1]
                 reach = np.linalg.norm(b - a) + np.linalg.norm(da) + np.linalg.norm(db)
-                if np.linalg.norm(meet - run.mean(axis=0)) <= reach:
+                if np.linalg.norm(meet - xy[span].mean(axis=0)) <= reach:
                     corner = meet
-        corners.append(len(points))
-        points.append(corner)
-        i = j + 1
+        found.append((i, j, corner))
+    return found
+
+
+def _model_corners(corners: list[Corner], n: int) -> list[tuple[int, int, np.ndarray]]:
+    """(first, last, vertex) of the samples each noise-scale corner replaces: its
+    rounding, c - q + 1 .. c + q - 1 (c itself for q <= 1)."""
+    half = [max(c.half_gap - 1, 0) for c in corners]
+    return [
+        ((c.centre - h) % n, (c.centre + h) % n, c.vertex)
+        for c, h in zip(corners, half, strict=True)
+    ]
+
+
+def _near(runs, corner, n: int) -> list:
+    """The ``runs`` whose samples overlap the ``corner``'s, widened by `MAX_HALF_GAP` + 1."""
+    return [r for r in runs if not _apart([r], [corner], n, MAX_HALF_GAP + 1)]
+
+
+def _apart(extra, kept, n: int, margin: int) -> list:
+    """The ``extra`` corners whose samples lie more than ``margin`` samples from every one
+    of ``kept``."""
+    taken = np.zeros(n, dtype=bool)
+    for i, j, _ in kept:
+        length = (j - i) % n
+        taken[(i + np.arange(-margin, length + margin + 1)) % n] = True
+    out = []
+    for i, j, point in extra:
+        if not taken[(i + np.arange((j - i) % n + 1)) % n].any():
+            out.append((i, j, point))
+    return out
+
+
+def corner_samples(xy: np.ndarray, corner_angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """The closed polyline (N', 2) with its corners as samples, and their indices.
+
+    Which corners depends on the outline's noise (`symgrasp.planner.boundary_noise`):
+
+    - exact or clean (sample-to-sample noise under a fiftieth of the spacing): the
+      one-sample test (`_sample_runs`), and where it finds none, two straight arms blurred
+      together across a few samples (`symgrasp.planner.corner_model.straight_corners`: an
+      anti-aliased polygon's silhouette);
+    - noisy (a mask's boundary): the corners of the sharp-corner model tested against the
+      samples (`symgrasp.planner.corner_model.corners_in_noise`); the one-sample test would
+      read the jitter as corners.
+
+    Each corner replaces the samples of its run or rounding by one point, where the lines
+    before and after it meet. The polyline starts at the first sample that is in no corner.
+    """
+    n = len(xy)
+    noise = noise_model(xy)
+    fits_model = n > 2 * (ARM_SAMPLES + MAX_HALF_GAP) + 2
+    if noise.noisy and fits_model:
+        found = _model_corners(corners_in_noise(xy, noise, corner_angle), n)
+    else:
+        found = _sample_runs(xy, corner_angle)
+        if fits_model:  # two straight arms: their vertex, in place of a run at it
+            straight = _model_corners(straight_corners(xy, noise, corner_angle), n)
+            # unless the run's own point is that vertex (an exact polygon's: kept, bit
+            # for bit as before, where the lines' intersection differs by round-off)
+            same = [
+                c for c in straight
+                if any(np.linalg.norm(r[2] - c[2]) <= noise.tolerance for r in _near(found, c, n))
+            ]  # fmt: skip
+            straight = [c for c in straight if not any(c is k for k in same)]
+            found = straight + _apart(found, straight, n, MAX_HALF_GAP + 1)
+    if not found:
+        return xy, np.zeros(0, dtype=int)
+    if len(found) == n:
+        return xy, np.arange(n)
+    inside = np.zeros(n, dtype=bool)
+    first = {}
+    for i, j, point in found:
+        inside[(i + np.arange((j - i) % n + 1)) % n] = True
+        first[i] = point
+    start = int(np.flatnonzero(~inside)[0])
+    points, corners = [], []
+    for k in (start + np.arange(n)) % n:
+        if k in first:
+            corners.append(len(points))
+            points.append(first[k])
+        elif not inside[k]:
+            points.append(xy[k])
     return np.array(points), np.array(corners, dtype=int)
 
 
@@ -114,27 +203,29 @@ def fit_with_corners(
     m + 3 spans, its two control points at each corner fixed (`_fit_piece`).
     """
     n_points = xy.shape[0]
-    extent = float(np.ptp(xy, axis=0).max())
-    eps = CORNER_ROUNDING * extent
+    noise = noise_model(xy)
+    eps = CORNER_ROUNDING * noise.extent
     pieces = []
     for a, b in zip(corners, np.roll(corners, -1), strict=True):
         index = np.arange(a, b + 1 if b > a else b + n_points + 1) % n_points
         pieces.append(xy[index])
     lengths = np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in pieces])
-    straight = []
-    for p in pieces:
-        chord = p[-1] - p[0]
-        size = np.linalg.norm(chord)
-        across = np.array([-chord[1], chord[0]]) / max(size, 1e-300)
-        flat = np.abs((p - p[0]) @ across).max() <= STRAIGHT_TOLERANCE * extent
-        straight.append(bool(size > 0 and flat))
-    straight = np.array(straight)
+    straight = np.array([_is_straight(p, noise.tolerance) for p in pieces])
     # a curved piece gets the span density of the smooth fit (n_spans over the whole
     # length): the corners' spans are spatially tiny and take nothing from it
     free = np.where(straight, 0, np.maximum(2, np.round(n_spans * lengths / lengths.sum())))
     free = free.astype(int)
-    d_out = [end_tangent(p) for p in pieces]  # leaving each piece's first corner
-    d_in = [-end_tangent(p[::-1]) for p in pieces]  # arriving at each piece's last corner
+    tangent = _arm_tangent if noise.noisy else end_tangent
+    d_out, d_in = [], []  # leaving each piece's first corner, arriving at its last
+    for p, flat in zip(pieces, straight, strict=True):
+        out_j, in_j = tangent(p), -tangent(p[::-1])
+        if flat:  # exactly along the chord, so that the spans are exactly straight (an
+            # exact polygon's own tangents are the chord's to round-off: kept, as before)
+            chord = (p[-1] - p[0]) / float(np.linalg.norm(p[-1] - p[0]))
+            if min(out_j @ chord, in_j @ chord) < 1.0 - 1e-12:
+                out_j = in_j = chord
+        d_out.append(out_j)
+        d_in.append(in_j)
     out = []
     for j, p in enumerate(pieces):
         v, w = p[0], p[-1]  # the corner ahead (w) is the next piece's v
@@ -148,6 +239,29 @@ def fit_with_corners(
         q = _fit_piece(p, np.array(head[:2]), np.array(tail[1:]), m + 2, smoothing)
         out += [v, head[1], *q, tail[1]]
     return np.array(out)
+
+
+def _is_straight(p: np.ndarray, tolerance: float) -> bool:
+    """Whether every sample of a piece (K, 2) lies within ``tolerance`` of its chord."""
+    chord = p[-1] - p[0]
+    size = float(np.linalg.norm(chord))
+    across = np.array([-chord[1], chord[0]]) / max(size, 1e-300)
+    return bool(size > 0 and np.abs((p - p[0]) @ across).max() <= tolerance)
+
+
+def _arm_tangent(points: np.ndarray) -> np.ndarray:
+    """Unit tangent at points[0] (a corner) of a noisy piece (K, 2): the total-least-squares
+    line of the arm after it, its next `ARM_SAMPLES` + 1 samples, pointing away from the
+    corner (the 6-sample quadratic of `end_tangent` turns with the noise); `end_tangent`
+    for a piece of fewer than 4 samples."""
+    arm = points[1 : ARM_SAMPLES + 2]
+    if len(arm) < 3:
+        return end_tangent(points)
+    centred = arm - arm.mean(axis=0)
+    direction = np.linalg.svd(centred, full_matrices=False)[2][0]
+    if direction @ (arm[-1] - points[0]) < 0:
+        direction = -direction
+    return direction
 
 
 def _fit_piece(

@@ -1,0 +1,316 @@
+"""Corners decided at the scale of the noise: a sharp-corner model tested against the samples.
+
+A measured outline (a silhouette's boundary) rounds every corner over a few samples (the
+mask's pixels, the silhouette's opening and closing, the sub-pixel search's blur) and
+jitters everywhere by about a sample's noise: the turn at one sample
+(`symgrasp.planner.corner_fit`) then misses blurred corners and reads the jitter as corners.
+Here a corner at sample c is a hypothesis about the samples around it:
+
+    arms: the ``m`` = `ARM_SAMPLES` samples before c - q and after c + q, each fitted by a
+          straight line (total least squares), meeting at the vertex V;
+    gap:  the 2q - 1 samples between (q = 0 .. `MAX_HALF_GAP`), the corner's rounding,
+          not fitted: V must only lie within a reach of the samples (`reach_allowed`).
+
+It is tested against the smooth hypothesis, one parametric quadratic through the whole
+window (2 (m + q) + 1 samples). A corner is kept when its lines turn by more than the
+corner angle and
+
+- on a noisy outline (`corners_in_noise`): the arms explain the samples within noise
+  (rms at most `ARM_SIGMAS` x sigma, sigma the window's typical smooth-fit rms,
+  `window_noise`) and much better than the smooth quadratic (arm residuals under
+  `RATIO` of its, which itself exceeds `SMOOTH_SIGMAS` x sigma): a smooth curve, however
+  tight, fits one quadratic over the window about as well as two lines, and noise on a
+  straight side makes both fit;
+- on an exact or clean outline (`straight_corners`): both arms are straight, every sample
+  within the straight tolerance of their lines (`symgrasp.planner.boundary_noise`): two
+  straight sides blurred together, which the one-sample test misses on an anti-aliased
+  polygon's silhouette. Exact smooth outlines (the gear's resolved teeth) have no straight
+  arms.
+
+Overlapping hypotheses keep the best (largest share of the smooth residual explained).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from symgrasp.planner.boundary_noise import NoiseModel
+
+ARM_SAMPLES = 8  # samples in each arm of a corner hypothesis
+MAX_HALF_GAP = 3  # largest half gap q [samples]: the rounding a corner may have
+ARM_SIGMAS = 2.0  # noisy outline: the arms' rms residual at most this x sigma
+SMOOTH_SIGMAS = 2.0  # ... the smooth quadratic's at least this x sigma
+RATIO = 0.35  # ... and the arms' residual sum under this share of the quadratic's
+REACH_NOISE = 0.5  # V within this many spacings of the samples ...
+ROUNDING = 2.4  # ... plus the cut of a rounding of this many spacings' radius ...
+REACH_MAX = 1.3  # ... and at most this many spacings
+CURVE_SIGMAS = 5.0  # a long arm whose parabola gains over this many sigma is curved
+ARM_SKIP = 2  # long arms keep this many samples further from the corners' roundings
+QUARTILE_TO_MEDIAN = 0.82  # lower quartile / median of the windows' smooth rms (no corner)
+
+
+class Corner(NamedTuple):
+    """A corner found at the scale of the noise.
+
+    Attributes:
+        centre: index c of the sample at its middle.
+        half_gap: q [samples]: the samples c - q + 1 .. c + q - 1 are its rounding.
+        vertex: where its arms' lines meet, (2,) [units].
+        turn: signed turn [rad] from the arm before to the arm after (> 0 to the left).
+        score: share of the smooth quadratic's residual the arms explain, in (0, 1].
+    """
+
+    centre: int
+    half_gap: int
+    vertex: np.ndarray
+    turn: float
+    score: float
+
+
+def _windows(n: int, start: np.ndarray, length: int) -> np.ndarray:
+    return (start[:, None] + np.arange(length)[None, :]) % n
+
+
+def _lines(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Total-least-squares lines of windows p (W, K, 2): centroids (W, 2), unit
+    directions (W, 2) from the first sample towards the last, |residuals| (W, K)."""
+    centre = p.mean(axis=1)
+    q = p - centre[:, None]
+    sxx, syy = np.sum(q[..., 0] ** 2, axis=1), np.sum(q[..., 1] ** 2, axis=1)
+    sxy = np.sum(q[..., 0] * q[..., 1], axis=1)
+    theta = 0.5 * np.arctan2(2 * sxy, sxx - syy)
+    d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    d[np.sum(d * (p[:, -1] - p[:, 0]), axis=1) < 0] *= -1
+    return centre, d, np.abs(q[..., 0] * d[:, None, 1] - q[..., 1] * d[:, None, 0])
+
+
+def _quadratic_rss(p: np.ndarray) -> np.ndarray:
+    """Residual sum of squares (W,) of parametric quadratics fitted to windows p (W, K, 2),
+    parameterised by chord length."""
+    step = np.linalg.norm(np.diff(p, axis=1), axis=2)
+    t = np.concatenate([np.zeros((len(p), 1)), np.cumsum(step, axis=1)], axis=1)
+    t = t / np.maximum(t[:, -1:], 1e-300) - 0.5
+    design = np.stack([np.ones_like(t), t, t * t], axis=-1)  # (W, K, 3)
+    gram = design.transpose(0, 2, 1) @ design + 1e-12 * np.eye(3)
+    coef = np.linalg.solve(gram, design.transpose(0, 2, 1) @ p)
+    return np.sum((design @ coef - p) ** 2, axis=(1, 2))
+
+
+def _distance_to_segments(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distances (W, K) of points p (W, K, 2) from segments a -> b (W, 2)."""
+    e = b - a
+    t = (
+        np.einsum("wkd,wd->wk", p - a[:, None], e)
+        / np.maximum(np.sum(e * e, axis=1), 1e-300)[:, None]
+    )
+    foot = a[:, None] + np.clip(t, 0.0, 1.0)[..., None] * e[:, None]
+    return np.linalg.norm(foot - p, axis=2)
+
+
+class Hypotheses(NamedTuple):
+    """The corner hypothesis of half gap q at every sample (arrays over the samples)."""
+
+    vertex: np.ndarray  # (N, 2) [units]
+    turn: np.ndarray  # (N,) [rad], 0 where the arms do not meet ahead of themselves
+    arm_rss: np.ndarray  # (N,) residual sum of squares of the arms about their lines
+    arm_max: np.ndarray  # (N,) largest residual of an arm sample [units]
+    smooth_rss: np.ndarray  # (N,) of the quadratic through the window
+    reach: np.ndarray  # (N,) distance from V to the nearest sample of the window [units]
+    size: int  # samples in the window
+
+
+def hypotheses(xy: np.ndarray, q: int, m: int = ARM_SAMPLES) -> Hypotheses:
+    """The corner hypothesis of half gap ``q`` centred at every sample of a closed
+    polyline (N, 2) (module doc), N > 2 (m + q)."""
+    n = len(xy)
+    index = np.arange(n)
+    arm_in = xy[_windows(n, index - q - m, m + 1)]
+    arm_out = xy[_windows(n, index + q, m + 1)]
+    ca, da, ra = _lines(arm_in)
+    cb, db, rb = _lines(arm_out)
+    det = da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0]
+    meets = np.abs(det) > 1e-9
+    k = ((cb - ca)[:, 0] * db[:, 1] - (cb - ca)[:, 1] * db[:, 0]) / np.where(meets, det, 1.0)
+    vertex = ca + k[:, None] * da
+    step_in = np.linalg.norm(arm_in[:, -1] - arm_in[:, -2], axis=1)
+    step_out = np.linalg.norm(arm_out[:, 1] - arm_out[:, 0], axis=1)
+    # V lies beyond the in-arm's end and before the out-arm's start (a sample's slack)
+    ahead = np.sum((vertex - arm_in[:, -1]) * da, axis=1) > -step_in
+    ahead &= np.sum((arm_out[:, 0] - vertex) * db, axis=1) > -step_out
+    turn = np.where(meets & ahead, np.arctan2(det, np.sum(da * db, axis=1)), 0.0)
+    window = xy[_windows(n, index - q - m, 2 * (m + q) + 1)]
+    arms = np.concatenate([ra, rb], axis=1)
+    reach = np.linalg.norm(window - vertex[:, None], axis=2).min(axis=1)
+    return Hypotheses(
+        vertex, turn, np.sum(arms**2, axis=1), arms.max(axis=1), _quadratic_rss(window),
+        np.where(meets, reach, np.inf), window.shape[1],
+    )  # fmt: skip
+
+
+def reach_allowed(turn: np.ndarray, spacing: float) -> np.ndarray:
+    """How far V may lie from the samples [units]: a rounding of radius r cuts a corner of
+    turn a by r (sec(a / 2) - 1); V may lie `REACH_NOISE` spacings plus the cut of a
+    rounding of `ROUNDING` spacings away, at most `REACH_MAX` spacings.
+
+    Measured on synthetic masks (edge jitter 0.3 to 0.7 px, seeds 0-299, without bites),
+    V's distance from the samples in spacings, true corners (90th percentile) against
+    smooth bends found as corners (median): 0.59 / 0.95 at turns of 30-60 degrees,
+    0.77 / 1.12 at 60-80, 1.41 / 2.03 at 80-100, 1.26 / 2.29 at 100-130; sharper turns
+    were only smooth tips (3 to 4 spacings).
+    """
+    cut = 1.0 / np.cos(0.5 * np.minimum(np.abs(turn), 3.0)) - 1.0
+    return spacing * np.minimum(REACH_NOISE + ROUNDING * cut, REACH_MAX)
+
+
+def window_noise(xy: np.ndarray, m: int = ARM_SAMPLES) -> float:
+    """Typical rms residual [units] of the smooth quadratic over the corner windows of
+    2 m + 1 samples: their lower quartile over `QUARTILE_TO_MEDIAN` (the quartile is
+    0.8 to 0.86 of the median on masks of smooth shapes), so that up to about two thirds
+    of the windows may hold a corner (a cross's every side is about one window long)."""
+    h = hypotheses(xy, 0, m)
+    return float(np.quantile(np.sqrt(h.smooth_rss / h.size), 0.25) / QUARTILE_TO_MEDIAN)
+
+
+def _select(candidates: list[tuple[np.ndarray, Hypotheses]], n: int) -> list[Corner]:
+    """Best-first corners from per-q (score, hypotheses) pairs: a corner whose rounding
+    (c - q .. c + q) comes within `MAX_HALF_GAP` + 1 samples of a better one's is the
+    same corner seen off centre."""
+    score = np.zeros(n)
+    half_gap = np.zeros(n, dtype=int)
+    for q, (s, _) in enumerate(candidates):
+        better = s > score
+        score, half_gap = np.where(better, s, score), np.where(better, q, half_gap)
+    taken = np.zeros(n, dtype=bool)
+    found = []
+    for c in np.argsort(-score, kind="stable"):
+        if score[c] <= 0:
+            break
+        q = int(half_gap[c])
+        if taken[(c + np.arange(-q, q + 1)) % n].any():
+            continue
+        taken[(c + np.arange(-(q + MAX_HALF_GAP + 1), q + MAX_HALF_GAP + 2)) % n] = True
+        h = candidates[q][1]
+        found.append(Corner(int(c), q, h.vertex[c], float(h.turn[c]), float(score[c])))
+    return sorted(found, key=lambda corner: corner.centre)
+
+
+def _fits(xy: np.ndarray, m: int) -> list[Hypotheses]:
+    return [hypotheses(xy, q, m) for q in range(MAX_HALF_GAP + 1)]
+
+
+def corners_in_noise(
+    xy: np.ndarray, noise: NoiseModel, corner_angle: float, m: int = ARM_SAMPLES
+) -> list[Corner]:
+    """The corners of a noisy closed polyline (N, 2) (module doc), N > 2 (m + q) + 2."""
+    fits = _fits(xy, m)
+
+    def accept(sigma: float) -> list[Corner]:
+        candidates = []
+        for h in fits:
+            arm_rms = np.sqrt(h.arm_rss / (2 * m + 2))
+            ok = np.abs(h.turn) > corner_angle
+            ok &= h.arm_rss < RATIO * h.smooth_rss
+            ok &= arm_rms <= ARM_SIGMAS * sigma
+            ok &= np.sqrt(h.smooth_rss / h.size) >= SMOOTH_SIGMAS * sigma
+            ok &= h.reach <= reach_allowed(h.turn, noise.spacing)
+            candidates.append((np.where(ok, 1.0 - h.arm_rss / h.smooth_rss, 0.0), h))
+        return _select(candidates, len(xy))
+
+    sigma = window_noise(xy, m)
+    return longest_arms(xy, accept(sigma), lambda arm, r: _straight_in_noise(arm, r, sigma))
+
+
+def straight_corners(
+    xy: np.ndarray, noise: NoiseModel, corner_angle: float, m: int = ARM_SAMPLES
+) -> list[Corner]:
+    """The corners of an exact or clean closed polyline (N, 2) between two straight arms
+    (module doc), N > 2 (m + q) + 2."""
+    candidates = []
+    for q, h in enumerate(_fits(xy, m)):
+        ok = (np.abs(h.turn) > corner_angle) & (h.arm_max <= noise.tolerance)
+        ok &= h.reach <= reach_allowed(h.turn, noise.spacing)
+        # on an exact polygon every q explains all: the least rounding is the corner
+        score = 1.0 - h.arm_rss / np.maximum(h.smooth_rss, 1e-300) - 1e-6 * q
+        candidates.append((np.where(ok, np.maximum(score, 1e-12), 0.0), h))
+    corners = _select(candidates, len(xy))
+    return longest_arms(xy, corners, lambda arm, r: r.max() <= noise.tolerance)
+
+
+def _straight_in_noise(arm: np.ndarray, residual: np.ndarray, sigma: float) -> bool:
+    """Whether a noisy arm (K, 2) is straight: its line's rms residual at most
+    `ARM_SIGMAS` x sigma, and a parabola across the line explains no more than
+    `CURVE_SIGMAS` squared x sigma squared of its residual sum (the arm of an arc bends)."""
+    if np.sqrt(np.mean(residual**2)) > ARM_SIGMAS * sigma:
+        return False
+    centre, direction, _ = _lines(arm[None])
+    x = (arm - centre[0]) @ direction[0]
+    y = (arm - centre[0]) @ np.array([-direction[0, 1], direction[0, 0]])
+    design = np.stack([np.ones_like(x), x, x * x], axis=1)
+    fitted = design @ np.linalg.lstsq(design, y, rcond=None)[0]
+    return bool(np.sum(y**2) - np.sum((y - fitted) ** 2) <= (CURVE_SIGMAS * sigma) ** 2)
+
+
+def _arm_lengths(m: int, longest: int) -> list[int]:
+    """m, then half as many again each time, and last ``longest`` itself (if over m)."""
+    lengths = []
+    length = m
+    while length < longest:
+        lengths.append(length)
+        length = int(np.ceil(1.5 * length))
+    return [*lengths, longest] if longest >= m else lengths
+
+
+def longest_arms(
+    xy: np.ndarray, corners: list[Corner], straight, m: int = ARM_SAMPLES
+) -> list[Corner]:
+    """The corners with their vertices where their longest straight arms meet.
+
+    Each arm grows from m samples by steps of half as many again, as long as it stays
+    short of the neighbouring corner's rounding and ``straight(|residuals|)`` holds for its
+    line: along a polygon's side the whole side, so the vertex is not at the mercy of the
+    noise on m samples. A vertex where the longer lines do not meet ahead of the arms is
+    left as it was.
+    """
+    n = len(xy)
+    if not corners:
+        return corners
+    out = []
+    for k, c in enumerate(corners):
+        before, after = corners[k - 1], corners[(k + 1) % len(corners)]
+        room_in = (c.centre - c.half_gap - (before.centre + before.half_gap)) % n or n
+        room_out = (after.centre - after.half_gap - (c.centre + c.half_gap)) % n or n
+        lines = []
+        for room, sign in ((room_in, -1), (room_out, 1)):
+            best, longest = None, room - 2 * ARM_SKIP - 1
+            for length in _arm_lengths(m, longest):
+                offset = c.half_gap + ARM_SKIP
+                start = c.centre - offset - length if sign < 0 else c.centre + offset
+                arm = xy[(start + np.arange(length + 1)) % n][None]
+                centre, direction, residual = _lines(arm)
+                if not straight(arm[0], residual[0]):
+                    break
+                best = (centre[0], direction[0])
+            lines.append(best)
+        if lines[0] is None or lines[1] is None:
+            out.append(c)
+            continue
+        (ca, da), (cb, db) = lines
+        det = da[0] * db[1] - da[1] * db[0]
+        if abs(det) <= 1e-9:
+            out.append(c)
+            continue
+        vertex = ca + ((cb - ca)[0] * db[1] - (cb - ca)[1] * db[0]) / det * da
+        moved = np.linalg.norm(vertex - c.vertex)
+        turn = float(np.arctan2(det, da @ db))
+        if (
+            moved
+            > reach_allowed(
+                np.array([turn]), float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+            )[0]
+        ):
+            out.append(c)
+            continue
+        out.append(c._replace(vertex=vertex, turn=turn))
+    return out
