@@ -32,9 +32,10 @@ from typing import NamedTuple
 import numpy as np
 
 NOISY_SIGMA = 0.02  # sigma above this x spacing: a measured, noisy outline
-TOLERANCE_SIGMAS = 20.0  # a straight piece's samples lie within this x sigma of its line ...
+TOLERANCE_SIGMAS = 100.0  # a straight piece's samples lie within this x sigma of its line ...
 TOLERANCE_SPACINGS = 0.4  # ... and within this x spacing (about 1 px on a silhouette)
 STRAIGHT_TOLERANCE = 1e-9  # ... or within this x extent (exact outlines)
+NOISE_REACH_SIGMAS = 20.0  # a line's samples stray this x sigma from it (same cap, floor)
 _FOURTH_DIFFERENCE_GAIN = np.sqrt(70.0)  # std of the fourth difference of unit white noise
 _MAD = 1.4826  # median absolute deviation to std (normal noise)
 
@@ -47,6 +48,8 @@ class NoiseModel(NamedTuple):
         sigma: sample-to-sample noise across the outline [units].
         extent: largest extent of the samples' bounding box [units].
         tolerance: largest distance of a straight piece's samples from its line [units].
+        noise_reach: how far samples of a straight line may stray at this noise:
+            `NOISE_REACH_SIGMAS` x sigma, capped and floored as ``tolerance`` [units].
         noisy: True for a measured outline (sigma over `NOISY_SIGMA` x spacing).
     """
 
@@ -54,6 +57,7 @@ class NoiseModel(NamedTuple):
     sigma: float
     extent: float
     tolerance: float
+    noise_reach: float
     noisy: bool
 
 
@@ -78,6 +82,7 @@ def noise_model(xy: np.ndarray) -> NoiseModel:
     spacing = float(np.median(np.linalg.norm(np.roll(xy, -1, axis=0) - xy, axis=1)))
     sigma = fourth_difference_noise(xy)
     extent = float(np.ptp(xy, axis=0).max())
-    tolerance = min(TOLERANCE_SIGMAS * sigma, TOLERANCE_SPACINGS * spacing)
-    tolerance = max(tolerance, STRAIGHT_TOLERANCE * extent)
-    return NoiseModel(spacing, sigma, extent, tolerance, bool(sigma > NOISY_SIGMA * spacing))
+    floor, cap = STRAIGHT_TOLERANCE * extent, TOLERANCE_SPACINGS * spacing
+    tolerance = max(min(TOLERANCE_SIGMAS * sigma, cap), floor)
+    reach = max(min(NOISE_REACH_SIGMAS * sigma, cap), floor)
+    return NoiseModel(spacing, sigma, extent, tolerance, reach, bool(sigma > NOISY_SIGMA * spacing))

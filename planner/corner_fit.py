@@ -33,6 +33,7 @@ from symgrasp.planner.corner_model import (
     straight_corners,
 )
 from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.parallel_sides import snap_parallel
 from symgrasp.planner.spline_basis import BSPLINE_BASIS, second_difference
 
 CORNER_ANGLE = np.radians(30.0)  # turn at one sample above which `fit` may keep a corner
@@ -205,12 +206,12 @@ def fit_with_corners(
     n_points = xy.shape[0]
     noise = noise_model(xy)
     eps = CORNER_ROUNDING * noise.extent
-    pieces = []
-    for a, b in zip(corners, np.roll(corners, -1), strict=True):
-        index = np.arange(a, b + 1 if b > a else b + n_points + 1) % n_points
-        pieces.append(xy[index])
+    index = [np.arange(a, b + 1 if b > a else b + n_points + 1) % n_points for a, b in
+             zip(corners, np.roll(corners, -1), strict=True)]  # fmt: skip
+    straight = np.array([_is_straight(xy[i], noise.tolerance) for i in index])
+    # straight sides parallel within the noise made exactly parallel (`parallel_sides`)
+    pieces = [snap_parallel(xy, corners, straight, noise.tolerance)[i] for i in index]
     lengths = np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in pieces])
-    straight = np.array([_is_straight(p, noise.tolerance) for p in pieces])
     # a curved piece gets the span density of the smooth fit (n_spans over the whole
     # length): the corners' spans are spatially tiny and take nothing from it
     free = np.where(straight, 0, np.maximum(2, np.round(n_spans * lengths / lengths.sum())))

@@ -227,15 +227,18 @@ def straight_corners(
 ) -> list[Corner]:
     """The corners of an exact or clean closed polyline (N, 2) between two straight arms
     (module doc), N > 2 (m + q) + 2."""
+    # straight within the noise: the straight tolerance itself (about 1 px on any
+    # silhouette) would take the tight ends of an ellipse's clean outline for corners
+    arm_tolerance = noise.noise_reach
     candidates = []
     for q, h in enumerate(_fits(xy, m)):
-        ok = (np.abs(h.turn) > corner_angle) & (h.arm_max <= noise.tolerance)
+        ok = (np.abs(h.turn) > corner_angle) & (h.arm_max <= arm_tolerance)
         ok &= h.reach <= reach_allowed(h.turn, noise.spacing)
         # on an exact polygon every q explains all: the least rounding is the corner
         score = 1.0 - h.arm_rss / np.maximum(h.smooth_rss, 1e-300) - 1e-6 * q
         candidates.append((np.where(ok, np.maximum(score, 1e-12), 0.0), h))
     corners = _select(candidates, len(xy))
-    return longest_arms(xy, corners, lambda arm, r: r.max() <= noise.tolerance)
+    return longest_arms(xy, corners, lambda arm, r: r.max() <= arm_tolerance)
 
 
 def _straight_in_noise(arm: np.ndarray, residual: np.ndarray, sigma: float) -> bool:
