@@ -43,6 +43,7 @@ MAX_HALF_GAP = 3  # largest half gap q [samples]: the rounding a corner may have
 ARM_SIGMAS = 2.0  # noisy outline: the arms' rms residual at most this x sigma
 SMOOTH_SIGMAS = 2.0  # ... the smooth quadratic's at least this x sigma
 RATIO = 0.35  # ... and the arms' residual sum under this share of the quadratic's
+ARM_TURN = 0.3  # ... and each arm turns, half to half, by under this share of the corner
 REACH_NOISE = 0.5  # V within this many spacings of the samples ...
 ROUNDING = 2.4  # ... plus the cut of a rounding of this many spacings' radius ...
 REACH_MAX = 1.3  # ... and at most this many spacings
@@ -118,6 +119,7 @@ class Hypotheses(NamedTuple):
     arm_max: np.ndarray  # (N,) largest residual of an arm sample [units]
     smooth_rss: np.ndarray  # (N,) of the quadratic through the window
     reach: np.ndarray  # (N,) distance from V to the nearest sample of the window [units]
+    arm_turn: np.ndarray  # (N,) the larger turn [rad] along an arm, half to half
     size: int  # samples in the window
 
 
@@ -145,8 +147,18 @@ def hypotheses(xy: np.ndarray, q: int, m: int = ARM_SAMPLES) -> Hypotheses:
     reach = np.linalg.norm(window - vertex[:, None], axis=2).min(axis=1)
     return Hypotheses(
         vertex, turn, np.sum(arms**2, axis=1), arms.max(axis=1), _quadratic_rss(window),
-        np.where(meets, reach, np.inf), window.shape[1],
+        np.where(meets, reach, np.inf), np.maximum(_bend(arm_in), _bend(arm_out)),
+        window.shape[1],
     )  # fmt: skip
+
+
+def _bend(arms: np.ndarray) -> np.ndarray:
+    """|Turn| [rad] between the lines of the first and the second half of arms (W, K, 2)."""
+    half = (arms.shape[1] + 1) // 2
+    _, first, _ = _lines(arms[:, :half])
+    _, second, _ = _lines(arms[:, -half:])
+    cross = first[:, 0] * second[:, 1] - first[:, 1] * second[:, 0]
+    return np.abs(np.arctan2(cross, np.sum(first * second, axis=1)))
 
 
 def reach_allowed(turn: np.ndarray, spacing: float) -> np.ndarray:
@@ -215,6 +227,7 @@ def corners_in_noise(
             ok &= arm_rms <= ARM_SIGMAS * sigma
             ok &= np.sqrt(h.smooth_rss / h.size) >= SMOOTH_SIGMAS * sigma
             ok &= h.reach <= reach_allowed(h.turn, noise.spacing)
+            ok &= h.arm_turn <= ARM_TURN * np.abs(h.turn)
             candidates.append((np.where(ok, 1.0 - h.arm_rss / h.smooth_rss, 0.0), h))
         return _select(candidates, len(xy))
 

@@ -45,8 +45,10 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
         u: refined type 1 grasps as parameter pairs (u1, u2), shape (K, 2).
 
     Returns:
-        The grasps (K, 2), and (K,) bool: True where the grasp was centred (both contacts
-        flat: its stability index is 1).
+        The grasps (K', 2), and (K',) bool: True where the grasp was centred (both contacts
+        flat: its stability index is 1). A grasp centred on the same two flat stretches as
+        an earlier one is that grasp again and is dropped (K' <= K): on a noisy box outline
+        the ripple gave two or three, a few pixels apart.
     """
     flat_pair = np.zeros(len(u), dtype=bool)
     if len(u) == 0:
@@ -74,6 +76,8 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
     # candidates by the old closing line; decided below along the sides' mean normal
     candidates = rolled[..., 0].all(axis=1) & (extent.min(axis=1) >= 0.9 * FLAT_STRETCH * width)
     moved = u.copy()
+    keep = np.ones(len(u), dtype=bool)
+    stretches: list[tuple[np.ndarray, np.ndarray]] = []  # the runs of each centred grasp
     for k in np.flatnonzero(candidates):
         runs = [
             (start[k, f] - backward[k, f] + np.arange(backward[k, f] + forward[k, f])) % n
@@ -96,9 +100,28 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
             unwrapped = np.unwrap(samples[run], period=contour.n_spans)
             target = np.interp(middle, side[run][order], unwrapped[order])
             centred[finger] = np.mod(target, contour.n_spans)
-        if np.all(np.isfinite(centred)):
-            moved[k], flat_pair[k] = centred, True
-    return moved, flat_pair
+        if not np.all(np.isfinite(centred)):
+            continue
+        if any(_same_stretches(runs, other) for other in stretches):
+            keep[k] = False  # the same two flat stretches: the same centred grasp
+            continue
+        stretches.append((runs[0], runs[1]))
+        moved[k], flat_pair[k] = centred, True
+    return moved[keep], flat_pair[keep]
+
+
+def _same_stretches(runs, other) -> bool:
+    """Whether two grasps' pairs of flat runs (sample indices) are the same two stretches:
+    each run shares over half of the shorter one's samples with its counterpart, in
+    either finger order."""
+
+    def shared(a: np.ndarray, b: np.ndarray) -> bool:
+        return np.intersect1d(a, b).size > 0.5 * min(a.size, b.size)
+
+    a, b = other
+    return (shared(runs[0], a) and shared(runs[1], b)) or (
+        shared(runs[0], b) and shared(runs[1], a)
+    )
 
 
 def on_straight_side_pairs(contour: Contour, u: np.ndarray) -> np.ndarray:
