@@ -136,7 +136,8 @@ class Contour:
                 orientation.
             n_spans: number of spans L >= 4; default `default_n_spans(N)`.
             smoothing: weight of the second-difference penalty (>= 0, dimensionless).
-            corner_angle: turn [rad] above which a sample is kept as a sharp corner.
+            corner_angle: turn [rad] above which a corner is kept sharp (decided at the
+                scale of the outline's noise, `symgrasp.planner.corner_fit.corner_samples`).
 
         Returns:
             The counter-clockwise contour.

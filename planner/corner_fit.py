@@ -1,14 +1,27 @@
 """A contour fit that keeps sharp corners sharp and straight sides straight.
 
-`symgrasp.planner.bspline.Contour.fit` uses it by default (``corner_angle=CORNER_ANGLE``): where the
-sampled outline turns by more than the angle at one sample, the fit keeps the corner sharp
-and the sides straight; an outline without such a sample gets the smooth ring fit,
-unchanged. Each corner V gets the control points V - 2e d_in, V - e d_in, V, V + e d_out,
+`symgrasp.planner.bspline.Contour.fit` uses it by default (``corner_angle=CORNER_ANGLE``):
+where the outline has corners (`corner_samples`), the fit keeps them sharp and the sides
+between them straight where they are; an outline without corners gets the smooth ring fit,
+unchanged. Which turns are corners depends on the outline's noise
+(`symgrasp.planner.boundary_noise`): on an exact or clean outline a sample that turns by
+more than the angle at one sample, or two straight arms blurred together over a few
+samples (an anti-aliased polygon's silhouette); on a noisy one (a mask's boundary) a
+sharp-corner model that explains the samples around it far better than a smooth curve
+(`symgrasp.planner.corner_model`): the one-sample test read a mask's staircase and jitter
+as corners, and the two-sample pieces between them as straight sides (top grasps claiming
+mu 0 where the boundary needs 0.1 to 0.75).
+
+Each corner V gets the control points V - 2e d_in, V - e d_in, V, V + e d_out,
 V + 2e d_out (d_in, d_out the unit tangents of the pieces meeting there, e =
 `CORNER_ROUNDING` x the outline's extent): the two spans holding both tangents turn through
-the corner's normal cone within 2e of V. A straight piece (samples within
-`STRAIGHT_TOLERANCE` of its chord) keeps all five fixed and gets no free control points:
-its three spans are exactly straight (collinear control points), curvature exactly zero.
+the corner's normal cone within 2e of V. A straight piece (every sample within the noise
+model's ``tolerance`` of its chord: round-off on an exact outline, about 1 px on a
+silhouette) keeps all five fixed, along its chord, and gets no free control points: its
+three spans are exactly straight (collinear control points), curvature exactly zero.
+Straight pieces parallel within that tolerance are made exactly parallel first
+(`symgrasp.planner.parallel_sides`). On a noisy outline a curved piece leaves its corners
+along its arm's line (`_arm_tangent`), not a 6-sample quadratic's tangent.
 
 A curved piece keeps only V and V + e d_out (and w - e d_in, w at its far corner) fixed;
 the next ones (V + 2e d_out, w - 2e d_in) are free like its inner control points. Fixing

@@ -45,14 +45,17 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
         u: refined type 1 grasps as parameter pairs (u1, u2), shape (K, 2).
 
     Returns:
-        The grasps (K', 2), and (K',) bool: True where the grasp was centred (both contacts
-        flat: its stability index is 1). A grasp centred on the same two flat stretches as
-        an earlier one is that grasp again and is dropped (K' <= K): on a noisy box outline
-        the ripple gave two or three, a few pixels apart.
+        The grasps (K, 2), and (K,) int: for a grasp centred (both contacts flat: its
+        stability index is 1) the index of its two flat stretches, shared by every grasp
+        centred on the same two (each run shares over half its samples with its
+        counterpart), numbered in order of how far their grasps moved, least first; -1
+        for the others. Grasps on the same two stretches are one grasp found several times
+        (on a noisy box outline the ripple gave two or three, a few pixels apart): the
+        caller keeps one (`symgrasp.planner.grasps` keeps the best accessible one).
     """
-    flat_pair = np.zeros(len(u), dtype=bool)
+    stretch = np.full(len(u), -1, dtype=int)
     if len(u) == 0:
-        return u, flat_pair
+        return u, stretch
     samples = np.linspace(0.0, contour.n_spans, FLAT_SAMPLES, endpoint=False)
     outline, normal = contour.position(samples), contour.normal(samples)
     p1, p2 = contour.position(u[:, 0]), contour.position(u[:, 1])
@@ -76,8 +79,8 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
     # candidates by the old closing line; decided below along the sides' mean normal
     candidates = rolled[..., 0].all(axis=1) & (extent.min(axis=1) >= 0.9 * FLAT_STRETCH * width)
     moved = u.copy()
-    keep = np.ones(len(u), dtype=bool)
-    stretches: list[tuple[np.ndarray, np.ndarray]] = []  # the runs of each centred grasp
+    stretches: list[tuple[np.ndarray, np.ndarray]] = []  # the runs of each stretch pair
+    found = []  # (distance moved, index, runs, centred parameters) of each centred grasp
     for k in np.flatnonzero(candidates):
         runs = [
             (start[k, f] - backward[k, f] + np.arange(backward[k, f] + forward[k, f])) % n
@@ -100,14 +103,14 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
             unwrapped = np.unwrap(samples[run], period=contour.n_spans)
             target = np.interp(middle, side[run][order], unwrapped[order])
             centred[finger] = np.mod(target, contour.n_spans)
-        if not np.all(np.isfinite(centred)):
-            continue
-        if any(_same_stretches(runs, other) for other in stretches):
-            keep[k] = False  # the same two flat stretches: the same centred grasp
-            continue
-        stretches.append((runs[0], runs[1]))
-        moved[k], flat_pair[k] = centred, True
-    return moved[keep], flat_pair[keep]
+        if np.all(np.isfinite(centred)):
+            found.append((abs(middle), k, runs, centred))
+    for _, k, runs, centred in sorted(found, key=lambda f: f[0]):
+        same = [j for j, other in enumerate(stretches) if _same_stretches(runs, other)]
+        if not same:
+            stretches.append((runs[0], runs[1]))
+        moved[k], stretch[k] = centred, same[0] if same else len(stretches) - 1
+    return moved, stretch
 
 
 def _same_stretches(runs, other) -> bool:

@@ -188,11 +188,12 @@ def find_grasps(
         found.append(("2s", refine_type2(contour, type2s, "2s")))
     type1 = refine_type1(contour, type1)
     type1 = type1[~on_straight_side_pairs(contour, type1)]  # in an interval: its middle
-    type1, flat = centre_on_flat_stretches(contour, type1)
+    type1, stretch = centre_on_flat_stretches(contour, type1)
     sides = straight_side_pairs(contour)  # exactly straight facing sides: middle grasps
-    type1, flat = np.vstack([sides, type1]), np.r_[np.ones(len(sides), dtype=bool), flat]
+    stretch = np.where(stretch >= 0, stretch + len(sides), -1)  # the sides: one pair each
+    type1, stretch = np.vstack([sides, type1]), np.r_[np.arange(len(sides)), stretch]
     found.insert(0, ("1", type1))
-    grasps = _build(contour, found, flat, gripper)
+    grasps = _build(contour, found, stretch, gripper)
     if mu is not None:
         grasps = [g for g in grasps if g.in_force_closure(mu)]
     return sorted(grasps, key=_rank_key)
@@ -208,14 +209,18 @@ def _rank_key(g: Grasp) -> tuple[int, int, float, float]:
 def _build(
     contour: Contour,
     found: list[tuple[str, np.ndarray]],
-    flat: np.ndarray,
+    stretch: np.ndarray,
     gripper: ParallelJawGripper | None,
 ) -> list[Grasp]:
-    """Grasps from refined (u1, u2) per kind (type 1 first; ``flat`` (K1,) marks the type 1
-    grasps on two flat stretches): validity, merging, suppression, access."""
+    """Grasps from refined (u1, u2) per kind (type 1 first; ``stretch`` (K1,) int, the
+    index of the two flat stretches a type 1 grasp was centred on, -1 for none): validity,
+    merging, suppression, access, one grasp per two flat stretches (the first accessible
+    one in the geometric order, else the first)."""
     kinds = np.concatenate([np.full(len(u), kind) for kind, u in found])
     if kinds.size == 0:
         return []
+    pair = np.r_[stretch, np.full(len(kinds) - len(stretch), -1)]
+    flat = pair >= 0
     u = np.vstack([u for _, u in found])
     s = np.column_stack([contour.arclength(u[:, 0]), contour.arclength(u[:, 1])])
     swap = s[:, 0] > s[:, 1]  # finger order s1 < s2
@@ -274,6 +279,8 @@ def _build(
     mu, compressive = g.mu_required, g.compressive
     grasps = []
     for k, i in enumerate(chosen):
+        if flat[i] and _another_on_the_pair(k, chosen, pair, access):
+            continue
         grasps.append(
             grasp_at(
                 str(kinds[i]),
@@ -289,6 +296,15 @@ def _build(
             )
         )
     return grasps
+
+
+def _another_on_the_pair(k: int, chosen: np.ndarray, pair: np.ndarray, access: list) -> bool:
+    """Whether chosen grasp k gives way to another on its two flat stretches: an earlier
+    one, unless k is accessible and every earlier one is not, or a later accessible one
+    when k is not accessible and no earlier one is."""
+    same = [j for j in range(len(chosen)) if pair[chosen[j]] == pair[chosen[k]]]
+    first_open = next((j for j in same if access[j].accessible), same[0])
+    return k != first_open
 
 
 def grasp_at(

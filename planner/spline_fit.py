@@ -77,10 +77,10 @@ def fit_control_points(
         smoothing: weight of the second-difference penalty (>= 0, dimensionless);
             `SMOOTHING_IMAGE` and `SMOOTHING_WORLD` for noisy boundaries.
         corner_angle: an angle [rad] (default `symgrasp.planner.corner_fit.CORNER_ANGLE`):
-            every sample where the polyline turns by more than it is kept as a sharp
-            corner and the pieces between corners are fitted apart
-            (`symgrasp.planner.corner_fit`); with fewer than two such samples the fit is the
-            smooth ring. None always fits the smooth ring.
+            the outline's corners turning by more than it, decided at the scale of its
+            noise (`symgrasp.planner.corner_fit.corner_samples`), are kept sharp and the
+            pieces between corners are fitted apart; with fewer than two corners the fit
+            is the smooth ring. None always fits the smooth ring.
 
     Returns:
         The control points, array of shape (L, 2) [units of ``points``], in either
