@@ -8,6 +8,10 @@
    first region was a shadow edge or a glint), the survey's next region.
 3. parallax: two small transverse camera motions (x, then y: the second direction covers
    the first one's aperture problem); the height of each point of the extremal contour.
+   With ``SequenceSetup.vision == "rgbd"`` the same phase takes one colour and depth frame
+   at the inspection pose instead and measures the outline in metres through the RGB-D
+   planner's path (`symgrasp.planner.rgbd.depth_outline`: the support plane, the object
+   on it, each outline point at its own height): heights from depth, not parallax.
 
 Images are taken only here, through the `Capture` callable the caller supplies, never in
 the control loop. `world_contour` back-projects the inspection view's silhouette to the
@@ -27,16 +31,22 @@ from symgrasp.controllers.state import SequenceSetup, SequenceState
 from symgrasp.controllers.wrist import Wrist
 from symgrasp.planner.camera import PinholeCamera
 from symgrasp.planner.errors import PlannerError
-from symgrasp.planner.parallax import height_from_parallax
+from symgrasp.planner.intrinsics import Intrinsics
+from symgrasp.planner.parallax import height_from_parallax, measured_contour
+from symgrasp.planner.rgbd import depth_outline
 from symgrasp.planner.silhouette import Silhouette, SilhouetteConfig, find_silhouettes
 
 HEIGHT_FILTER = 9  # median window of the parallax heights along the contour [points]
 PARALLAX_STEP = 0.02  # transverse camera motion of each parallax view [m]
 MAX_CANDIDATES = 4  # survey regions inspect tries before giving up
+_OPTICAL_TO_CAM = np.array([1.0, -1.0, -1.0])  # `symgrasp.planner.camera`'s convention
 VISION_YAW = 0.0  # tcp yaw while looking: image columns run along world y [rad]
 
 # A camera: () -> (RGB image (H, W, 3) uint8, the camera model at the pose it was taken).
 Capture = Callable[[], tuple[np.ndarray, PinholeCamera]]
+# An RGB-D camera: () -> (RGB image (H, W, 3) uint8, depth along the optical axis (H, W)
+# [m], the camera model at the pose it was taken).
+CaptureDepth = Callable[[], tuple[np.ndarray, np.ndarray, PinholeCamera]]
 
 
 class Looking:
@@ -48,16 +58,24 @@ class Looking:
         state: the sequence's state, written in place.
         wrist: the camera and pads in the tcp frame.
         capture: takes a wrist-camera image and returns it with its camera model.
+        capture_depth: takes a colour and depth frame (``setup.vision == "rgbd"``).
     """
 
     def __init__(
-        self, rig: Rig, setup: SequenceSetup, state: SequenceState, wrist: Wrist, capture: Capture
+        self,
+        rig: Rig,
+        setup: SequenceSetup,
+        state: SequenceState,
+        wrist: Wrist,
+        capture: Capture,
+        capture_depth: CaptureDepth | None = None,
     ):
         self.rig = rig
         self.setup = setup
         self.state = state
         self.wrist = wrist
         self.capture = capture
+        self.capture_depth = capture_depth
         self.image: np.ndarray | None = None
         self.view_silhouettes: list[Silhouette] = []
         self.silhouette_config = (
@@ -141,6 +159,10 @@ class Looking:
         raise ControlError("from the inspection pose", FailureKind.OUT_OF_VIEW)
 
     def parallax(self) -> None:
+        """The extremal contour's heights: two transverse views, or the depth frame."""
+        if self.setup.vision == "rgbd":
+            self._depth()
+            return
         st = self.state
         sil0, cam0 = st.view
         centre = cam0.position[:2]
@@ -152,6 +174,22 @@ class Looking:
             curves.append(self.nearest(silhouettes, camera).boundary)
             cameras.append(camera)
         st.parallax = height_from_parallax(curves, cameras)
+
+    def _depth(self) -> None:
+        """One colour and depth frame from the inspection pose: the outline of the object
+        nearest the inspected silhouette, in metres, each point at its own height."""
+        if self.capture_depth is None:
+            raise ControlError("vision 'rgbd' needs a depth camera", FailureKind.VISION)
+        st = self.state
+        sil0, _ = st.view
+        color, depth, camera = self.capture_depth()
+        K = camera.K
+        intrinsics = Intrinsics(fx=K[0, 0], fy=K[1, 1], cx=K[0, 2], cy=K[1, 2])
+        outline = depth_outline(color, depth, intrinsics, near_px=sil0.centroid)
+        p_cam = outline.points_opt * _OPTICAL_TO_CAM  # optical (y down, z ahead) -> MuJoCo's
+        p_world = p_cam @ camera.R_world_cam.T + camera.position
+        st.view = (outline.silhouette, camera)  # the contour's own view
+        st.parallax = measured_contour(p_world)
 
     def world_contour(self) -> np.ndarray:
         """The inspected contour in the world, each point at its own parallax height.

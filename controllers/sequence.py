@@ -3,7 +3,9 @@
 Phases, in order, each with a simulated-time limit (`TIME_LIMITS`) and a typed failure
 (`symgrasp.controllers.failures`): survey, inspect, parallax (`symgrasp.controllers.looking`), plan,
 pre_grasp, descend, close, lift, hold, release (`symgrasp.controllers.grasping`). The table
-`GraspSequence.phases` maps each name to the method that runs it.
+`GraspSequence.phases` maps each name to the method that runs it. With
+``SequenceSetup.vision == "rgbd"`` the parallax phase measures the heights from one depth
+frame instead of two transverse views.
 
 The robot's input/output on the scene is a `symgrasp.controllers.rig.Rig` (the control loop, the
 health monitors and the frame callback). Images are taken only in the looking phases,
@@ -25,7 +27,7 @@ import numpy as np
 from symgrasp.controllers.errors import ControlError
 from symgrasp.controllers.failures import Failure, FailureKind
 from symgrasp.controllers.grasping import HOLD_TIME, Grasping
-from symgrasp.controllers.looking import Capture, Looking
+from symgrasp.controllers.looking import Capture, CaptureDepth, Looking
 from symgrasp.controllers.rig import Rig
 from symgrasp.controllers.state import (
     GraspPlanner,
@@ -66,6 +68,7 @@ class GraspSequence:
         planner: chooses the grasp on the extremal contour.
         object_body: body id of the object (pad contacts, slip).
         lowest_point: returns the object's lowest point z [m] (lift measurement).
+        capture_depth: takes a colour and depth frame (``setup.vision == "rgbd"``), or None.
 
     Attributes:
         state: what the phases learned and measured.
@@ -81,13 +84,14 @@ class GraspSequence:
         planner: GraspPlanner,
         object_body: int,
         lowest_point: Callable[[], float],
+        capture_depth: CaptureDepth | None = None,
     ):
         self.rig = rig
         self.setup = setup
         self.planner = planner
         self.state = SequenceState()
         wrist = Wrist.from_model(rig.model)
-        self.looking = Looking(rig, setup, self.state, wrist, capture)
+        self.looking = Looking(rig, setup, self.state, wrist, capture, capture_depth)
         self.grasping = Grasping(
             rig,
             setup,

@@ -53,6 +53,7 @@ class PhaseLog:
 # A planner: (contour in world metres, gripper in metres, mu) -> the grasp to execute, or
 # None when there is no accessible one.
 GraspPlanner = Callable[[Contour, ParallelJawGripper | ThinFingerGripper, float], Grasp | None]
+VISION_MODES = ("silhouette", "rgbd")  # contour heights from parallax, or from depth
 GRASP_MODES = ("external", "internal", "any")  # squeeze the outline, open in a hole, either
 
 
@@ -172,6 +173,9 @@ class SequenceSetup:
         separate_touching: cut touching objects apart in the images (a cluttered table,
             `symgrasp.planner.segmentation`); False for one object alone, where there is nothing to
             cut apart and a shadow across the object was cut as an object edge.
+        vision: how the contour's heights are measured: ``"silhouette"`` (parallax of
+            two transverse views) or ``"rgbd"`` (the wrist camera's depth,
+            `symgrasp.controllers.looking`); one of `VISION_MODES`.
     """
 
     survey_xy: np.ndarray
@@ -181,3 +185,4 @@ class SequenceSetup:
     pad_height: float
     grasp_mode: str = "external"
     separate_touching: bool = False
+    vision: str = "silhouette"

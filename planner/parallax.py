@@ -217,7 +217,33 @@ def height_from_parallax(
     scale = np.abs(dirs0 @ cam0.R_world_cam[:, 2])  # depth per unit length along the ray
     depth = np.where(measured, weight_sum / np.where(measured, inv_depth_sum, 1.0), np.nan)
     triangulated = origins0 + (depth / scale)[:, None] * dirs0
-    heights = triangulated[:, 2]
+    return _contour_plane(triangulated, measured, origins0, dirs0, config)
+
+
+def measured_contour(
+    points_world: np.ndarray, config: ParallaxConfig = ParallaxConfig()
+) -> ParallaxResult:
+    """The extremal contour from points measured in 3-D (a depth camera's outline, each
+    point at its own height), as `height_from_parallax` gives it from triangulation: the
+    same plane fit, outlier rule and verdicts; ``points_world`` are the points themselves.
+
+    Args:
+        points_world: the contour's points in the world [m], (N, 3), N >= 3, finite.
+        config: tolerances.
+    """
+    points = np.asarray(points_world, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 3:
+        raise PlannerError(f"a measured contour needs (N >= 3, 3) points, got {points.shape}")
+    if not np.all(np.isfinite(points)):
+        raise PlannerError("a measured contour's points must be finite")
+    return _contour_plane(points, np.ones(len(points), dtype=bool), None, None, config)
+
+
+def _contour_plane(triangulated, measured, origins0, dirs0, config) -> ParallaxResult:
+    """The plane fit of measured contour points (N, 3) and the verdicts; with rays
+    (origins0, dirs0) the points back-projected onto the plane along them, else the
+    points themselves."""
+    heights = np.where(measured, triangulated[:, 2], np.nan)
     used = measured.copy()
     normal, offset = _fit_plane(triangulated[used])
     residual = triangulated @ normal - offset
@@ -229,10 +255,13 @@ def height_from_parallax(
         used = measured
     residual = triangulated[used] @ normal - offset
     rms = float(np.sqrt(np.mean(residual**2)))
-    denom = dirs0 @ normal
-    if np.any(np.abs(denom) < 1e-9):
-        raise PlannerError("parallax: the fitted plane contains a viewing ray of camera 0")
-    points_world = origins0 + ((offset - origins0 @ normal) / denom)[:, None] * dirs0
+    if origins0 is None:
+        points_world = np.array(triangulated)
+    else:
+        denom = dirs0 @ normal
+        if np.any(np.abs(denom) < 1e-9):
+            raise PlannerError("parallax: the fitted plane contains a viewing ray of camera 0")
+        points_world = origins0 + ((offset - origins0 @ normal) / denom)[:, None] * dirs0
     tilt = float(np.arccos(np.clip(normal[2], -1.0, 1.0)))
     for arr in (heights, normal, points_world):
         arr.setflags(write=False)
@@ -247,5 +276,5 @@ def height_from_parallax(
         height=float(points_world[:, 2].mean()),
         points_world=points_world,
         n_used=int(used.sum()),
-        n_dropped=int(len(points0) - used.sum()),
+        n_dropped=int(len(triangulated) - used.sum()),
     )

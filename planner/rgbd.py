@@ -315,6 +315,66 @@ def plan_rgbd(
     )
 
 
+@dataclass(frozen=True, eq=False)
+class DepthOutline:
+    """One object's outline measured in an RGB-D frame, each point at its own height.
+
+    Attributes:
+        silhouette: the object's silhouette in the colour image [px].
+        points_opt: the outline's points in the optical frame (x right, y down, z along
+            the optical axis) [m], (N, 3): where the outline's footprint on the support
+            lies, raised along the support's normal to the outline's height there (the
+            extremal contour, as parallax measures it).
+        plane: the fitted support plane (optical frame).
+        height_m: the object's top above the support [m].
+    """
+
+    silhouette: Silhouette
+    points_opt: np.ndarray
+    plane: SupportPlane
+    height_m: float
+
+
+def depth_outline(
+    color: np.ndarray,
+    depth: np.ndarray,
+    intrinsics: Intrinsics | str | Sequence[float],
+    near_px: Sequence[float] | None = None,
+    config: RGBDConfig = DEFAULT_CONFIG,
+) -> DepthOutline:
+    """The outline of one fully visible object of an RGB-D frame, in metres, through the
+    same steps as `plan_rgbd` (the support plane, the objects on it, each outline point at
+    its own height), without planning on it: the wrist camera's depth path of an episode
+    (`symgrasp.controllers.looking`) plans in the world on these points.
+
+    Args:
+        color, depth, intrinsics, config: as `plan_rgbd`.
+        near_px: (u, v) [px]: the object whose silhouette's centroid is nearest; None: the
+            largest.
+
+    Raises:
+        PlannerError: bad inputs, no plane, no object, or only partly visible objects.
+    """
+    image = as_rgb(color)
+    depth_m = as_depth(depth, image.shape[:2])
+    camera = _as_intrinsics(intrinsics)
+    scene = find_rgbd_objects(image, depth_m, camera, config)
+    visible = [k for k, sil in enumerate(scene.silhouettes) if not sil.touches_border]
+    if not visible:
+        raise PlannerError(
+            "every object in the RGB-D frame touches the image border: only partly visible"
+        )
+    if near_px is not None:
+        target = np.asarray(near_px, dtype=float)
+        visible.sort(key=lambda k: float(np.linalg.norm(scene.silhouettes[k].centroid - target)))
+    sil, top = scene.silhouettes[visible[0]], scene.tops[visible[0]]
+    q_obj = _object_points(sil, scene)
+    outline = _outline(sil.boundary, scene, camera, top, q_obj[:, :2])
+    points = scene.plane.to_cam(outline.q_plane)
+    points.setflags(write=False)
+    return DepthOutline(sil, points, scene.plane, float(top))
+
+
 def _neighbours(scene: RGBDObjects, camera: Intrinsics) -> dict[tuple[str, int], Neighbour]:
     """Every object's and obstacle's outline on the plane as a `Neighbour`."""
     out = {}

@@ -46,7 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_gripper_options(parser: argparse.ArgumentParser) -> None:
-    """--gripper, --finger-radius, --grasp-mode (one episode's; `gripper_fields`)."""
+    """--gripper, --finger-radius, --grasp-mode, --vision (one episode's; `gripper_fields`)."""
     parser.add_argument(
         "--gripper",
         choices=("jaws", "fingers"),
@@ -66,6 +66,13 @@ def add_gripper_options(parser: argparse.ArgumentParser) -> None:
         help="external: squeeze the outline (default); internal: open the jaws in a hole; "
         "any: external, else internal",
     )
+    parser.add_argument(
+        "--vision",
+        choices=("silhouette", "rgbd"),
+        default="silhouette",
+        help="silhouette: the contour's heights by parallax of two views (default); rgbd: "
+        "from the wrist camera's depth, through the RGB-D planner's path",
+    )
 
 
 def gripper_fields(args: argparse.Namespace) -> dict:
@@ -74,6 +81,7 @@ def gripper_fields(args: argparse.Namespace) -> dict:
         "gripper": args.gripper,
         "finger_radius": args.finger_radius,
         "grasp_mode": args.grasp_mode,
+        "vision": args.vision,
     }
 
 

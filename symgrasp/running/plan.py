@@ -104,8 +104,8 @@ class EvaluationPlan:
         camera_errors: hand-eye error sizes (translation [m], rotation [rad]), None for
             none; each trial's directions come from its seed (shared by its planners).
         visual: ``"default"`` or ``"random"`` (each trial's look from its seed).
-        gripper, finger_radius, grasp_mode: every episode's gripper, finger radius [m] and
-            grasp mode (`EpisodeConfig`; checked as it checks them).
+        gripper, finger_radius, grasp_mode, vision: every episode's gripper, finger
+            radius [m], grasp mode and vision (`EpisodeConfig`; checked as it checks them).
     """
 
     objects: tuple[str, ...]
@@ -122,6 +122,7 @@ class EvaluationPlan:
     gripper: str = "jaws"
     finger_radius: float = FINGER_RADIUS
     grasp_mode: str = "external"
+    vision: str = "silhouette"
 
     def __post_init__(self) -> None:
         if not self.objects:
@@ -174,6 +175,7 @@ class EvaluationPlan:
             "gripper": self.gripper,
             "finger_radius": self.finger_radius,
             "grasp_mode": self.grasp_mode,
+            "vision": self.vision,
         }
 
     def trial_mus(self, trial: int, object_name: str) -> tuple[float, ...]:

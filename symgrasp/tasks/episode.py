@@ -88,13 +88,20 @@ SURVEY_XY = np.array(
     ]
 )
 
+# The simulated depth camera's noise [m] (a structured-light sensor's at 0.3 m is 1-2 mm)
+# and the stream of the episode's seed it is drawn from.
+DEPTH_NOISE_M = 0.001
+DEPTH_NOISE_STREAM = 7
+
 # on_frame(scene, phase name, planned grasp or None), at ~30 Hz of simulated time.
 FrameCallback = Callable[[Scene, str, WorldGrasp | None], None]
 
 
-def sequence_setup(scene: Scene, mu: float, grasp_mode: str = "external") -> SequenceSetup:
+def sequence_setup(
+    scene: Scene, mu: float, grasp_mode: str = "external", vision: str = "silhouette"
+) -> SequenceSetup:
     """What the robot's sequence knows of this world before it starts: the survey views,
-    the table, mu and the gripper measured in the compiled model."""
+    the table, mu, the gripper measured in the compiled model and how it measures heights."""
     return SequenceSetup(
         survey_xy=SURVEY_XY,
         table_height=TABLE_HEIGHT,
@@ -102,6 +109,7 @@ def sequence_setup(scene: Scene, mu: float, grasp_mode: str = "external") -> Seq
         gripper=gripper_from_model(scene.model),
         pad_height=gripper_geometry(scene.model).pad_height,
         grasp_mode=grasp_mode,
+        vision=vision,
     )
 
 
@@ -229,7 +237,7 @@ class GraspEpisode:
         self._t_wall = time.perf_counter()
         self.initialize_episode()
         scene = self.scene
-        setup = sequence_setup(scene, self.config.mu, self.config.grasp_mode)
+        setup = sequence_setup(scene, self.config.mu, self.config.grasp_mode, self.config.vision)
         rig = Rig(scene.model, scene.data, self.monitor)
         v = self.visual
         sensor = None if v is None else Sensor(v.noise_sigma, v.blur_sigma, v.seed)
@@ -244,6 +252,7 @@ class GraspEpisode:
             self.plan,
             self.body,
             self.object_lowest_z,
+            lambda: (renderer.wrist_rgb(), self.depth_frame(), believed(wrist_camera(scene))),
         )
         if self.on_frame is not None:
             on_frame = self.on_frame
@@ -264,6 +273,13 @@ class GraspEpisode:
             except ControlError as err:
                 state.failure = err.failure
         return state.failure is None
+
+    def depth_frame(self) -> np.ndarray:
+        """The wrist camera's depth along its optical axis [m] (H, W), with a depth
+        sensor's noise: Gaussian, `DEPTH_NOISE_M`, drawn from the episode's seed."""
+        depth = self.renderer.wrist_depth().astype(float)
+        rng = np.random.default_rng([self.config.adversity_seed, DEPTH_NOISE_STREAM])
+        return depth + rng.normal(0.0, DEPTH_NOISE_M, depth.shape)
 
     def finish(self) -> EpisodeRecord:
         """Score the outcome, record it (with its gallery if it failed), close the

@@ -15,7 +15,7 @@ import numpy as np
 
 from symgrasp.controllers.failures import Failure
 from symgrasp.controllers.gripper import PadContacts
-from symgrasp.controllers.state import GRASP_MODES, WorldGrasp
+from symgrasp.controllers.state import GRASP_MODES, VISION_MODES, WorldGrasp
 from symgrasp.sim.calibration import CameraError
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.robot import FINGER_RADIUS, FINGER_RADIUS_RANGE, GRIPPERS
@@ -57,6 +57,9 @@ class EpisodeConfig:
         finger_radius: the thin fingers' radius [m] (used with ``gripper="fingers"``).
         grasp_mode: ``"external"`` (squeeze the outline), ``"internal"`` (open the jaws in
             a hole) or ``"any"`` (`symgrasp.controllers.state.GRASP_MODES`).
+        vision: ``"silhouette"`` (heights by parallax) or ``"rgbd"`` (the wrist camera's
+            colour and depth through the RGB-D planner's path,
+            `symgrasp.controllers.looking`).
     """
 
     object: str
@@ -71,6 +74,7 @@ class EpisodeConfig:
     gripper: str = "jaws"
     finger_radius: float = FINGER_RADIUS
     grasp_mode: str = "external"
+    vision: str = "silhouette"
 
     @property
     def adversity_seed(self) -> int:
@@ -105,6 +109,8 @@ class EpisodeConfig:
             )
         if self.gripper == "fingers" and self.grasp_mode != "external":
             raise SimError("internal grasps are planned for the jaws only (--gripper jaws)")
+        if self.vision not in VISION_MODES:
+            raise SimError(f"vision must be one of {', '.join(VISION_MODES)}, got {self.vision!r}")
 
 
 @dataclass(frozen=True)
@@ -196,6 +202,7 @@ class EpisodeRecord:
             "gripper": c.gripper,
             "finger_radius": c.finger_radius if c.gripper == "fingers" else None,
             "grasp_mode": c.grasp_mode,
+            "vision": c.vision,
             "mass": self.object_mass,
             "grip_force": self.grip_force,
             "grasp": grasp,

@@ -48,6 +48,7 @@ class EpisodeSpec:
         gripper, finger_radius, grasp_mode: the gripper ``"jaws"`` or ``"fingers"``, the
             fingers' radius [m] and ``"external"``, ``"internal"`` or ``"any"``
             (`EpisodeConfig`).
+        vision: ``"silhouette"`` or ``"rgbd"`` (`EpisodeConfig.vision`).
     """
 
     index: int
@@ -64,6 +65,7 @@ class EpisodeSpec:
     gripper: str = "jaws"
     finger_radius: float = FINGER_RADIUS
     grasp_mode: str = "external"
+    vision: str = "silhouette"
 
     def key(self) -> str:
         """What identifies it in a results file (`spec_key`)."""
@@ -94,6 +96,7 @@ def run_spec(spec: EpisodeSpec) -> dict[str, Any]:
             gripper=spec.gripper,
             finger_radius=spec.finger_radius,
             grasp_mode=spec.grasp_mode,
+            vision=spec.vision,
         )
         record = run_episode(config).to_dict()
     except Exception as err:  # an evaluation never loses results
@@ -119,6 +122,7 @@ def crash_record(spec: EpisodeSpec, err: BaseException) -> dict[str, Any]:
         "planner": spec.planner,
         "gripper": spec.gripper,
         "grasp_mode": spec.grasp_mode,
+        "vision": spec.vision,
         "success": False,
         "failure": failure.to_dict(),
         "failure_reason": failure.text,
@@ -161,7 +165,8 @@ def _adversity_key(spec: EpisodeSpec) -> str:
 
 
 def _gripper_key(spec: EpisodeSpec) -> str:
-    """The gripper and grasp mode in `spec_key` (nothing for the jaws squeezing from outside,
-    so a results file from before these options keeps its keys)."""
+    """The gripper, grasp mode and vision in `spec_key` (nothing for the jaws squeezing from
+    outside by parallax, so a results file from before these options keeps its keys)."""
     key = "" if spec.gripper == "jaws" else f"|fingers {spec.finger_radius!r}"
-    return key + ("" if spec.grasp_mode == "external" else f"|{spec.grasp_mode}")
+    key += "" if spec.grasp_mode == "external" else f"|{spec.grasp_mode}"
+    return key + ("" if spec.vision == "silhouette" else f"|{spec.vision}")
