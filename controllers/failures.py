@@ -32,6 +32,7 @@ class FailureKind(StrEnum):
     ARM_NOT_SETTLED = "arm did not settle"
     BLOCKED = "blocked on the way down"
     TIMED_OUT = "timed out"
+    TOO_FAST = "object too fast"  # a moving object faster than the closed loop follows
     CONTROL = "control error"  # a command the controllers refused (no kind of its own)
     # grasping, judged by the pads and the object
     MISSED = "missed"

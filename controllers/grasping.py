@@ -234,10 +234,12 @@ class Grasping:
                 short=short,
             ) from None
 
-    def close(self) -> None:
+    def close(self, step: Callable[[], None] | None = None) -> None:
         """Squeeze (or, for an internal grasp, spread the jaws against the hole) at the
-        force limit until the jaws stop; both jaws must then touch the object."""
+        force limit until the jaws stop; both jaws must then touch the object. ``step``
+        runs one control period (default ``rig.step``: the arm holds still)."""
         st, rig = self.state, self.rig
+        step = rig.step if step is None else step
         if st.grasp.expansive:
             rig.gripper.spread(rig.data)
         else:
@@ -246,7 +248,7 @@ class Grasping:
         widths = [rig.gripper.width(rig.data)]
         t_end = rig.data.time + CLOSE_MAX_TIME
         while rig.data.time < t_end:
-            rig.step()
+            step()
             widths.append(rig.gripper.width(rig.data))
             long_enough = len(widths) * CONTROL_DT >= CLOSE_MIN_TIME and len(widths) > window
             if long_enough and abs(widths[-1] - widths[-1 - window]) < CLOSE_STOP_MOTION:

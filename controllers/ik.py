@@ -172,3 +172,20 @@ class ArmIK:
                     break
         converged = pos_err < POSITION_TOL and yaw_err < YAW_TOL
         return ArmPath(np.array(out), converged, pos_err, yaw_err, len(out))
+
+    def start_servo(self, q_arm: np.ndarray) -> None:
+        """Start servoing (`servo`) from the commanded joints ``q_arm``, shape (4,)."""
+        q = self.configuration.q
+        q[self._qadr] = np.asarray(q_arm, dtype=float)
+        self.configuration.update(q)
+        self.set_posture(q_arm)
+
+    def servo(self, p_world_tcp: np.ndarray, yaw: float) -> np.ndarray:
+        """One IK step (one control period, within the velocity limits) towards a tcp
+        target that may move between calls; returns the joint targets, shape (4,)."""
+        target = mink.SE3.from_rotation_and_translation(
+            mink.SO3.from_matrix(self.kinematics.rotation(yaw)), np.asarray(p_world_tcp, float)
+        )
+        self.frame_task.set_target(target)
+        self._step()
+        return self.configuration.q[self._qadr].copy()

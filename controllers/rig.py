@@ -122,6 +122,15 @@ class Rig:
             self.on_frame()
             self._next_frame += 1.0 / FRAME_RATE
 
+    def command(self, q_arm: np.ndarray) -> None:
+        """Set the arm's joint position targets, shape (4,) (held until the next command)."""
+        self.data.ctrl[self._act] = q_arm
+
+    @property
+    def q_command(self) -> np.ndarray:
+        """The arm's current joint position targets, shape (4,)."""
+        return self.data.ctrl[self._act].copy()
+
     def wait(self, duration: float) -> None:
         """Step with the commands unchanged for `duration` [s] of simulated time."""
         end = self.data.time + duration - 1e-9

@@ -25,6 +25,7 @@ of an episode has the same noise on every run.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import os
 from collections import OrderedDict
@@ -204,17 +205,18 @@ def wrist_resolution(model: mujoco.MjModel) -> tuple[int, int]:
     return width, height
 
 
-def wrist_camera(scene: Scene) -> PinholeCamera:
+def wrist_camera(scene: Scene, size: tuple[int, int] | None = None) -> PinholeCamera:
     """The wrist camera's pinhole model at the scene's current state.
 
-    Intrinsics from the camera's ``fovy`` and resolution; ``T_world_cam`` from its world
+    Intrinsics from the camera's ``fovy`` and resolution (or ``size``, (width, height)
+    [px], of a smaller image, `SceneRenderer.wrist_rgb`); ``T_world_cam`` from its world
     pose (``cam_xpos``, ``cam_xmat``: MuJoCo's camera frame, looking along -z, +y up in the
     image), as of the last ``mj_forward`` or ``mj_step``.
     """
     m, d = scene.model, scene.data
     cam = scene.ids.wrist_cam
     T_world_cam = pose_matrix(d.cam_xmat[cam], d.cam_xpos[cam])
-    width, height = wrist_resolution(m)
+    width, height = wrist_resolution(m) if size is None else size
     return PinholeCamera.from_fovy(width, height, float(m.cam_fovy[cam]), T_world_cam)
 
 
@@ -225,18 +227,25 @@ class SceneRenderer:
         scene: the scene rendered (its current `data`).
         sensor: blur and noise of the wrist RGB images (`sensor_image`), or None for the
             rendered image itself.
+        multisample: False renders without the model's multisample anti-aliasing
+            (through a copy of the model with ``offsamples = 0``: about 3x cheaper at
+            320 x 240 under Mesa's software rasteriser; the closed loop's live frames).
 
     Attributes:
         scene: the scene rendered.
         sensor: the wrist sensor, or None.
     """
 
-    def __init__(self, scene: Scene, sensor: Sensor | None = None):
+    def __init__(self, scene: Scene, sensor: Sensor | None = None, multisample: bool = True):
         self.scene = scene
         self.sensor = sensor
         self._noise = None if sensor is None else sensor.generator()
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
-        self._assets = render_assets_key(scene.model)
+        self._model = scene.model
+        if not multisample:
+            self._model = copy.copy(scene.model)
+            self._model.vis.quality.offsamples = 0
+        self._assets = render_assets_key(self._model)
         # geom id -> object index (-1 for the robot, the table, the floor)
         self._geom_object = np.full(scene.model.ngeom, -1, dtype=np.int32)
         for k, geoms in enumerate(scene.ids.object_geoms):
@@ -246,9 +255,7 @@ class SceneRenderer:
         key = (width, height)
         if key not in self._renderers:
             try:
-                self._renderers[key] = _SharedRenderer(
-                    self.scene.model, self._assets, width, height
-                )
+                self._renderers[key] = _SharedRenderer(self._model, self._assets, width, height)
             except ValueError as err:  # larger than the model's off-screen buffer
                 raise SimError(f"cannot render {width}x{height}: {err}") from None
             except Exception as err:  # no GL: ImportError, RuntimeError, mujoco.FatalError
@@ -269,13 +276,16 @@ class SceneRenderer:
         r.update_scene(self.scene.data, camera=camera)
         return r.render()
 
-    def wrist_rgb(self) -> np.ndarray:
+    def wrist_rgb(self, size: tuple[int, int] | None = None) -> np.ndarray:
         """Wrist camera colour image, shape (H, W, 3) uint8, row 0 at the top.
 
-        Through the `sensor` (blur, then noise) when the renderer has one.
+        Through the `sensor` (blur, then noise) when the renderer has one. ``size``:
+        (width, height) [px] of a smaller image (the same field of view), None for the
+        camera's resolution.
         """
         m = self.scene.model
-        rgb = self._render(self.scene.ids.wrist_cam, wrist_resolution(m), "rgb")
+        size = wrist_resolution(m) if size is None else size
+        rgb = self._render(self.scene.ids.wrist_cam, size, "rgb")
         if self.sensor is None:
             return rgb
         return sensor_image(rgb, self.sensor, self._noise)

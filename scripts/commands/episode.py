@@ -26,6 +26,7 @@ from symgrasp.sim.objects import DEFAULT_OBJECT
 from symgrasp.sim.paths import output_file
 from symgrasp.tasks.episode import EpisodeConfig, EpisodeRecord, run_episode
 from symgrasp.tasks.planners import add_planner_option, make_planner
+from symgrasp.tasks.record import LOOPS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,6 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_planner_option(parser)
     add_adversity_options(parser)
     add_gripper_options(parser)
+    add_motion_options(parser)
     parser.add_argument("--video", metavar="OUT.mp4", type=Path, help="also record an H.264 video")
     parser.add_argument("--json", action="store_true", help="print the record as JSON")
     parser.add_argument("--record", metavar="OUT.json", type=Path, help="write the record here")
@@ -83,6 +85,55 @@ def gripper_fields(args: argparse.Namespace) -> dict:
         "grasp_mode": args.grasp_mode,
         "vision": args.vision,
     }
+
+
+def add_motion_options(parser: argparse.ArgumentParser, loops: bool = False) -> None:
+    """--motion and --loop (``loops``: a comma-separated list, an evaluation's)."""
+    parser.add_argument(
+        "--motion",
+        type=motion_argument,
+        help="the object moves: conveyor:VX,VY (a belt under it [m/s], from when the robot "
+        "starts to look), push:DX,DY (pushed [m] during the approach), random (either, "
+        "drawn from the seed) (default: still)",
+    )
+    if loops:
+        parser.add_argument(
+            "--loop",
+            type=loop_list,
+            help="comma-separated loops run side by side on the same episodes: open, closed "
+            "(default open)",
+        )
+    else:
+        parser.add_argument(
+            "--loop",
+            choices=LOOPS,
+            default="open",
+            help="open: plan once, move blind (default); closed: track the grasp on live "
+            "wrist images at 30 Hz while approaching",
+        )
+
+
+def motion_argument(text: str) -> str:
+    """``--motion``, checked as it is parsed (`symgrasp.sim.motion.parse_motion`)."""
+    from symgrasp.sim.errors import SimError
+    from symgrasp.sim.motion import parse_motion
+
+    try:
+        parse_motion(text)
+    except SimError as err:
+        raise argparse.ArgumentTypeError(str(err).removeprefix("--motion ")) from None
+    return text
+
+
+def loop_list(text: str) -> tuple[str, ...]:
+    """``--loop open,closed``: each one of `LOOPS`, no repeats."""
+    loops = tuple(x.strip() for x in text.split(",") if x.strip())
+    bad = [x for x in loops if x not in LOOPS]
+    if not loops or bad or len(set(loops)) != len(loops):
+        raise argparse.ArgumentTypeError(
+            f"needs distinct loops from {', '.join(LOOPS)}, got {text!r}"
+        )
+    return loops
 
 
 def add_adversity_options(parser: argparse.ArgumentParser) -> None:
@@ -130,6 +181,8 @@ def summary(record: EpisodeRecord) -> str:
         head += f" camera error {mm:g} mm {deg:g} deg"
     if c.visual != "default":
         head += f" visual {c.visual}"
+    if c.motion is not None or c.loop != "open":
+        head += f" motion {c.motion or 'still'} loop {c.loop}"
     if record.success:
         lift, slip = record.criteria["is_lifted"].value, record.criteria["is_held"].value
         outcome = (
@@ -165,6 +218,8 @@ def run(args: argparse.Namespace) -> int:
         planner=args.planner,
         **adversity(args),
         **gripper_fields(args),
+        motion=args.motion,
+        loop=args.loop,
     )
     # a plug-in runs in its own process: one that exits or crashes is a planning failure
     planner = make_planner(config.planner, config.seed, isolate=True)

@@ -42,7 +42,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from symgrasp.scripts.commands.episode import add_gripper_options, gripper_fields
+from symgrasp.scripts.commands.episode import (
+    add_gripper_options,
+    add_motion_options,
+    gripper_fields,
+)
 from symgrasp.scripts.options import (
     MuRange,
     count,
@@ -64,6 +68,7 @@ def _names(text: str) -> tuple[str, ...]:
 
 
 HARD_NOVEL = 26  # novel objects of the hard suite (as many as there are built-ins)
+DYNAMIC_NOVEL = 10  # novel objects (report range) of the dynamic suite
 # --suite NAME -> the value of each option it sets (an explicit option wins).
 SUITES: dict[str, dict[str, object]] = {
     "default": {
@@ -73,6 +78,8 @@ SUITES: dict[str, dict[str, object]] = {
         "grip_force": None,
         "camera_error": None,
         "visual": "default",
+        "motion": None,
+        "loop": ("open",),
     },
     "hard": {
         "objects": f"all,novel:{HARD_NOVEL}",
@@ -81,6 +88,19 @@ SUITES: dict[str, dict[str, object]] = {
         "grip_force": (10.0,),
         "camera_error": "2,1",
         "visual": "random",
+        "motion": None,
+        "loop": ("open",),
+    },
+    # issue 20: objects that move, the open and the closed loop on the same episodes
+    "dynamic": {
+        "objects": f"all,novel:{DYNAMIC_NOVEL}",
+        "mu": (1.0,),
+        "mass": None,
+        "grip_force": None,
+        "camera_error": None,
+        "visual": "default",
+        "motion": "random",
+        "loop": ("open", "closed"),
     },
 }
 
@@ -133,7 +153,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=tuple(SUITES),
         default="default",
         help="defaults of a named benchmark (default: today's table; hard: novel objects, "
-        "0.1-0.5 kg, 10 N, mu 0.3:0.8, camera error 2 mm 1 deg, visual random); "
+        "0.1-0.5 kg, 10 N, mu 0.3:0.8, camera error 2 mm 1 deg, visual random; dynamic: "
+        "novel objects too, --motion random, --loop open,closed); "
         "options given explicitly override it",
     )
     parser.add_argument(
@@ -216,6 +237,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="run the friction experiment on type 2 grasps instead (uses --ratios)",
     )
     add_gripper_options(parser)  # --gripper, --finger-radius, --grasp-mode, as an episode's
+    add_motion_options(parser, loops=True)  # --motion, --loop open,closed
     parser.add_argument(
         "--ratios",
         type=positives,
@@ -272,6 +294,8 @@ def run_clear(args: argparse.Namespace) -> int:
     )
     from symgrasp.tasks.planners import PLANNERS
 
+    if args.motion is not None or args.loop is not None:
+        raise EvaluationError("--task clear takes no --motion or --loop (yet)")
     if args.summary_of is not None:
         records = load_clear_records(args.summary_of)
         paths = write_clear_summary(records, args.summary_of)
@@ -323,6 +347,8 @@ def run(args: argparse.Namespace) -> int:
         write = friction_report.write_report if sweep else report.write_summary
         paths = write(records, args.summary_of)
     elif args.friction_sweep:
+        if args.motion is not None or args.loop != ("open",):
+            raise EvaluationError("--friction-sweep takes no --motion or --loop")
         if args.grasp_mode != "external":
             raise EvaluationError("--friction-sweep squeezes from outside: no --grasp-mode")
         names = None if args.objects.strip() == "all" else args.objects.split(",")
@@ -354,6 +380,8 @@ def run(args: argparse.Namespace) -> int:
             camera_errors=_camera_errors(args.camera_error),
             visual=args.visual,
             **gripper_fields(args),
+            motion=args.motion,
+            loops=args.loop,
         )
         records = batch.run_batch(plan.episodes(), args.out, jobs=args.jobs, **_run_options(args))
         paths = report.write_summary(records, args.out)

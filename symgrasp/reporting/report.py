@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from symgrasp.reporting.dynamic_report import dynamic_text
 from symgrasp.reporting.owned_files import OwnedFolder
 from symgrasp.reporting.plots import (
     CONDITIONS,
@@ -92,6 +93,7 @@ def summary_text(records: Sequence[dict[str, Any]]) -> str:
         rows.append([name, planner, str(sum(reasons.values())), text])
     header = ["object", "planner", "failures", "reasons"]
     lines += markdown_table(header, rows) if rows else ["none"]
+    lines += dynamic_text(records, markdown_table)  # moving objects: the loops side by side
     return "\n".join(lines) + "\n"
 
 

@@ -106,6 +106,10 @@ class EvaluationPlan:
         visual: ``"default"`` or ``"random"`` (each trial's look from its seed).
         gripper, finger_radius, grasp_mode, vision: every episode's gripper, finger
             radius [m], grasp mode and vision (`EpisodeConfig`; checked as it checks them).
+        motion: every episode's motion of the object (`EpisodeConfig.motion`; drawn per
+            trial for ``random``), None: still.
+        loops: the loops each episode runs with, side by side (``"open"``, ``"closed"``):
+            the same pose and motion for each, paired by episode.
     """
 
     objects: tuple[str, ...]
@@ -123,6 +127,8 @@ class EvaluationPlan:
     finger_radius: float = FINGER_RADIUS
     grasp_mode: str = "external"
     vision: str = "silhouette"
+    motion: str | None = None
+    loops: tuple[str, ...] = ("open",)
 
     def __post_init__(self) -> None:
         if not self.objects:
@@ -134,7 +140,7 @@ class EvaluationPlan:
         if int(self.seed) != self.seed or self.seed < 0:
             raise EvaluationError(f"seed must be a non-negative integer, got {self.seed}")
         n_mus = 1 if self.mu_range is not None else len(self.mus)
-        sizes = (self.masses, self.grip_forces, self.camera_errors, self.planners)
+        sizes = (self.masses, self.grip_forces, self.camera_errors, self.planners, self.loops)
         check_episodes(len(self.objects) * self.trials * n_mus * math.prod(map(len, sizes)))
         if self.mu_range is None and not self.mus:
             raise EvaluationError("no mu values to evaluate")
@@ -165,8 +171,12 @@ class EvaluationPlan:
             raise EvaluationError(
                 f"visual must be one of {', '.join(VISUAL_MODES)}, got {self.visual!r}"
             )
+        if not self.loops:
+            raise EvaluationError("no loop to evaluate")
         try:
             EpisodeConfig(object=self.objects[0], **self._gripper_fields())
+            for loop in self.loops:
+                EpisodeConfig(object=self.objects[0], motion=self.motion, loop=loop)
         except SimError as err:
             raise EvaluationError(str(err)) from None
 
@@ -190,18 +200,19 @@ class EvaluationPlan:
 
     def episodes(self) -> list[EpisodeSpec]:
         """All episodes in batch order: object, trial, mass, grip force, camera error, mu,
-        planner."""
+        planner, loop."""
         specs: list[EpisodeSpec] = []
         for (name, concave), trial in itertools.product(
             zip(self.objects, self.concave, strict=True), range(self.trials)
         ):
             seed = trial_seed(self.seed, trial)
-            for mass, force, error, mu, planner in itertools.product(
+            for mass, force, error, mu, planner, loop in itertools.product(
                 self.masses,
                 self.grip_forces,
                 self.camera_errors,
                 self.trial_mus(trial, name),
                 self.planners,
+                self.loops,
             ):
                 specs.append(
                     EpisodeSpec(
@@ -217,6 +228,8 @@ class EvaluationPlan:
                         camera_error=error,
                         visual=self.visual,
                         **self._gripper_fields(),
+                        motion=self.motion,
+                        loop=loop,
                     )
                 )
         return specs

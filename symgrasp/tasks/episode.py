@@ -62,6 +62,7 @@ from symgrasp.sim.robot import grip_force_limit, gripper_from_model, gripper_geo
 from symgrasp.sim.scene import Scene, SettleReport
 from symgrasp.sim.visual import VisualSpec, random_visual
 from symgrasp.sim.workspace import TABLE_HEIGHT, TABLE_TOP, WORKSPACE
+from symgrasp.tasks.dynamics import attach_dynamics
 from symgrasp.tasks.gallery import (
     FailureGallery,
     encode_jpeg,
@@ -257,6 +258,7 @@ class GraspEpisode:
         if self.on_frame is not None:
             on_frame = self.on_frame
             rig.on_frame = lambda: on_frame(scene, rig.phase, self.sequence.state.grasp)
+        self.dynamics = attach_dynamics(self)  # a moving object, the closed loop (or None)
         self._sim_start = scene.data.time
         state = self.sequence.state
         if self.settle.off_table:
@@ -391,6 +393,7 @@ class GraspEpisode:
             wall_time=wall_time,
             camera_error=self.camera_error,
             visual=self.visual,
+            dynamics=None if self.dynamics is None else self.dynamics.to_dict(),
         )
 
 

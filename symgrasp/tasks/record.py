@@ -18,12 +18,14 @@ from symgrasp.controllers.gripper import PadContacts
 from symgrasp.controllers.state import GRASP_MODES, VISION_MODES, WorldGrasp
 from symgrasp.sim.calibration import CameraError
 from symgrasp.sim.errors import SimError
+from symgrasp.sim.motion import parse_motion
 from symgrasp.sim.robot import FINGER_RADIUS, FINGER_RADIUS_RANGE, GRIPPERS
 from symgrasp.sim.visual import VisualSpec
 from symgrasp.tasks.gallery import FailureGallery
 from symgrasp.tasks.planners import check_planner
 
 VISUAL_MODES = ("default", "random")  # scene.xml's look; `symgrasp.sim.visual.random_visual(seed)`
+LOOPS = ("open", "closed")  # plan once and move blind; track the grasp while approaching
 
 
 def adversity_seed(seed: int, object_name: str) -> int:
@@ -60,6 +62,10 @@ class EpisodeConfig:
         vision: ``"silhouette"`` (heights by parallax) or ``"rgbd"`` (the wrist camera's
             colour and depth through the RGB-D planner's path,
             `symgrasp.controllers.looking`).
+        motion: how the object moves: ``"conveyor:VX,VY"``, ``"push:DX,DY"``, ``"random"``
+            (`symgrasp.sim.motion`), or None: it keeps still.
+        loop: ``"open"`` (plan once, then move blind) or ``"closed"`` (the grasp tracked
+            on live wrist images while approaching, `symgrasp.controllers.servo`).
     """
 
     object: str
@@ -75,6 +81,8 @@ class EpisodeConfig:
     finger_radius: float = FINGER_RADIUS
     grasp_mode: str = "external"
     vision: str = "silhouette"
+    motion: str | None = None
+    loop: str = "open"
 
     @property
     def adversity_seed(self) -> int:
@@ -111,6 +119,10 @@ class EpisodeConfig:
             raise SimError("internal grasps are planned for the jaws only (--gripper jaws)")
         if self.vision not in VISION_MODES:
             raise SimError(f"vision must be one of {', '.join(VISION_MODES)}, got {self.vision!r}")
+        if self.motion is not None:
+            parse_motion(self.motion)
+        if self.loop not in LOOPS:
+            raise SimError(f"loop must be one of {', '.join(LOOPS)}, got {self.loop!r}")
 
 
 @dataclass(frozen=True)
@@ -154,6 +166,9 @@ class EpisodeRecord:
         visual: the drawn look of the scene (``visual="random"``), or None.
         gallery: a failed episode's pictures (`symgrasp.tasks.gallery`), or None
             (successful records carry none: no ``gallery`` key in `to_dict`).
+        dynamics: a moving object's or closed loop's record (`symgrasp.tasks.dynamics`:
+            ``loop``, ``motion``, ``tracking`` keys in `to_dict`), or None (a still object,
+            open loop: no such keys).
     """
 
     config: EpisodeConfig
@@ -177,6 +192,7 @@ class EpisodeRecord:
     camera_error: CameraError | None = None
     visual: VisualSpec | None = None
     gallery: FailureGallery | None = None
+    dynamics: dict[str, Any] | None = None
 
     @property
     def failure_reason(self) -> str | None:
@@ -222,6 +238,8 @@ class EpisodeRecord:
             "camera_error": camera_error_dict(c.camera_error, self.camera_error),
             "visual": {"mode": c.visual, **({} if self.visual is None else self.visual.to_dict())},
         }
+        if self.dynamics is not None:
+            out.update(self.dynamics)
         if self.gallery is not None:
             out["gallery"] = self.gallery.to_dict()
         return out

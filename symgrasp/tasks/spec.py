@@ -49,6 +49,8 @@ class EpisodeSpec:
             fingers' radius [m] and ``"external"``, ``"internal"`` or ``"any"``
             (`EpisodeConfig`).
         vision: ``"silhouette"`` or ``"rgbd"`` (`EpisodeConfig.vision`).
+        motion, loop: how the object moves (None: still) and ``"open"`` or ``"closed"``
+            (`EpisodeConfig`).
     """
 
     index: int
@@ -66,6 +68,8 @@ class EpisodeSpec:
     finger_radius: float = FINGER_RADIUS
     grasp_mode: str = "external"
     vision: str = "silhouette"
+    motion: str | None = None
+    loop: str = "open"
 
     def key(self) -> str:
         """What identifies it in a results file (`spec_key`)."""
@@ -97,6 +101,8 @@ def run_spec(spec: EpisodeSpec) -> dict[str, Any]:
             finger_radius=spec.finger_radius,
             grasp_mode=spec.grasp_mode,
             vision=spec.vision,
+            motion=spec.motion,
+            loop=spec.loop,
         )
         record = run_episode(config).to_dict()
     except Exception as err:  # an evaluation never loses results
@@ -123,6 +129,7 @@ def crash_record(spec: EpisodeSpec, err: BaseException) -> dict[str, Any]:
         "gripper": spec.gripper,
         "grasp_mode": spec.grasp_mode,
         "vision": spec.vision,
+        **({} if spec.motion is None and spec.loop == "open" else {"loop": spec.loop}),
         "success": False,
         "failure": failure.to_dict(),
         "failure_reason": failure.text,
@@ -153,6 +160,7 @@ def spec_key(spec: EpisodeSpec) -> str:
         )
         + _adversity_key(spec)
         + _gripper_key(spec)
+        + ("" if spec.motion is None and spec.loop == "open" else f"|{spec.motion}|{spec.loop}")
     )
 
 

@@ -10,7 +10,8 @@ Each frame (`symgrasp.sim.overlay.compose_frame`) has three parts:
   saw, with the planned grasp drawn on it once planned (projected through the camera model
   the planner was given). During the approach the live wrist camera shows the object cut
   by its top edge (the camera sits beside the jaws), so the panel keeps the view the grasp
-  was planned on;
+  was planned on; in the closed loop (`symgrasp.controllers.servo`) the last live frame
+  it tracked, with the tracked grasp;
 - a two-line caption: the object and the episode's conditions (planner, mu, mass, grip
   force, camera error, look), then the phase and the simulated time, and at the end the
   outcome (success, or the failure's kind, detail and phase).
@@ -75,6 +76,8 @@ class _EpisodeFilm:
         if self.renderer is None:
             self.renderer = SceneRenderer(scene)
             self.target = scene.data.xpos[self.episode.body].copy()  # where it settled
+        if self.episode.dynamics and self.episode.dynamics.motion:  # follow a moving object
+            self.target = scene.data.xpos[self.episode.body].copy()
         scene_rgb = self.renderer.scene_rgb(self.layout.scene_size, object_view(self.target))
         state = self.episode.sequence.state
         if state.view_image is None:
@@ -82,7 +85,11 @@ class _EpisodeFilm:
         else:
             wrist, camera = state.view_image, state.view[1]
             pixels = None if grasp is None else grasp_pixels(camera, grasp)
-            lines = ("inspection view (the image planned on)", *grasp_lines(grasp))
+            closed = self.episode.dynamics and self.episode.dynamics.closed
+            title = "inspection view (the image planned on)"
+            if closed and closed.live is not None:
+                title = "live wrist image (30 Hz), the tracked grasp"
+            lines = (title, *grasp_lines(grasp))
         shot = _Shot(scene_rgb, wrist, pixels, lines, f"{phase}   t = {scene.data.time:5.2f} s")
         self.writer.write(self.compose(shot))
         self.last = shot

@@ -1,0 +1,38 @@
+"""The closed loop on moving objects (controllers/servo.py, tasks/dynamics.py): on a belt
+the open loop closes on air and the closed loop grasps; a still object is grasped by both;
+a still, open-loop record has no dynamic keys (today's record)."""
+
+import pytest
+
+from symgrasp.tasks.episode import EpisodeConfig, run_episode
+
+BELT = "conveyor:0.04,0.02"
+
+
+@pytest.mark.slow
+def test_closed_loop_grasps_on_a_belt_where_the_open_loop_misses():
+    open_run = run_episode(EpisodeConfig(object="egg", seed=0, motion=BELT))
+    closed = run_episode(EpisodeConfig(object="egg", seed=0, motion=BELT, loop="closed"))
+    assert not open_run.success and open_run.failure.kind.value == "missed"
+    assert closed.success, closed.failure_reason
+    record = closed.to_dict()
+    assert record["loop"] == "closed" and record["motion"]["velocity"] == [0.04, 0.02]
+    tracking = record["tracking"]
+    assert tracking["error_mm"] < 2.0 and tracking["speed"] == pytest.approx(0.0447, abs=0.005)
+    assert tracking["tracked"] >= 8 and tracking["frames"] >= tracking["tracked"]
+
+
+@pytest.mark.slow
+def test_closed_loop_on_a_still_object():
+    record = run_episode(EpisodeConfig(object="box", seed=1, loop="closed")).to_dict()
+    assert record["success"], record["failure_reason"]
+    assert record["motion"] is None and record["tracking"]["speed"] < 0.005
+
+
+def test_still_open_loop_record_has_no_dynamic_keys():
+    """The default episode's record keys are today's (no loop, motion or tracking)."""
+    from symgrasp.tasks.record import EpisodeRecord
+
+    assert EpisodeRecord.__dataclass_fields__["dynamics"].default is None
+    config = EpisodeConfig(object="box")
+    assert config.motion is None and config.loop == "open"

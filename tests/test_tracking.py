@@ -1,0 +1,80 @@
+"""Tracking (planner/tracking.py, planner/depth_heights.py): the constant-velocity filter
+predicts a constant-velocity target exactly; the outline tracker recovers a known rigid
+motion from a whole and from a partial view; depth gives a flat object's height."""
+
+import numpy as np
+import pytest
+
+from symgrasp.planner.camera import PinholeCamera, look_at
+from symgrasp.planner.depth_heights import heights_from_depth
+from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.tracking import ConstantVelocityFilter, OutlineTracker, Pose2D
+
+
+def test_filter_predicts_a_constant_velocity_target_exactly():
+    x0, v = np.array([0.1, -0.5, 0.3]), np.array([0.02, 0.04, -0.01])
+    f = ConstantVelocityFilter(window=0.3)
+    times = 1.0 + np.arange(20) / 30.0
+    for t in times:
+        f.update(t, x0 + v * t)
+    assert len(f) == 10  # the last 0.3 s: 9 intervals of 1/30 s
+    for t in (times[-1], times[-1] + 0.5, 7.0):
+        np.testing.assert_allclose(f.predict(t), x0 + v * t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(f.velocity(), v, atol=1e-11)
+
+
+def test_filter_averages_noise_and_restarts():
+    rng = np.random.default_rng(0)
+    f = ConstantVelocityFilter(window=1.0, dim=1)
+    for t in np.arange(31) / 30.0:
+        f.update(t, [0.05 * t + rng.normal(0, 1e-4)])
+    assert f.velocity()[0] == pytest.approx(0.05, abs=2e-3)
+    f.reset(2.0, [1.0])
+    assert len(f) == 1 and f.predict(5.0)[0] == 1.0  # one sample: no velocity
+    with pytest.raises(PlannerError):
+        ConstantVelocityFilter(0.3).predict(0.0)
+
+
+def _ellipse(n=300):
+    s = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.column_stack([0.5 + 0.03 * np.cos(s), 0.1 + 0.018 * np.sin(s)])
+
+
+@pytest.mark.parametrize("part", [1.0, 0.5])
+def test_tracker_recovers_a_rigid_motion(part):
+    """An ellipse moved by 8 mm and 0.1 rad: recovered within 1e-6 from a guess 3 mm and
+    0.03 rad off, from the whole outline and from its half (a view cut by the border)."""
+    ref = _ellipse()
+    # rotate about the outline's centroid, then translate by 8 mm
+    c = ref.mean(axis=0)
+    truth = Pose2D(0.1, c + np.array([0.006, -0.0053]) - Pose2D(0.1, np.zeros(2)).apply(c))
+    seen = truth.apply(ref)[: int(part * len(ref))]
+    guess = Pose2D(truth.theta - 0.03, truth.t + np.array([0.003, 0.0]))
+    result = OutlineTracker(ref).track(seen, guess)
+    assert result.pose.theta == pytest.approx(truth.theta, abs=1e-6)
+    np.testing.assert_allclose(result.pose.t, truth.t, atol=1e-6)
+    assert result.rms < 1e-6
+
+
+def test_tracker_needs_enough_points():
+    with pytest.raises(PlannerError, match="need 12"):
+        OutlineTracker(_ellipse()).track(_ellipse()[:5], Pose2D(0.0, np.zeros(2)))
+
+
+def test_depth_gives_the_height_of_a_flat_object():
+    """A synthetic depth image of a 2 cm tall square block on a table at z = 0.5: its
+    silhouette's points get z = 0.52 from the depth (the rim's nearest surface)."""
+    T = look_at(np.array([0.5, 0.0, 0.8]), np.array([0.5, 0.0, 0.5]))
+    cam = PinholeCamera.from_fovy(320, 240, 40.0, T)
+    u, v = np.meshgrid(np.arange(320) + 0.5, np.arange(240) + 0.5)
+    uv = np.column_stack([u.ravel(), v.ravel()])
+    top = cam.intersect_plane(uv, 0.52)
+    inside = (np.abs(top[:, 0] - 0.5) < 0.02) & (np.abs(top[:, 1]) < 0.02)
+    depth = np.where(inside, 0.8 - 0.52, 0.8 - 0.5).reshape(240, 320)  # looking straight down
+    r = 0.0195  # the outline 0.5 mm inside the block's edge
+    corners = np.array([[0.5 - r, -r], [0.5 + r, -r], [0.5 + r, r], [0.5 - r, r]])
+    edge = np.concatenate([np.linspace(corners[k], corners[(k + 1) % 4], 20) for k in range(4)])
+    boundary = cam.project(np.column_stack([edge, np.full(80, 0.52)]))
+    result = heights_from_depth(boundary, cam, depth)
+    np.testing.assert_allclose(result.heights, 0.52, atol=1e-9)
+    assert result.height == pytest.approx(0.52) and result.is_planar and result.n_dropped == 0
