@@ -20,6 +20,8 @@ SECTIONS: dict[str, str] = {
     "ranking": "symgrasp.bench.ranking",
     "scale": "symgrasp.bench.scale",
     "rgbd": "symgrasp.bench.rgbd",
+    "outlines": "symgrasp.bench.outlines",
+    "real_masks": "symgrasp.bench.real_masks",
 }
 
 

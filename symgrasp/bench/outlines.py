@@ -75,6 +75,13 @@ def baseline_fit(commit: str = BASELINE_COMMIT):
     bspline.fit_control_points = modules["spline_fit"].fit_control_points
     for n in flat_names:
         setattr(grasps, n, getattr(modules["flat_stretch"], n))
+    centre = modules["flat_stretch"].centre_on_flat_stretches  # (grasps, centred: bool)
+
+    def centre_as_pairs(contour, u):  # as now: each centred grasp its own stretch pair
+        moved, flat = centre(contour, u)
+        return moved, np.where(flat, np.arange(len(flat)), -1)
+
+    grasps.centre_on_flat_stretches = centre_as_pairs
     try:
         yield
     finally:
