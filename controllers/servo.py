@@ -64,12 +64,16 @@ MIN_FRAMES = 8  # frames in the filter's window before the strike
 HOVER = 0.03  # the strike stays this high above the grasp until over it [m]
 MAX_VIEW_ANGLE = np.deg2rad(4.0)  # frames seeing the object more aslant are not used
 GATE = 0.01  # a registration this far from the prediction is refused [m]
-# A frame showing the object farther than GATE from its prediction (SURPRISE in the strike,
-# aslant) on this many outline points is a surprise (a push): the filter starts again from
-# it and, in the strike, the camera goes back over the object.
-SURPRISE = 0.02  # [m]
-SURPRISE_RMS = 0.001  # and a residual below this [m]
+# While tracking, a frame fitted within SURPRISE_RMS on SURPRISE_POINTS points but farther
+# than GATE from the prediction is a push: the filter starts again from it. During the
+# strike (aslant views, their outlines shifted by up to 10 mm on a 4 cm tall ellipse)
+# SURPRISE_FRAMES frames in a row fitted farther than SURPRISE_JUMP are one: the camera
+# goes back over the object to track it again (at most MAX_RETRACKS times).
+SURPRISE_RMS = 0.002  # [m]
 SURPRISE_POINTS = 40
+SURPRISE_JUMP = 0.015  # [m]
+SURPRISE_FRAMES = 3
+MAX_RETRACKS = 2
 BLOCKED_TIME = 0.4  # the jaws at the grasp height's setpoint this long but short: blocked [s]
 
 # A camera: () -> the small live RGB image (H, W, 3) uint8 and its camera model.
@@ -177,6 +181,7 @@ class ClosedLoop:
         """The camera over the tracked object at the raised height until the filter has
         `MIN_FRAMES` in its window (at least `MIN_TRACK`) and the camera is over it."""
         self.descending = self.surprise = False
+        self.misfits = 0
         t0 = self.rig.data.time
         while True:
             self.servo_step(self.grasping.top_z, camera_over=True)
@@ -196,9 +201,11 @@ class ClosedLoop:
         z = rig.tcp[0][2]
         at_height = None
         while True:
-            if self.surprise:
+            if self.surprise:  # track again (the phase's time limit extended by it)
                 self.log.retracks += 1
+                t0 = rig.data.time
                 self.track()
+                rig.deadline += rig.data.time - t0
                 self.descending, z = True, rig.tcp[0][2]
             floor = st.grasp_z
             if np.hypot(*self._tcp_error()[0]) > APPROACH_TOL:
@@ -243,6 +250,7 @@ class ClosedLoop:
         self.next_frame = self.rig.data.time
         self.descending = False
         self.surprise = False
+        self.misfits = 0
         self.slow_since = self.rig.data.time  # last time the object was slow enough [s]
         self.slow = True
         self.rig.ik.start_servo(self.rig.q_command)
@@ -340,19 +348,23 @@ class ClosedLoop:
         except PlannerError:
             result = None
         self.log.frame_ms.append((time.perf_counter() - t_wall) * 1e3)
-        if result is None or result.rms > MAX_RMS:
+        if result is None:
             return
         seen_centre = result.pose.apply(self.tracker.centroid)
         jump = float(np.linalg.norm(seen_centre - centre[:2]))
         measured = np.array([result.pose.theta, *seen_centre])
-        if jump > (SURPRISE if aslant else GATE):
-            # far from the prediction on a well seen outline: the object was pushed
+        if aslant:  # during the strike only a surprise counts: misfits in a row
+            misfit = jump > SURPRISE_JUMP and result.n_points >= SURPRISE_POINTS
+            self.misfits = self.misfits + 1 if misfit else 0
+            if self.misfits >= SURPRISE_FRAMES and self.log.retracks < MAX_RETRACKS:
+                self.surprise, self.last_tracked = True, t
+            return
+        if result.rms > MAX_RMS:
+            return
+        if jump > GATE:  # far from the prediction, well fitted: the object was pushed
             if result.n_points >= SURPRISE_POINTS and result.rms < SURPRISE_RMS:
-                self.surprise = self.descending
                 self.filter.reset(t, measured)
                 self.last_tracked = t
-            return
-        if aslant:  # during the strike only a surprise counts
             return
         self.filter.update(t, measured)
         self.last_tracked = t
@@ -376,6 +388,9 @@ class ClosedLoop:
             & (uv[:, 1] < h - BORDER_PX)
         )
         points = camera.intersect_plane(uv[inside], self.height)[:, :2]
+        if not sil.touches_border:  # a whole view: start from its centroid (a push)
+            seen = camera.intersect_plane(sil.centroid[None], self.height)[0, :2]
+            guess = Pose2D(guess.theta, guess.t + seen - guess.apply(self.tracker.centroid))
         return self.tracker.track(points, guess)
 
 
