@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -59,6 +60,143 @@ def _unique_names(objects: Sequence[SimObject]) -> tuple[str, ...]:
     return tuple(names)
 
 
+@dataclass(frozen=True)
+class CompiledScene:
+    """A composed and compiled scene before the per-episode settings: what
+    `compile_scene` makes once and `scene_on` configures for every episode.
+
+    Attributes:
+        model: the compiled model; `scene_on` writes the per-episode settings into it.
+        names: the objects' names in scene order (their MuJoCo name prefixes).
+        ids: ids resolved once after compiling.
+        radii: each object's bounding-cylinder radius about its body origin [m], shape (K,).
+        torsion: the jaws' torsional friction per unit mu [m].
+        drop_bin: the bin beside the workspace, or None.
+        forcerange: the gripper actuator's compiled force range, shape (2,).
+        body_mass: the compiled body masses [kg], shape (nbody,).
+        body_inertia: the compiled principal inertias [kg m^2], shape (nbody, 3).
+    """
+
+    model: mujoco.MjModel
+    names: tuple[str, ...]
+    ids: SceneIds
+    radii: tuple[float, ...]
+    torsion: float
+    drop_bin: DropBin | None
+    forcerange: np.ndarray
+    body_mass: np.ndarray
+    body_inertia: np.ndarray
+
+
+def compile_scene(
+    objects: Sequence[SimObject],
+    visual: VisualSpec | None = None,
+    drop_bin: DropBin | None = None,
+    gripper: str = "jaws",
+    finger_radius: float = robot.FINGER_RADIUS,
+) -> CompiledScene:
+    """Compose the ADEPT-1 scene with `objects` (each with a free joint) and compile it.
+
+    Everything here is geometry or looks, so it needs the MJCF compiler: the objects'
+    meshes, sizes and densities (the compiler integrates mass and inertia over the
+    geoms), the gripper's pads or fingers, the bin, the lights, textures and colours
+    (`VisualSpec.apply`: textures are assets). What does not (mu, the grip force, a
+    mass scale, the poses) `scene_on` sets on the compiled model.
+
+    Raises:
+        SimError: an unknown gripper, or the model does not compile.
+    """
+    if gripper not in robot.GRIPPERS:
+        raise SimError(f"gripper must be one of {', '.join(robot.GRIPPERS)}, got {gripper!r}")
+    root = mjcf.from_path(str(robot.SCENE_PATH))
+    torsion = PAD_TORSION_PER_MU
+    if gripper == "fingers":
+        torsion = robot.fit_fingers(root, finger_radius)
+    names = _unique_names(objects)
+    children = []
+    for obj, name in zip(objects, names, strict=True):
+        child = copy.copy(obj.mjcf_model)
+        child.model = name
+        root.attach(child).add("freejoint")
+        children.append(child)
+    if visual is not None:
+        visual.apply(root, children)
+    if drop_bin is not None:
+        drop_bin.add_to(root, TABLE_HEIGHT)
+    # Several decomposed meshes resting against each other make thousands of contact
+    # constraints: MuJoCo's default arena overflowed at six objects (mjWARN_CNSTRFULL).
+    root.size.memory = f"{ARENA_MB_PER_OBJECT * max(1, len(objects)) + ARENA_MB_BASE}M"
+    try:
+        model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+    except ValueError as err:
+        raise SimError(f"the scene does not compile: {err}") from None
+    bodies = [name_to_id(model, "body", f"{name}/") for name in names]
+    ids = SceneIds.resolve(model, bodies)
+    radii = [_horizontal_radius(model, b, g) for b, g in zip(bodies, ids.object_geoms, strict=True)]
+    act = name_to_id(model, "actuator", robot.GRIPPER_ACTUATOR)
+    return CompiledScene(
+        model=model,
+        names=names,
+        ids=ids,
+        radii=tuple(radii),
+        torsion=torsion,
+        drop_bin=drop_bin,
+        forcerange=model.actuator_forcerange[act].copy(),
+        body_mass=model.body_mass.copy(),
+        body_inertia=model.body_inertia.copy(),
+    )
+
+
+def scene_on(
+    compiled: CompiledScene,
+    objects: Sequence[SimObject],
+    mu: float,
+    seed: int,
+    grip_force: float | None = None,
+    mass_scale: float = 1.0,
+) -> Scene:
+    """A fresh `Scene` (new ``MjData``) on a compiled model, set for one episode.
+
+    Every setting is written over the compiled values, never over an earlier episode's,
+    so a model used for many episodes gives each the record a freshly compiled one gives
+    (tests/test_scene_cache.py): the pads' friction ``[mu, mu * torsion, PAD_ROLLING]``,
+    the gripper's force range scaled to `grip_force`, the objects' masses and inertias
+    times `mass_scale` (uniform density: both scale alike) with ``mj_setConst`` redoing
+    what the compiler derives from them (subtree masses, the inverse weights the
+    constraint solver scales its regularisation with, ``actuator_acc0``), and the poses
+    drawn from `seed`.
+
+    Raises:
+        SimError: mu negative or not finite, grip_force or mass_scale not positive, or
+            the objects cannot be placed without overlapping.
+    """
+    if grip_force is not None and not (np.isfinite(grip_force) and grip_force > 0):
+        raise SimError(f"grip force must be a positive force [N], got {grip_force}")
+    if not np.isfinite(mu) or mu < 0:
+        raise SimError(f"friction coefficient mu must be finite and >= 0, got {mu}")
+    if not (np.isfinite(mass_scale) and mass_scale > 0):
+        raise SimError(f"mass scale must be positive, got {mass_scale}")
+    model, ids = compiled.model, compiled.ids
+    for pad in robot.JAW_CONTACT_GEOMS:
+        geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, pad)
+        if geom >= 0:
+            model.geom_friction[geom] = [mu, mu * compiled.torsion, PAD_ROLLING]
+    act = ids.gripper_actuator
+    model.actuator_forcerange[act] = compiled.forcerange
+    if grip_force is not None:
+        model.actuator_forcerange[act] *= grip_force / robot.grip_force_limit(model)
+    model.body_mass[:] = compiled.body_mass
+    model.body_inertia[:] = compiled.body_inertia
+    objects_bodies = np.isin(model.body_rootid, ids.object_bodies)
+    model.body_mass[objects_bodies] *= mass_scale
+    model.body_inertia[objects_bodies] *= mass_scale
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+    poses = _place(objects, compiled.radii, np.random.default_rng(seed))
+    scene = Scene(model, ids, compiled.names, float(mu), seed, poses)
+    scene.drop_bin = compiled.drop_bin
+    return scene
+
+
 def build_scene(
     objects: Sequence[SimObject],
     mu: float,
@@ -69,7 +207,8 @@ def build_scene(
     gripper: str = "jaws",
     finger_radius: float = robot.FINGER_RADIUS,
 ) -> Scene:
-    """Compose the ADEPT-1 scene with `objects` and compile it.
+    """Compose the ADEPT-1 scene with `objects` and compile it (`compile_scene`, then
+    `scene_on`; `symgrasp.sim.scene_cache` keeps compiled scenes for the next episode).
 
     Each object gets a free joint and a rest pose in `WORKSPACE` drawn by
     `symgrasp.sim.poses.sample_pose` from one generator seeded with `seed`; several objects are
@@ -98,50 +237,8 @@ def build_scene(
         SimError: mu is negative or not finite, the model does not compile, or the
             objects cannot be placed without overlapping, or grip_force is not positive.
     """
-    if grip_force is not None and not (np.isfinite(grip_force) and grip_force > 0):
-        raise SimError(f"grip force must be a positive force [N], got {grip_force}")
-    if not np.isfinite(mu) or mu < 0:
-        raise SimError(f"friction coefficient mu must be finite and >= 0, got {mu}")
-    if gripper not in robot.GRIPPERS:
-        raise SimError(f"gripper must be one of {', '.join(robot.GRIPPERS)}, got {gripper!r}")
-    root = mjcf.from_path(str(robot.SCENE_PATH))
-    torsion = PAD_TORSION_PER_MU
-    if gripper == "fingers":
-        torsion = robot.fit_fingers(root, finger_radius)
-    for pad in robot.JAW_CONTACT_GEOMS:
-        root.find("geom", pad).friction = [mu, mu * torsion, PAD_ROLLING]
-
-    names = _unique_names(objects)
-    children = []
-    for obj, name in zip(objects, names, strict=True):
-        child = copy.copy(obj.mjcf_model)
-        child.model = name
-        root.attach(child).add("freejoint")
-        children.append(child)
-    if visual is not None:
-        visual.apply(root, children)
-    if drop_bin is not None:
-        drop_bin.add_to(root, TABLE_HEIGHT)
-    # Several decomposed meshes resting against each other make thousands of contact
-    # constraints: MuJoCo's default arena overflowed at six objects (mjWARN_CNSTRFULL).
-    root.size.memory = f"{ARENA_MB_PER_OBJECT * max(1, len(objects)) + ARENA_MB_BASE}M"
-
-    try:
-        model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
-    except ValueError as err:
-        raise SimError(f"the scene does not compile: {err}") from None
-    if grip_force is not None:
-        act = name_to_id(model, "actuator", robot.GRIPPER_ACTUATOR)
-        model.actuator_forcerange[act] *= grip_force / robot.grip_force_limit(model)
-    bodies = [name_to_id(model, "body", f"{name}/") for name in names]
-    ids = SceneIds.resolve(model, bodies)
-
-    rng = np.random.default_rng(seed)
-    radii = [_horizontal_radius(model, b, g) for b, g in zip(bodies, ids.object_geoms, strict=True)]
-    poses = _place(objects, radii, rng)
-    scene = Scene(model, ids, names, float(mu), seed, poses)
-    scene.drop_bin = drop_bin
-    return scene
+    compiled = compile_scene(objects, visual, drop_bin, gripper, finger_radius)
+    return scene_on(compiled, objects, mu, seed, grip_force)
 
 
 def _place(

@@ -245,7 +245,7 @@ class SceneRenderer:
         if not multisample:
             self._model = copy.copy(scene.model)
             self._model.vis.quality.offsamples = 0
-        self._assets = render_assets_key(self._model)
+        self._assets = (multisample and scene.assets_key) or render_assets_key(self._model)
         # geom id -> object index (-1 for the robot, the table, the floor)
         self._geom_object = np.full(scene.model.ngeom, -1, dtype=np.int32)
         for k, geoms in enumerate(scene.ids.object_geoms):

@@ -61,6 +61,9 @@ class Scene:
         seed: the seed the initial object poses were drawn from.
         initial_poses: each object's free-joint qpos (position, quaternion), shape (K, 7).
         drop_bin: the bin beside the workspace, or None.
+        assets_key: the digest of what its renderer uploads
+            (`symgrasp.sim.render.render_assets_key`) when its compiled model's cache
+            knows it, else None (the renderer computes it: 10 ms).
     """
 
     def __init__(
@@ -80,6 +83,7 @@ class Scene:
         self.seed = seed
         self.initial_poses = initial_poses
         self.drop_bin: DropBin | None = None  # set by build_scene
+        self.assets_key: bytes | None = None  # set by symgrasp.sim.scene_cache
         self.home_key = name_to_id(model, "key", robot.HOME_KEY)
         self.reset()
 

@@ -54,12 +54,12 @@ from symgrasp.planner.bspline import Contour
 from symgrasp.planner.grasps import Grasp
 from symgrasp.planner.gripper import ParallelJawGripper
 from symgrasp.sim.calibration import CameraError
-from symgrasp.sim.compose import build_scene
 from symgrasp.sim.frames import lowest_point
 from symgrasp.sim.objects import load_object
 from symgrasp.sim.render import SceneRenderer, Sensor, wrist_camera
 from symgrasp.sim.robot import grip_force_limit, gripper_from_model, gripper_geometry
 from symgrasp.sim.scene import Scene, SettleReport
+from symgrasp.sim.scene_cache import episode_scene, scene_key
 from symgrasp.sim.visual import VisualSpec, random_visual
 from symgrasp.sim.workspace import TABLE_HEIGHT, TABLE_TOP, WORKSPACE
 from symgrasp.tasks.dynamics import attach_dynamics
@@ -144,11 +144,16 @@ class GraspEpisode:
         self.visual: VisualSpec | None = None
         self.camera_error: CameraError | None = None
         self.failure_frame: tuple[str, np.ndarray] | None = None  # (phase, close view)
+        self.mass_scale = 1.0  # the object's mass over its nominal density's
 
     # ------------------------------------------------------------------ composer hooks
 
     def initialize_episode(self) -> None:
         """Build the scene from the configuration and let the object settle.
+
+        The scene is the object's compiled model kept by `symgrasp.sim.scene_cache` (a
+        compile on the first episode of an object, look and gripper), set for this
+        episode's mu, grip force, mass and seed.
 
         The look (``visual="random"``) and the camera's hand-eye error are drawn here from
         the configuration's `adversity_seed`, each from its own stream (`symgrasp.sim.visual`,
@@ -161,17 +166,10 @@ class GraspEpisode:
             None if c.camera_error is None else CameraError.draw(*c.camera_error, seed=seed)
         )
         self.object = load_object(c.object, size=c.size)
-        if c.mass is not None:
-            density = self.object.density * c.mass / self.object.mass
-            self.object = load_object(c.object, size=c.size, density=density)
-        self.scene = build_scene(
-            [self.object],
-            c.mu,
-            c.seed,
-            grip_force=c.grip_force,
-            visual=self.visual,
-            gripper=c.gripper,
-            finger_radius=c.finger_radius,
+        self.mass_scale = 1.0 if c.mass is None else c.mass / self.object.mass
+        key = scene_key(c.object, c.size, self.visual, c.gripper, c.finger_radius)
+        self.scene = episode_scene(
+            self.object, key, c.mu, c.seed, c.grip_force, mass_scale=self.mass_scale
         )
         self.body = int(self.scene.ids.object_bodies[0])
         self._vertices = np.asarray(self.object.vertices)
@@ -384,7 +382,7 @@ class GraspEpisode:
             phases=tuple(p.to_dict() for p in st.phases),
             contour_height=None if plane is None else float(plane.height),
             contour_planar=None if plane is None else bool(plane.is_planar),
-            object_mass=round(float(self.object.mass), 9),
+            object_mass=round(float(self.object.mass * self.mass_scale), 9),
             grip_force=grip_force_limit(self.scene.model),
             settled=bool(self.settle.at_rest),
             settle_time=float(self.settle.time),
