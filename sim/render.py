@@ -15,6 +15,14 @@ The wrist camera's resolution is its ``resolution`` attribute in ``adept1.xml``
 (640 x 480), read from the compiled model; its intrinsics follow from ``fovy`` and that
 resolution (`wrist_camera`).
 
+Multisampling (MSAA) is chosen per renderer (`SceneRenderer(samples=...)`): the images the
+planner sees are rendered without it (`PLANNER_SAMPLES`), films with 4 samples
+(`VIDEO_SAMPLES`). Measured (`symgrasp bench --only rendering`, 27 built-ins at the
+inspection height): 4 samples cost twice as much per 640 x 480 image on Mesa's software
+rasteriser (2 samples are rendered as 4), and buy 0.03 px of mean outline error (0.24
+against 0.27 px) and 0.24 mm of median parallax height error (0.37 against 0.61 mm, the
+target 2 mm); no silhouette lost. A context per (asset set, samples) is cached.
+
 A `Sensor` makes the wrist RGB images a real camera's: a defocus blur (Gaussian, sigma in
 pixels) then additive Gaussian noise (sigma in grey levels) on every channel, rounded and
 clipped to uint8 (`sensor_image`). It is a post-process of the rendered image, applied in
@@ -25,7 +33,6 @@ of an episode has the same noise on every run.
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import os
 from collections import OrderedDict
@@ -45,7 +52,10 @@ from symgrasp.sim.scene import Scene
 
 SCENE_RESOLUTION = (1280, 720)  # (width, height) of scene-camera frames for videos [px]
 NOISE_STREAM = 17  # second seed word of a sensor's noise generator
-CACHED_CONTEXTS = 2  # MjrContexts (asset sets) a process keeps, least recently used out
+# MjrContexts a process keeps (asset sets x multisamplings), least recently used out
+CACHED_CONTEXTS = 4
+PLANNER_SAMPLES = 0  # multisampling of the images the planner sees (see the module docstring)
+VIDEO_SAMPLES = 4  # multisampling of films
 # MjModel arrays that MjrContext uploads or sizes its buffers from
 _ASSET_PREFIXES = ("tex_", "mesh_", "hfield_", "skin_", "flex_")
 _ASSET_ARRAYS = ("geom_type", "geom_size", "geom_dataid")
@@ -147,22 +157,29 @@ class _Contexts:
 _CONTEXTS = _Contexts()
 
 
-def _mjr_context(model: mujoco.MjModel, key: bytes) -> mujoco.MjrContext:
-    """The MjrContext for a model whose `render_assets_key` is ``key``, with the process's
-    GL context current; made (and the least recently used one freed) when not cached."""
+def _mjr_context(model: mujoco.MjModel, key: bytes, samples: int) -> mujoco.MjrContext:
+    """The MjrContext for a model whose `render_assets_key` is ``key``, its off-screen
+    buffer multisampled ``samples`` times, with the process's GL context current; made
+    (and the least recently used one freed) when not cached."""
     if _CONTEXTS.pid != os.getpid():  # first use, or a forked child: the parent's are not ours
         _CONTEXTS.gl = mujoco.GLContext(*SCENE_RESOLUTION)  # the size is unused under EGL
         _CONTEXTS.mjr = OrderedDict()
         _CONTEXTS.pid = os.getpid()
     _CONTEXTS.gl.make_current()
-    context = _CONTEXTS.mjr.get(key)
+    cached = key + bytes([samples])
+    context = _CONTEXTS.mjr.get(cached)
     if context is None:
-        context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+        quality = model.vis.quality
+        own, quality.offsamples = quality.offsamples, samples  # what MjrContext reads
+        try:
+            context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+        finally:
+            quality.offsamples = own
         context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
-        _CONTEXTS.mjr[key] = context
+        _CONTEXTS.mjr[cached] = context
         while len(_CONTEXTS.mjr) > CACHED_CONTEXTS:
             _CONTEXTS.mjr.popitem(last=False)[1].free()
-    _CONTEXTS.mjr.move_to_end(key)
+    _CONTEXTS.mjr.move_to_end(cached)
     mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, context)  # its buffer
     return context
 
@@ -177,21 +194,21 @@ class _SharedRenderer(mujoco.Renderer):
     ``mujoco.Renderer``'s, pixel for pixel.
     """
 
-    def __init__(self, model: mujoco.MjModel, key: bytes, width: int, height: int):
+    def __init__(self, model: mujoco.MjModel, key: bytes, width: int, height: int, samples: int):
         buffer = (model.vis.global_.offwidth, model.vis.global_.offheight)
         if width > buffer[0] or height > buffer[1]:
             raise ValueError(f"larger than the model's off-screen buffer {buffer[0]}x{buffer[1]}")
-        self._model, self._key = model, key
+        self._model, self._key, self._samples = model, key, samples
         self._width, self._height = width, height
         self._scene = mujoco.MjvScene(model=model, maxgeom=10000)
         self._scene_option = mujoco.MjvOption()
         self._rect = mujoco.MjrRect(0, 0, width, height)
         self._depth_rendering = self._segmentation_rendering = False
-        self._mjr_context = _mjr_context(model, key)
+        self._mjr_context = _mjr_context(model, key, samples)
         self._gl_context = _CONTEXTS.gl
 
     def render(self, *, out: np.ndarray | None = None) -> np.ndarray:
-        self._mjr_context = _mjr_context(self._model, self._key)
+        self._mjr_context = _mjr_context(self._model, self._key, self._samples)
         return super().render(out=out)
 
     def close(self) -> None:
@@ -227,25 +244,24 @@ class SceneRenderer:
         scene: the scene rendered (its current `data`).
         sensor: blur and noise of the wrist RGB images (`sensor_image`), or None for the
             rendered image itself.
-        multisample: False renders without the model's multisample anti-aliasing
-            (through a copy of the model with ``offsamples = 0``: about 3x cheaper at
-            320 x 240 under Mesa's software rasteriser; the closed loop's live frames).
+        samples: multisampling (MSAA) of every image: `PLANNER_SAMPLES` for what the
+            planner sees, `VIDEO_SAMPLES` for films; None for the model's own
+            (``visual/quality/offsamples``, MuJoCo's default 4).
 
     Attributes:
         scene: the scene rendered.
         sensor: the wrist sensor, or None.
+        samples: the multisampling of its images.
     """
 
-    def __init__(self, scene: Scene, sensor: Sensor | None = None, multisample: bool = True):
+    def __init__(self, scene: Scene, sensor: Sensor | None = None, samples: int | None = None):
         self.scene = scene
         self.sensor = sensor
+        own = int(scene.model.vis.quality.offsamples)
+        self.samples = own if samples is None else int(samples)
         self._noise = None if sensor is None else sensor.generator()
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
-        self._model = scene.model
-        if not multisample:
-            self._model = copy.copy(scene.model)
-            self._model.vis.quality.offsamples = 0
-        self._assets = (multisample and scene.assets_key) or render_assets_key(self._model)
+        self._assets = scene.assets_key or render_assets_key(scene.model)
         # geom id -> object index (-1 for the robot, the table, the floor)
         self._geom_object = np.full(scene.model.ngeom, -1, dtype=np.int32)
         for k, geoms in enumerate(scene.ids.object_geoms):
@@ -255,7 +271,9 @@ class SceneRenderer:
         key = (width, height)
         if key not in self._renderers:
             try:
-                self._renderers[key] = _SharedRenderer(self._model, self._assets, width, height)
+                self._renderers[key] = _SharedRenderer(
+                    self.scene.model, self._assets, width, height, self.samples
+                )
             except ValueError as err:  # larger than the model's off-screen buffer
                 raise SimError(f"cannot render {width}x{height}: {err}") from None
             except Exception as err:  # no GL: ImportError, RuntimeError, mujoco.FatalError

@@ -153,7 +153,7 @@ def _silhouette_iou(name):
     """IoU of the planner's silhouette (pixel centres inside its sub-pixel boundary) and
     the rendered segmentation mask with its holes filled (the silhouette is the outline)."""
     scene = _object_in_view(name)
-    renderer = render.SceneRenderer(scene)
+    renderer = render.SceneRenderer(scene, samples=render.PLANNER_SAMPLES)  # as the planner's
     rgb = renderer.wrist_rgb()
     seg = (renderer.wrist_segmentation() == 0).astype(np.uint8)
     renderer.close()
@@ -228,6 +228,7 @@ def test_shared_contexts_render_what_a_fresh_renderer_does(monkeypatch):
     image equals a fresh mujoco.Renderer's pixel for pixel; a scene of the same object
     with another pose seed reuses its context (the same key, no new MjrContext)."""
     monkeypatch.setattr(render, "_CONTEXTS", render._Contexts())
+    monkeypatch.setattr(render, "CACHED_CONTEXTS", 2)
     scenes = []
     for name in ("box", "smile", "apple"):
         scene = build_scene([load_object(name)], mu=0.5, seed=0)
@@ -250,4 +251,32 @@ def test_shared_contexts_render_what_a_fresh_renderer_does(monkeypatch):
     again = build_scene([load_object("apple")], mu=0.5, seed=4)
     assert render.render_assets_key(again.model) == keys[2]
     render.SceneRenderer(again).wrist_rgb()
-    assert render._CONTEXTS.mjr == cached and render._CONTEXTS.mjr[keys[2]] is cached[keys[2]]
+    own = bytes([int(again.model.vis.quality.offsamples)])  # the contexts' keys: + samples
+    assert render._CONTEXTS.mjr == cached
+    assert render._CONTEXTS.mjr[keys[2] + own] is cached[keys[2] + own]
+
+
+def test_the_planners_images_are_rendered_without_msaa_and_films_with_it():
+    """A renderer at 0 samples draws what a fresh mujoco.Renderer draws on the model set to
+    0 samples, pixel for pixel; at 4 samples only pixels within a pixel of a geom's edge
+    (the segmentation's boundaries) change by more than a grey level's rounding; the model
+    keeps its own setting."""
+    scene = _object_in_view("box")
+    own = int(scene.model.vis.quality.offsamples)
+    assert (render.PLANNER_SAMPLES, render.VIDEO_SAMPLES) == (0, 4) and own == 4
+    plain = render.SceneRenderer(scene, samples=render.PLANNER_SAMPLES)
+    smooth = render.SceneRenderer(scene, samples=render.VIDEO_SAMPLES)
+    rgb0, rgb4 = plain.wrist_rgb(), smooth.wrist_rgb()
+    geoms = plain._render(scene.ids.wrist_cam, rgb0.shape[1::-1], "segmentation")[:, :, 0]
+    plain.close(), smooth.close()
+    assert scene.model.vis.quality.offsamples == own
+    scene.model.vis.quality.offsamples = 0
+    fresh, _, _ = _fresh_images(scene)
+    scene.model.vis.quality.offsamples = own
+    np.testing.assert_array_equal(rgb0, fresh)
+    changed = np.abs(rgb0.astype(int) - rgb4).max(axis=2) > 1
+    step = (np.diff(geoms, axis=0, prepend=geoms[:1]) != 0) | (
+        np.diff(geoms, axis=1, prepend=geoms[:, :1]) != 0
+    )
+    edges = cv2.dilate(step.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    assert changed.sum() > 100 and not np.any(changed & ~edges)

@@ -22,6 +22,7 @@ SECTIONS: dict[str, str] = {
     "rgbd": "symgrasp.bench.rgbd",
     "outlines": "symgrasp.bench.outlines",
     "real_masks": "symgrasp.bench.real_masks",
+    "rendering": "symgrasp.bench.rendering",
 }
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from symgrasp.sim.drop_bin import DEFAULT_BIN
 from symgrasp.sim.mp4 import Mp4Writer
 from symgrasp.sim.overlay import FrameLayout, compose_frame
-from symgrasp.sim.render import SceneRenderer
+from symgrasp.sim.render import VIDEO_SAMPLES, SceneRenderer
 from symgrasp.sim.scene import Scene
 from symgrasp.sim.workspace import TABLE_HEIGHT, WORKSPACE
 from symgrasp.tasks.clear_config import ClearConfig
@@ -82,7 +82,7 @@ class _ClearFilm:
 
     def __call__(self, scene: Scene, phase: str) -> None:
         if self.renderer is None:
-            self.renderer = SceneRenderer(scene)
+            self.renderer = SceneRenderer(scene, samples=VIDEO_SAMPLES)
         scene_rgb = self.renderer.scene_rgb(self.layout.scene_size, table_view())
         wrist = self.renderer.wrist_rgb()
         in_bin = sum(self.episode.where(k) == "bin" for k in range(len(scene.names)))

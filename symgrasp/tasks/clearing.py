@@ -41,7 +41,7 @@ from symgrasp.sim.errors import SimError
 from symgrasp.sim.frames import lowest_point
 from symgrasp.sim.layout import layout_scene
 from symgrasp.sim.objects import load_object
-from symgrasp.sim.render import SceneRenderer, wrist_camera
+from symgrasp.sim.render import PLANNER_SAMPLES, SceneRenderer, wrist_camera
 from symgrasp.sim.scene import Scene
 from symgrasp.sim.workspace import TABLE_HEIGHT, TABLE_TOP
 from symgrasp.tasks.clear_config import ClearConfig
@@ -217,7 +217,7 @@ class ClearEpisode:
         if self.on_frame is not None:
             on_frame = self.on_frame
             rig.on_frame = lambda: on_frame(scene, rig.phase)
-        self.renderer = renderer = SceneRenderer(scene, None)
+        self.renderer = renderer = SceneRenderer(scene, None, PLANNER_SAMPLES)
         picker = Picker(
             rig,
             setup,

@@ -51,7 +51,7 @@ class Dynamics:
         if c.loop == "closed":
             self._view_pose = (np.zeros(3), np.eye(3))
 
-            live = SceneRenderer(scene, renderer.sensor, multisample=False)
+            live = SceneRenderer(scene, renderer.sensor, samples=0)
 
             def frame():
                 return live.wrist_rgb(TRACK_SIZE), believed(wrist_camera(scene, TRACK_SIZE))

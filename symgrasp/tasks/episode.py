@@ -56,7 +56,7 @@ from symgrasp.planner.gripper import ParallelJawGripper
 from symgrasp.sim.calibration import CameraError
 from symgrasp.sim.frames import lowest_point
 from symgrasp.sim.objects import load_object
-from symgrasp.sim.render import SceneRenderer, Sensor, wrist_camera
+from symgrasp.sim.render import PLANNER_SAMPLES, SceneRenderer, Sensor, wrist_camera
 from symgrasp.sim.robot import grip_force_limit, gripper_from_model, gripper_geometry
 from symgrasp.sim.scene import Scene, SettleReport
 from symgrasp.sim.scene_cache import episode_scene, scene_key
@@ -240,7 +240,7 @@ class GraspEpisode:
         rig = Rig(scene.model, scene.data, self.monitor)
         v = self.visual
         sensor = None if v is None else Sensor(v.noise_sigma, v.blur_sigma, v.seed)
-        self.renderer = renderer = SceneRenderer(scene, sensor)
+        self.renderer = renderer = SceneRenderer(scene, sensor, PLANNER_SAMPLES)
         # The image is taken from the true pose; the planner is given the believed one.
         error = self.camera_error
         believed = (lambda camera: camera) if error is None else error.believed

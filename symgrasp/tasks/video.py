@@ -39,7 +39,7 @@ from symgrasp.controllers.state import GraspPlanner
 from symgrasp.sim.atomic import StagedFile
 from symgrasp.sim.mp4 import Mp4Writer, VideoError, thumbnail_path, write_png
 from symgrasp.sim.overlay import FrameLayout, GraspPixels, compose_frame
-from symgrasp.sim.render import SceneRenderer
+from symgrasp.sim.render import VIDEO_SAMPLES, SceneRenderer
 from symgrasp.sim.scene import Scene
 from symgrasp.tasks.episode import EpisodeConfig, EpisodeRecord, GraspEpisode
 from symgrasp.tasks.gallery import grasp_pixels, object_view
@@ -74,7 +74,7 @@ class _EpisodeFilm:
 
     def __call__(self, scene: Scene, phase: str, grasp: WorldGrasp | None) -> None:
         if self.renderer is None:
-            self.renderer = SceneRenderer(scene)
+            self.renderer = SceneRenderer(scene, samples=VIDEO_SAMPLES)
             self.target = scene.data.xpos[self.episode.body].copy()  # where it settled
         if self.episode.dynamics and self.episode.dynamics.motion:  # follow a moving object
             self.target = scene.data.xpos[self.episode.body].copy()
