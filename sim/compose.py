@@ -63,18 +63,15 @@ def _unique_names(objects: Sequence[SimObject]) -> tuple[str, ...]:
 @dataclass(frozen=True)
 class CompiledScene:
     """A composed and compiled scene before the per-episode settings: what
-    `compile_scene` makes once and `scene_on` configures for every episode.
+    `compile_scene` makes once and `scene_on` copies and configures for every episode.
 
     Attributes:
-        model: the compiled model; `scene_on` writes the per-episode settings into it.
+        model: the compiled model, never written to (`scene_on` works on a copy).
         names: the objects' names in scene order (their MuJoCo name prefixes).
         ids: ids resolved once after compiling.
         radii: each object's bounding-cylinder radius about its body origin [m], shape (K,).
         torsion: the jaws' torsional friction per unit mu [m].
         drop_bin: the bin beside the workspace, or None.
-        forcerange: the gripper actuator's compiled force range, shape (2,).
-        body_mass: the compiled body masses [kg], shape (nbody,).
-        body_inertia: the compiled principal inertias [kg m^2], shape (nbody, 3).
     """
 
     model: mujoco.MjModel
@@ -83,9 +80,6 @@ class CompiledScene:
     radii: tuple[float, ...]
     torsion: float
     drop_bin: DropBin | None
-    forcerange: np.ndarray
-    body_mass: np.ndarray
-    body_inertia: np.ndarray
 
 
 def compile_scene(
@@ -133,18 +127,7 @@ def compile_scene(
     bodies = [name_to_id(model, "body", f"{name}/") for name in names]
     ids = SceneIds.resolve(model, bodies)
     radii = [_horizontal_radius(model, b, g) for b, g in zip(bodies, ids.object_geoms, strict=True)]
-    act = name_to_id(model, "actuator", robot.GRIPPER_ACTUATOR)
-    return CompiledScene(
-        model=model,
-        names=names,
-        ids=ids,
-        radii=tuple(radii),
-        torsion=torsion,
-        drop_bin=drop_bin,
-        forcerange=model.actuator_forcerange[act].copy(),
-        body_mass=model.body_mass.copy(),
-        body_inertia=model.body_inertia.copy(),
-    )
+    return CompiledScene(model, names, ids, tuple(radii), torsion, drop_bin)
 
 
 def scene_on(
@@ -155,16 +138,17 @@ def scene_on(
     grip_force: float | None = None,
     mass_scale: float = 1.0,
 ) -> Scene:
-    """A fresh `Scene` (new ``MjData``) on a compiled model, set for one episode.
+    """A fresh `Scene` on a copy of a compiled model, set for one episode.
 
-    Every setting is written over the compiled values, never over an earlier episode's,
-    so a model used for many episodes gives each the record a freshly compiled one gives
-    (tests/test_scene_cache.py): the pads' friction ``[mu, mu * torsion, PAD_ROLLING]``,
-    the gripper's force range scaled to `grip_force`, the objects' masses and inertias
-    times `mass_scale` (uniform density: both scale alike) with ``mj_setConst`` redoing
-    what the compiler derives from them (subtree masses, the inverse weights the
-    constraint solver scales its regularisation with, ``actuator_acc0``), and the poses
-    drawn from `seed`.
+    The copy (about 1.5 ms; parsing and compiling take 0.2 s) is the compiled model
+    itself, so nothing an earlier episode wrote into its own copy (a belt's surface
+    velocity, `symgrasp.sim.motion`) reaches this one, and an episode gives the record a
+    freshly compiled model gives (tests/test_scene_cache.py). Written into the copy: the
+    pads' friction ``[mu, mu * torsion, PAD_ROLLING]``, the gripper's force range scaled
+    to `grip_force`, the objects' masses and inertias times `mass_scale` (uniform density:
+    both scale alike) with ``mj_setConst`` redoing what the compiler derives from them
+    (subtree masses, the inverse weights the constraint solver scales its regularisation
+    with, ``actuator_acc0``); the poses are drawn from `seed`.
 
     Raises:
         SimError: mu negative or not finite, grip_force or mass_scale not positive, or
@@ -176,17 +160,14 @@ def scene_on(
         raise SimError(f"friction coefficient mu must be finite and >= 0, got {mu}")
     if not (np.isfinite(mass_scale) and mass_scale > 0):
         raise SimError(f"mass scale must be positive, got {mass_scale}")
-    model, ids = compiled.model, compiled.ids
+    model, ids = copy.copy(compiled.model), compiled.ids
     for pad in robot.JAW_CONTACT_GEOMS:
         geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, pad)
         if geom >= 0:
             model.geom_friction[geom] = [mu, mu * compiled.torsion, PAD_ROLLING]
-    act = ids.gripper_actuator
-    model.actuator_forcerange[act] = compiled.forcerange
     if grip_force is not None:
+        act = ids.gripper_actuator
         model.actuator_forcerange[act] *= grip_force / robot.grip_force_limit(model)
-    model.body_mass[:] = compiled.body_mass
-    model.body_inertia[:] = compiled.body_inertia
     objects_bodies = np.isin(model.body_rootid, ids.object_bodies)
     model.body_mass[objects_bodies] *= mass_scale
     model.body_inertia[objects_bodies] *= mass_scale

@@ -11,16 +11,14 @@ by what only the MJCF compiler can change (`SceneKey`):
 - the gripper (jaws or fingers of a radius: different geoms),
 - the drop bin (none here: the clearing task composes its own scenes).
 
-Everything else is written into the compiled model for each episode by
-`symgrasp.sim.compose.scene_on`, always from the compiled values, never on top of the
-previous episode's: the pads' friction (mu), the grip force, the object's mass (a scale
-of its mass and inertia, then ``mj_setConst`` for what the compiler derives from them),
-and the poses drawn from the seed; each episode gets a fresh ``MjData``. An episode on a
-reused model gives the record a freshly compiled one gives, bit for bit
+Everything else is written by `symgrasp.sim.compose.scene_on` into a copy of the compiled
+model for each episode (a copy costs 1.5 ms, so nothing an episode writes into its model
+reaches the next): the pads' friction (mu), the grip force, the object's mass (a scale of
+its mass and inertia, then ``mj_setConst`` for what the compiler derives from them), and
+the poses drawn from the seed; each episode gets a fresh ``MjData``. An episode on a
+reused compiled scene gives the record a freshly compiled one gives, bit for bit
 (tests/test_scene_cache.py). Parsing and compiling took 18 % of a warm episode.
 
-One episode at a time per compiled model: the model is the cache's, and the next
-`episode_scene` call with the same key rewrites its settings.
 """
 
 from __future__ import annotations

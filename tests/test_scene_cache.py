@@ -55,16 +55,18 @@ def test_a_mass_scale_gives_the_constants_of_a_model_compiled_at_that_density():
     np.testing.assert_array_equal(model.body_mass, compile_scene([box]).model.body_mass)
 
 
-def test_settings_are_written_from_the_compiled_values_not_the_last_episode():
+def test_every_episode_starts_from_the_compiled_model_not_the_last_episodes():
+    """Settings and anything else an episode wrote into its model (a belt's surface
+    velocity, sim/motion.py) stay in that episode's copy."""
     box = load_object("box")
     compiled = compile_scene([box])
-    scene_on(compiled, [box], 0.3, 0, grip_force=5.0, mass_scale=2.0)
+    first = scene_on(compiled, [box], 0.3, 0, grip_force=5.0, mass_scale=2.0).model
+    first.geom_surfacevel[compiled.ids.table_geom, :2] = [0.04, 0.02]
     model = scene_on(compiled, [box], 0.8, 0).model
     for pad in compiled.ids.pad_geoms:
         assert list(model.geom_friction[pad]) == [0.8, 0.8 * PAD_TORSION_PER_MU, PAD_ROLLING]
-    act = compiled.ids.gripper_actuator
-    np.testing.assert_array_equal(model.actuator_forcerange[act], compiled.forcerange)
-    np.testing.assert_array_equal(model.body_mass, compiled.body_mass)
+    for name in ("actuator_forcerange", "body_mass", "body_inertia", "geom_surfacevel"):
+        np.testing.assert_array_equal(getattr(model, name), getattr(compiled.model, name))
 
 
 def test_the_cache_compiles_once_per_object_look_and_gripper():
