@@ -1,11 +1,13 @@
-"""Differential inverse kinematics of the SCARA arm with mink: speed-limited joint paths.
+"""Inverse kinematics of the SCARA arm: speed-limited joint paths, and mink's servo.
 
-`ArmIK` runs mink on the compiled model: a frame task on the tcp site weighing the
-position fully and the orientation only about the tcp's (vertical) z axis, a light posture
-task, configuration and velocity limits, the other degrees of freedom frozen. `ArmIK.path`
-integrates it at the control rate towards a Cartesian target that moves at a bounded
-speed, giving a smooth, speed-limited path of joint position targets. Targets are
-validated first, in closed form (`symgrasp.controllers.scara.ScaraKinematics`).
+`ArmIK.path` is a smooth, speed-limited path of joint position targets at the control
+rate towards a known pose, in closed form (`symgrasp.controllers.scara.ScaraKinematics`:
+four joints, exactly determined by a tcp position and yaw). `ArmIK.servo` runs mink on the
+compiled model towards a target that moves between calls (the closed loop,
+`symgrasp.controllers.servo`): a frame task on the tcp site weighing the position fully and
+the orientation only about the tcp's (vertical) z axis, a light posture task,
+configuration and velocity limits, the other degrees of freedom frozen. Targets are
+validated first, in closed form.
 """
 
 from __future__ import annotations
@@ -35,8 +37,9 @@ POSTURE_COST = 1e-3
 # Convergence tolerances of the IK: position [m] and yaw [rad].
 POSITION_TOL = 2e-4
 YAW_TOL = 2e-3
-# Iteration cap once the moving target has arrived (settling of the differential IK).
-MAX_SETTLE_ITERATIONS = 400
+# Stretches of a path's ease until no joint is faster than JOINT_SPEED (one is enough
+# but for round-off: the joints' steps scale with the ease's duration).
+MAX_STRETCHES = 4
 SOLVER = "daqp"
 
 
@@ -122,15 +125,20 @@ class ArmIK:
         self.configuration.integrate_inplace(v, self.control_dt)
 
     def path(self, q_start: np.ndarray, q_goal: np.ndarray, speed: float) -> ArmPath:
-        """Integrate the IK from `q_start` towards the tcp pose of `q_goal` at bounded speed.
+        """Joint targets from `q_start` to the tcp pose of `q_goal` at bounded speed, in
+        closed form (`ScaraKinematics.inverse` at every control period).
 
-        `q_goal` comes from `kinematics.inverse` (which validated the target): the IK aims
-        at its tcp pose, not its joints. The target moves on the straight line from the
-        start tcp position with a cubic ease in and out whose peak speed is `speed` (the
-        peak of the ease is 1.5 times its mean), its yaw turns the way the
-        wrist must turn to reach `q_goal` (not necessarily the shorter way, because of the
-        wrist's limits) at `YAW_RATE`. The IK takes one step per control period, then at
-        most `MAX_SETTLE_ITERATIONS` more to settle.
+        `q_goal` comes from `kinematics.inverse` (which validated the target): the path
+        aims at its tcp pose. The target moves on the straight line from the start tcp
+        position with a cubic ease in and out whose peak speed is `speed` (the peak of the
+        ease is 1.5 times its mean), its yaw turns the way the wrist must turn to reach
+        `q_goal` (not necessarily the shorter way, because of the wrist's limits) at
+        `YAW_RATE`; each period's joints are the closed form's at that pose nearest the
+        last period's (the elbow's branch and the hinges' turns followed continuously),
+        and the ease is stretched until no joint moves faster than `JOINT_SPEED`. The
+        SCARA's four joints are exactly determined by a position and a yaw, so the path
+        is exact where a differential IK (mink: the closed loop's `servo`, whose target
+        moves) would integrate towards it: the old mink path took 23 % of an episode.
 
         Args:
             q_start: current arm joint positions, shape (4,).
@@ -138,14 +146,11 @@ class ArmIK:
             speed: peak Cartesian speed of the moving target [m/s].
 
         Returns:
-            The path; `converged` is False when the iteration cap was hit first.
+            The path; `converged` is False when a pose on the way is out of reach (the
+            path then ends at the last reachable one).
         """
         q_start = np.asarray(q_start, dtype=float)
         q_goal = np.asarray(q_goal, dtype=float)
-        q = self.configuration.q
-        q[self._qadr] = q_start
-        self.configuration.update(q)
-        self.set_posture(q_start)
         kin = self.kinematics
         p0, yaw0 = kin.forward(q_start)
         p1, yaw1 = kin.forward(q_goal)
@@ -153,25 +158,41 @@ class ArmIK:
         dq = q_goal - q_start
         dyaw = s1 * dq[0] + s2 * dq[1] + s4 * dq[3]
         duration = 1.5 * max(np.linalg.norm(p1 - p0) / speed, abs(dyaw) / YAW_RATE)
-        duration = max(duration, self.control_dt)
-        n_move = int(np.ceil(duration / self.control_dt))
-        out = []
-        pos_err = yaw_err = np.inf
-        for k in range(1, n_move + MAX_SETTLE_ITERATIONS + 1):
-            f = min(1.0, k / n_move)
+        n_move = max(1, int(np.ceil(duration / self.control_dt)))
+        step_limit = np.asarray(JOINT_SPEED) * self.control_dt
+        for _ in range(MAX_STRETCHES):
+            q, reached = self._eased(q_start, p0, p1, yaw0, dyaw, n_move)
+            fastest = np.max(np.abs(np.diff(np.vstack([q_start, q]), axis=0)) / step_limit)
+            if not reached or fastest <= 1.0:
+                break
+            n_move = int(np.ceil(n_move * fastest * (1.0 + 1e-9)))
+        p_end, yaw_end = kin.forward(q[-1])
+        pos_err = float(np.linalg.norm(p_end - p1))
+        yaw_err = abs(wrap_angle(yaw_end - yaw1))
+        converged = reached and pos_err < POSITION_TOL and yaw_err < YAW_TOL
+        return ArmPath(q, converged, pos_err, yaw_err, len(q))
+
+    def _eased(
+        self,
+        q_start: np.ndarray,
+        p0: np.ndarray,
+        p1: np.ndarray,
+        yaw0: float,
+        dyaw: float,
+        n_move: int,
+    ) -> tuple[np.ndarray, bool]:
+        """The closed form's joints at each of `n_move` eased poses, shape (N, 4), and
+        whether every pose was reachable (else the path ends before the first that is not)."""
+        out, q = [], q_start
+        for k in range(1, n_move + 1):
+            f = k / n_move
             f = f * f * (3.0 - 2.0 * f)
-            target = mink.SE3.from_rotation_and_translation(
-                mink.SO3.from_matrix(kin.rotation(yaw0 + f * dyaw)), p0 + f * (p1 - p0)
-            )
-            self.frame_task.set_target(target)
-            self._step()
-            out.append(self.configuration.q[self._qadr])
-            if k >= n_move:
-                pos_err, yaw_err = self._tcp_error(p1, yaw1)
-                if pos_err < POSITION_TOL and yaw_err < YAW_TOL:
-                    break
-        converged = pos_err < POSITION_TOL and yaw_err < YAW_TOL
-        return ArmPath(np.array(out), converged, pos_err, yaw_err, len(out))
+            try:
+                q = self.kinematics.inverse(p0 + f * (p1 - p0), yaw0 + f * dyaw, q)
+            except ControlError:
+                return np.array(out or [q_start]), False
+            out.append(q)
+        return np.array(out), True
 
     def start_servo(self, q_arm: np.ndarray) -> None:
         """Start servoing (`servo`) from the commanded joints ``q_arm``, shape (4,)."""

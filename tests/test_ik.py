@@ -1,4 +1,5 @@
-"""Mink IK paths of the ADEPT-1 against the closed form (itself checked in test_scara.py)."""
+"""IK paths of the ADEPT-1: the closed form (itself checked in test_scara.py) along a
+straight, eased line within the joints' speed limits."""
 
 import mujoco
 import numpy as np
@@ -19,7 +20,7 @@ def ik(model):
     return ArmIK(model, CONTROL_DT)
 
 
-def test_mink_path_reaches_the_closed_form_solution(ik):
+def test_path_reaches_the_closed_form_solution_along_the_straight_line(ik):
     kin = ik.kinematics
     rng = np.random.default_rng(3)
     q = np.array([0.0, 1.2, 0.0, 0.0])
@@ -34,10 +35,16 @@ def test_mink_path_reaches_the_closed_form_solution(ik):
         np.testing.assert_allclose(path.q[-1], q_goal, atol=5e-4)
         p_end, _ = kin.forward(path.q[-1])
         assert np.linalg.norm(p_end - target) < POSITION_TOL
+        # every period's tcp on the segment from the start to the target (forward kinematics)
+        p_start, _ = kin.forward(q)
+        tcp = np.array([kin.forward(qk)[0] for qk in path.q])
+        u = (target - p_start) / np.linalg.norm(target - p_start)
+        off_line = (tcp - p_start) - np.outer((tcp - p_start) @ u, u)
+        assert np.abs(off_line).max() < 1e-9
         q = path.q[-1]
 
 
-def test_mink_path_respects_speed_and_joint_limits(ik):
+def test_path_respects_speed_and_joint_limits(ik):
     kin = ik.kinematics
     q0 = np.array([0.0, 1.2, 0.0, 0.0])
     q_goal = kin.inverse(np.array([0.7, -0.3, 0.55]), 2.5, q0)
@@ -56,7 +63,8 @@ def test_mink_path_respects_speed_and_joint_limits(ik):
 
 
 def test_path_is_capped_when_the_target_is_blocked(ik):
-    """A goal beyond a joint limit (not validated) ends with converged False, not a hang."""
+    """A goal beyond a joint limit (not validated) ends with converged False, inside the
+    limits."""
     kin = ik.kinematics
     q0 = np.array([0.0, 1.2, 0.0, 0.0])
     q_bad = np.array([3.0, 0.2, 0.1, 0.0])  # shoulder past its 150 deg limit
