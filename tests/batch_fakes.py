@@ -75,3 +75,9 @@ if __name__ == "__main__":
     import sys
 
     raise SystemExit(cli_main(sys.argv[1:]))
+
+
+def paced_runner(spec: EpisodeSpec) -> dict:
+    """`SLOW_S` of sleep for every spec, then its keys and this process's id."""
+    time.sleep(SLOW_S)
+    return {**evaluation_keys(spec, 0.0), "success": True, "pid": os.getpid()}

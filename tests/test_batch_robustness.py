@@ -18,7 +18,7 @@ from symgrasp.running.plan import EvaluationPlan
 from symgrasp.running.results_file import ResultsFile
 from symgrasp.tasks.errors import EvaluationError
 from symgrasp.tasks.spec import evaluation_keys
-from tests.batch_fakes import misbehaving_runner
+from tests.batch_fakes import misbehaving_runner, paced_runner
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -233,3 +233,21 @@ def test_a_second_imap_on_a_pool_runs_on_its_warm_workers():
     assert [r["index"] for r in first + second] == list(range(6))
     assert {r["pid"] for r in second} <= {r["pid"] for r in first}
     assert len({r["pid"] for r in first}) == 2
+
+
+def test_a_pool_with_affinity_keeps_each_objects_episodes_on_one_worker():
+    """Two objects x 3 trials of equal duration on 2 warm workers: the second worker starts
+    on the other object (not the first object's second trial), each object's episodes run
+    in one process, and the results come in input order."""
+    from symgrasp.running.workers import WorkerPool
+    from symgrasp.tasks.spec import scene_affinity
+
+    specs = EvaluationPlan(("a", "b"), (False, False), 3, (1.0,), ("symmetry",)).episodes()
+    assert [s.object for s in specs] == ["a"] * 3 + ["b"] * 3
+    with WorkerPool(paced_runner, 2, timeout=30, affinity=scene_affinity) as pool:
+        warm = list(pool.imap(_plan(2, "warm").episodes()))
+        records = list(pool.imap(specs))
+    assert len({r["pid"] for r in warm}) == 2
+    assert [r["index"] for r in records] == list(range(6))
+    pids = {name: {r["pid"] for r in records if r["object"] == name} for name in ("a", "b")}
+    assert len(pids["a"]) == 1 and len(pids["b"]) == 1 and pids["a"] != pids["b"]

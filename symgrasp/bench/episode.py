@@ -14,6 +14,7 @@ icospheres of 5k to 327k faces).
 
 from __future__ import annotations
 
+import contextlib
 import cProfile
 import json
 import os
@@ -29,6 +30,9 @@ from symgrasp.controllers.sequence import PHASES
 from symgrasp.tasks.episode import EpisodeConfig, run_episode
 
 OBJECTS = ("box", "ellipse", "smile", "sphere", "apple")
+THROUGHPUT_OBJECTS = (
+    "box", "ellipse", "smile", "sphere", "apple", "egg", "star", "capsule", "kidney", "pear"
+)  # fmt: skip
 HARD_OBJECTS = "box,ellipse,smile,sphere,apple,novel:2"
 WARM_SEED = 99  # the warm-up episode's seed
 # (file suffix, function) -> what it stands for; inclusive times (mj_step is also inside
@@ -72,9 +76,140 @@ def run(quick: bool) -> None:
             print(f"  {name:<14} wall {wall:6.3f} s   simulated {sim:5.2f} s")
     rtf = statistics.median(r.sim_time / r.wall_time for r in records)
     print(f"  simulated / wall time: median {rtf:.1f}")
+    breakdown(objects, seeds)
+    throughput(quick)
     profile(objects[:2])
     hard_suite(quick)
     mesh_loads(quick)
+
+
+def breakdown(objects: tuple[str, ...], seeds: range) -> None:
+    """Prints each phase's median wall time beside its floor: its simulated time at the
+    physics' own real-time factor (the settled scene stepped alone), plus its wrist
+    images at the cost of one image alone, plus the planner's own time (`plan`)."""
+    counts: list[dict[str, list[float]]] = []
+    records = []
+    with _counting(counts):
+        for name in objects:
+            for seed in seeds:
+                counts.append({})
+                records.append(run_episode(EpisodeConfig(object=name, seed=seed)))
+    rtf, image_s = _physics_rtf(), _image_seconds()
+    print(
+        f"  the floor: physics alone {rtf:.0f} x real time, one wrist image "
+        f"{1e3 * image_s:.1f} ms (medians, this machine now)"
+    )
+    print(f"  {'phase':<14}{'wall':>8}{'floor':>8}{'sim/rtf':>9}{'images':>8}{'planner':>9}")
+    rows = [("build + settle", None)] + [(name, name) for name in PHASES]
+    totals = [0.0, 0.0]
+    for label, name in rows:
+        walls, floors, sims, images, plans = [], [], [], [], []
+        for record, count in zip(records, counts, strict=True):
+            if name is None:
+                sim = record.settle_time
+                wall = record.wall_time - sum(p["wall_s"] for p in record.phases)
+            else:
+                logs = [p for p in record.phases if p["name"] == name]
+                if not logs:
+                    continue
+                sim, wall = logs[0]["sim_s"], logs[0]["wall_s"]
+            n = len(count.get(name, []))
+            plan = sum(count.get("planner", [])) if name == "plan" else 0.0
+            walls.append(wall)
+            sims.append(sim / rtf)
+            images.append(n * image_s)
+            plans.append(plan)
+            floors.append(sim / rtf + n * image_s + plan)
+        if walls:
+            med = [statistics.median(v) for v in (walls, floors, sims, images, plans)]
+            totals[0] += med[0]
+            totals[1] += med[1]
+            print(f"  {label:<14}" + "".join(f"{v:8.3f} " for v in med))
+    print(f"  {'sum':<14}{totals[0]:8.3f} {totals[1]:8.3f}  (gap {totals[0] - totals[1]:.3f} s)")
+
+
+@contextlib.contextmanager
+def _counting(counts: list[dict[str, list[float]]]):
+    """Counts the wrist images of each phase and the planner's time into ``counts[-1]``."""
+    from symgrasp.controllers import sequence
+    from symgrasp.sim.render import SceneRenderer
+    from symgrasp.tasks.episode import GraspEpisode
+
+    phase = [""]
+    run_phase, wrist_rgb, plan = sequence.run_phase, SceneRenderer.wrist_rgb, GraspEpisode.plan
+
+    def counted_phase(rig, state, name, method, limit):
+        phase[0] = name
+        return run_phase(rig, state, name, method, limit)
+
+    def counted_rgb(self, *args, **kwargs):
+        counts[-1].setdefault(phase[0], []).append(1.0)
+        return wrist_rgb(self, *args, **kwargs)
+
+    def timed_plan(self, *args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return plan(self, *args, **kwargs)
+        finally:
+            counts[-1].setdefault("planner", []).append(time.perf_counter() - t0)
+
+    sequence.run_phase, SceneRenderer.wrist_rgb, GraspEpisode.plan = (
+        counted_phase,
+        counted_rgb,
+        timed_plan,
+    )
+    try:
+        yield
+    finally:
+        sequence.run_phase, SceneRenderer.wrist_rgb, GraspEpisode.plan = (
+            run_phase,
+            wrist_rgb,
+            plan,
+        )
+
+
+def _physics_rtf() -> float:
+    """Simulated over wall time of the settled box scene stepped alone (2 s, home)."""
+    from symgrasp.sim.objects import load_object
+    from symgrasp.sim.scene_cache import episode_scene, scene_key
+
+    scene = episode_scene(load_object("box"), scene_key("box"), 1.0, 0)
+    scene.settle(2.0)
+    steps = round(2.0 / scene.model.opt.timestep)
+    t0 = time.perf_counter()
+    scene.step(steps)
+    return 2.0 / (time.perf_counter() - t0)
+
+
+def _image_seconds() -> float:
+    """Median wall time of one planner's wrist image of the box scene [s]."""
+    from symgrasp.bench.timing import median_seconds
+    from symgrasp.sim.objects import load_object
+    from symgrasp.sim.render import PLANNER_SAMPLES, SceneRenderer
+    from symgrasp.sim.scene_cache import episode_scene, scene_key
+
+    scene = episode_scene(load_object("box"), scene_key("box"), 1.0, 0)
+    renderer = SceneRenderer(scene, samples=PLANNER_SAMPLES)
+    try:
+        return median_seconds(renderer.wrist_rgb, repeats=9)
+    finally:
+        renderer.close()
+
+
+def throughput(quick: bool) -> None:
+    """Prints 1 against 2 warm workers on `THROUGHPUT_OBJECTS` x 2 trials (20 episodes)
+    beside the machine's own two-process ceiling (`symgrasp.bench.scale`)."""
+    from symgrasp.bench.scale import _machine_parallelism, _pool, _specs
+
+    objects = THROUGHPUT_OBJECTS[:3] if quick else THROUGHPUT_OBJECTS
+    specs = _specs(objects, 2, seed=0)
+    elapsed = {jobs: _pool(specs, jobs)[2] for jobs in (1, 2)}
+    machine = _machine_parallelism()
+    print(
+        f"  {len(specs)} episodes: 1 worker {elapsed[1]:.1f} s, 2 workers {elapsed[2]:.1f} s: "
+        f"{elapsed[1] / elapsed[2]:.2f}x (target >= 1.85); the machine's own two-process "
+        f"ceiling now {machine:.2f}x (load {os.getloadavg()[0]:.1f})"
+    )
 
 
 def profile(objects: tuple[str, ...]) -> None:

@@ -32,7 +32,7 @@ from symgrasp.running.plan import EvaluationPlan, resolve_objects
 from symgrasp.running.workers import WorkerPool
 from symgrasp.sim import synthetic
 from symgrasp.tasks.errors import EvaluationError
-from symgrasp.tasks.spec import EpisodeSpec, run_spec
+from symgrasp.tasks.spec import EpisodeSpec, run_spec, scene_affinity
 
 OBJECTS = ("box", "ellipse", "sphere", "capsule", "egg")
 TRIALS = 2
@@ -105,7 +105,7 @@ def _pool(specs: list[EpisodeSpec], jobs: int) -> tuple[list[dict], float, float
     """The list's records through `WorkerPool`, the start-up [s] (spawn to every worker's
     warm-up episode done) and the list's wall time [s]."""
     t0 = time.perf_counter()
-    with WorkerPool(run_spec, jobs) as pool:
+    with WorkerPool(run_spec, jobs, affinity=scene_affinity) as pool:
         _records(pool.imap(_warm_specs(jobs)))
         t1 = time.perf_counter()
         records = _records(pool.imap(specs))

@@ -24,7 +24,7 @@ from symgrasp.running.progress import ProgressBar
 from symgrasp.running.results_file import ResultsFile
 from symgrasp.running.workers import WorkerPool
 from symgrasp.tasks.errors import EvaluationError
-from symgrasp.tasks.spec import EpisodeSpec, run_spec
+from symgrasp.tasks.spec import EpisodeSpec, run_spec, scene_affinity
 
 MAX_RAY_JOBS = 4096  # Ray tasks in flight at most (--jobs with --backend ray)
 
@@ -171,7 +171,7 @@ def _run(
 
             yield from ray_map(fn, specs, jobs, timeout, address)
         else:
-            with WorkerPool(fn, min(jobs, len(specs)), timeout) as pool:
+            with WorkerPool(fn, min(jobs, len(specs)), timeout, scene_affinity) as pool:
                 yield from pool.imap(specs)
     finally:
         if previous in (signal.SIG_DFL, None):

@@ -8,18 +8,25 @@ exception that ``fn`` raises in the worker is yielded as that exception. Workers
 the parent through one pipe each (no shared queues, so no semaphores to leak), ignore
 SIGINT (Ctrl-C reaches the whole process group; the parent alone stops them), die with the
 parent (Linux ``PR_SET_PDEATHSIG``), and exit quietly when the parent's pipe closes.
+
+With an ``affinity`` (item -> key), an idle worker takes the next item whose key is its
+last item's, else one whose key no busy worker holds, among the next `AFFINITY_WINDOW`
+pending items: episodes of one object go to the worker that has its compiled scene and
+render context (`symgrasp.sim.scene_cache`), instead of two workers compiling the same
+scene for two trials side by side. Results still come in input order.
 """
 
 from __future__ import annotations
 
 import contextlib
+import itertools
 import multiprocessing
 import os
 import pickle
 import signal
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Hashable, Iterable, Iterator
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from typing import Any
@@ -28,6 +35,7 @@ from symgrasp.tasks.plugin_process import die_with_parent, exit_text
 
 _POLL_S = 0.5  # longest wait between checks of the wall-time limits [s]
 _STOP_S = 2.0  # a stopping worker gets this long before SIGKILL [s]
+AFFINITY_WINDOW = 64  # pending items an idle worker looks through for its key
 
 
 class WorkerDied(Exception):
@@ -84,6 +92,7 @@ class _Worker:
     conn: Connection
     task: tuple[int, float | None] | None = None  # (item number, start time) while busy;
     # the start time is None until the worker says it has started the item
+    key: Hashable = None  # the affinity key of its last item
 
 
 class WorkerPool:
@@ -93,14 +102,23 @@ class WorkerPool:
         fn: a picklable (module-level) function of one item.
         jobs: number of worker processes (>= 1).
         timeout: wall-time limit per item [s], or None for none.
+        affinity: item -> a key; items of one key go to one worker where they can
+            (see the module), or None for plain input order.
     """
 
-    def __init__(self, fn: Callable[[Any], Any], jobs: int, timeout: float | None = None):
+    def __init__(
+        self,
+        fn: Callable[[Any], Any],
+        jobs: int,
+        timeout: float | None = None,
+        affinity: Callable[[Any], Hashable] | None = None,
+    ):
         if jobs < 1:
             raise ValueError(f"jobs must be at least 1, got {jobs}")
         self.fn = fn
         self.jobs = jobs
         self.timeout = timeout
+        self.affinity = affinity
         self._ctx = multiprocessing.get_context("spawn")
         self._workers: list[_Worker] = []
         self._pickled_fn = pickle.dumps(fn)
@@ -134,21 +152,38 @@ class WorkerPool:
 
         Called again on the same pool, the workers of the earlier call (warm: imports, GL
         context) take the new items."""
-        pending = deque(enumerate(items))
+        key = self.affinity or (lambda item: None)
+        pending = deque((number, item, key(item)) for number, item in enumerate(items))
         total = len(pending)
         done: dict[int, Any] = {}
         next_out = 0
+
+        def take(worker: _Worker) -> tuple[int, Any]:
+            """The next item for `worker` (its key's first, see the module)."""
+            if self.affinity is not None and len(pending) > 1:
+                window = list(itertools.islice(pending, AFFINITY_WINDOW))
+                busy = {w.key for w in self._workers if w.task is not None and w is not worker}
+                mine = [i for i, (_, _, k) in enumerate(window) if k == worker.key]
+                free = [i for i, (_, _, k) in enumerate(window) if k not in busy]
+                chosen = (mine or free or [0])[0]
+                pending.rotate(-chosen)
+                number, item, worker.key = pending.popleft()
+                pending.rotate(chosen)
+                return number, item
+            number, item, worker.key = pending.popleft()
+            return number, item
 
         def assign(worker: _Worker) -> None:
             if not pending:
                 worker.task = None
                 return
-            number, item = pending.popleft()
+            number, item = take(worker)
             try:
                 worker.conn.send((number, item))
             except OSError:  # it died after its last reply: a fresh worker takes the item
                 self._retire(worker, kill=True)
-                worker = self._start()
+                key, worker = worker.key, self._start()
+                worker.key = key
                 worker.conn.send((number, item))
             worker.task = (number, None)
 

@@ -111,6 +111,20 @@ def run_spec(spec: EpisodeSpec) -> dict[str, Any]:
     return record
 
 
+def scene_affinity(spec: Any) -> tuple[Any, ...]:
+    """What an episode's compiled scene depends on (`symgrasp.sim.scene_cache.SceneKey`:
+    the object, the gripper, a random look's seed): the pool sends episodes that share it
+    to one worker, which reuses the scene (`symgrasp.running.workers`). Any other spec
+    (a clear task's) has one key for all."""
+    random_look = getattr(spec, "visual", None) == "random"
+    return (
+        getattr(spec, "object", None),
+        getattr(spec, "gripper", None),
+        getattr(spec, "finger_radius", None),
+        spec.seed if random_look else None,
+    )
+
+
 def crash_failure(err: BaseException) -> Failure:
     """The ``crash`` failure of an exception: its type and the first line of its message."""
     message = str(err).strip().splitlines()[0] if str(err).strip() else ""
