@@ -183,16 +183,12 @@ class ArmIK:
     ) -> tuple[np.ndarray, bool]:
         """The closed form's joints at each of `n_move` eased poses, shape (N, 4), and
         whether every pose was reachable (else the path ends before the first that is not)."""
-        out, q = [], q_start
-        for k in range(1, n_move + 1):
-            f = k / n_move
-            f = f * f * (3.0 - 2.0 * f)
-            try:
-                q = self.kinematics.inverse(p0 + f * (p1 - p0), yaw0 + f * dyaw, q)
-            except ControlError:
-                return np.array(out or [q_start]), False
-            out.append(q)
-        return np.array(out), True
+        f = np.arange(1, n_move + 1) / n_move
+        f = f * f * (3.0 - 2.0 * f)
+        q, reached = self.kinematics.inverse_path(
+            p0 + f[:, None] * (p1 - p0), yaw0 + f * dyaw, q_start
+        )
+        return (q if len(q) else q_start[None]), reached
 
     def start_servo(self, q_arm: np.ndarray) -> None:
         """Start servoing (`servo`) from the commanded joints ``q_arm``, shape (4,)."""

@@ -4,8 +4,8 @@ The ADEPT-1 has four degrees of freedom (shoulder and elbow hinges about vertica
 vertical quill, a wrist roll), so a tcp pose is a position and a yaw: the tcp's z axis is
 vertical by construction. `ScaraKinematics` validates a target before anything moves
 (outside the reach annulus, beyond a joint limit, below the table floor), gives the joint
-positions of a reachable one, and is the independent oracle of the mink IK
-(`symgrasp.controllers.ik`) in the tests.
+positions of a reachable one (`inverse`), or of a sequence of poses, continuously
+(`inverse_path`: the IK paths of `symgrasp.controllers.ik`).
 """
 
 from __future__ import annotations
@@ -145,39 +145,25 @@ class ScaraKinematics:
             ControlError: the target is below `z_min`, outside the reach annulus, or
                 needs a joint beyond its limit; the message names the cause.
         """
-        s1, s2, s3, s4 = self.signs
         p = np.asarray(p_world_tcp, dtype=float)
         if p[2] < z_min:
             raise ControlError(f"target below the table: tcp z {p[2]:.3f} m < lowest {z_min:.3f} m")
         lo, hi = self.ranges[:, 0] + margin, self.ranges[:, 1] - margin
-        q3 = (p[2] - self.z0) / s3
+        raw, cos_g = self._joint_values(p[None], np.array([yaw]), q_near)
+        q3 = raw[0, 2]
         if not lo[2] <= q3 <= hi[2]:
             raise ControlError(
                 f"target height {p[2]:.3f} m beyond the quill stroke "
                 f"(q3 = {q3:.3f} m, range [{lo[2]:.3f}, {hi[2]:.3f}])"
             )
-        phi = yaw - self.yaw0
-        d = p[:2] - _rot2(phi) @ self.c - self.p_world_shoulder
-        l1, l2 = np.linalg.norm(self.a), np.linalg.norm(self.b)
-        r = float(np.linalg.norm(d))
-        r_in, r_out = self.wrist_reach
-        cos_g = (r * r - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
-        if not -1.0 <= cos_g <= 1.0:
+        if not -1.0 <= cos_g[0] <= 1.0:
+            r_in, r_out = self.wrist_reach
+            r = self._wrist_distance(p[None], np.array([yaw]))[0]
             raise ControlError(
                 f"target outside the reach annulus: wrist at {r:.3f} m from the shoulder, "
                 f"reach [{r_in:.3f}, {r_out:.3f}] m"
             )
-        alpha_a = np.arctan2(self.a[1], self.a[0])
-        beta = np.arctan2(self.b[1], self.b[0]) - alpha_a
-        # Stay on the elbow branch of q_near: the IK follows a continuous path and cannot
-        # pass through the stretched-arm singularity to the other branch.
-        branch = 1.0 if np.sin(s2 * q_near[1] + beta) >= 0.0 else -1.0
-        gamma = branch * np.arccos(cos_g)
-        t2 = gamma - beta
-        t1 = np.arctan2(d[1], d[0]) - alpha_a
-        t1 -= np.arctan2(l2 * np.sin(gamma), l1 + l2 * np.cos(gamma))
-        t4 = phi - t1 - t2
-        q = [s1 * t1, s2 * t2, q3, s4 * t4]
+        q = list(raw[0])
         for i, name in ((0, "shoulder"), (1, "elbow"), (3, "wrist")):
             q[i] = _nearest_turn(q[i], q_near[i], lo[i], hi[i])
             if q[i] is None:
@@ -186,6 +172,68 @@ class ScaraKinematics:
                     f"({p[0]:.3f}, {p[1]:.3f}) m, yaw {yaw:.2f} rad"
                 )
         return np.array(q, dtype=float)
+
+    def inverse_path(
+        self, p_world_tcp: np.ndarray, yaw: np.ndarray, q_near: np.ndarray
+    ) -> tuple[np.ndarray, bool]:
+        """Joint positions along a sequence of tcp poses, continuous from `q_near`.
+
+        The elbow stays on the branch of `q_near` and each hinge follows its turns from
+        `q_near` continuously (the closest turn to the previous pose's, as `inverse` takes
+        for one pose), in one vectorised pass.
+
+        Args:
+            p_world_tcp: tcp positions [m], shape (N, 3).
+            yaw: tcp yaws [rad], shape (N,).
+            q_near: the joints before the first pose, shape (4,).
+
+        Returns:
+            The joints of the poses up to the first one out of reach (outside the annulus
+            or a joint beyond its limit), shape (M, 4), M <= N, and whether M == N.
+        """
+        p = np.asarray(p_world_tcp, dtype=float).reshape(-1, 3)
+        q, cos_g = self._joint_values(p, np.asarray(yaw, dtype=float), q_near)
+        for i in (0, 1, 3):
+            q[:, i] = np.unwrap(np.concatenate([[q_near[i]], q[:, i]]))[1:]
+        lo, hi = self.ranges[:, 0], self.ranges[:, 1]
+        ok = (np.abs(cos_g) <= 1.0) & np.all((q >= lo) & (q <= hi), axis=1)
+        m = len(ok) if ok.all() else int(np.argmin(ok))
+        return q[:m], m == len(ok)
+
+    def _wrist_distance(self, p: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+        """The wrist axis's distance from the shoulder at tcp poses (N, 3), (N,) [m], (N,)."""
+        return np.linalg.norm(self._wrist_offsets(p, yaw), axis=1)
+
+    def _wrist_offsets(self, p: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+        """The wrist axis's offset from the shoulder in world xy [m], shape (N, 2)."""
+        phi = yaw - self.yaw0
+        c, s = np.cos(phi), np.sin(phi)
+        tcp_arm = np.stack([c * self.c[0] - s * self.c[1], s * self.c[0] + c * self.c[1]], 1)
+        return p[:, :2] - tcp_arm - self.p_world_shoulder
+
+    def _joint_values(
+        self, p: np.ndarray, yaw: np.ndarray, q_near: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The joints at tcp poses (N, 3), (N,) on the elbow branch of `q_near`, each hinge
+        at its principal turn, shape (N, 4), and the cosine of the elbow angle (N,): in
+        [-1, 1] where the wrist is within reach (the angle is clipped there elsewhere)."""
+        s1, s2, s3, s4 = self.signs
+        d = self._wrist_offsets(p, yaw)
+        l1, l2 = np.linalg.norm(self.a), np.linalg.norm(self.b)
+        r = np.linalg.norm(d, axis=1)
+        cos_g = (r * r - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+        alpha_a = np.arctan2(self.a[1], self.a[0])
+        beta = np.arctan2(self.b[1], self.b[0]) - alpha_a
+        # Stay on the elbow branch of q_near: the IK follows a continuous path and cannot
+        # pass through the stretched-arm singularity to the other branch.
+        branch = 1.0 if np.sin(s2 * q_near[1] + beta) >= 0.0 else -1.0
+        gamma = branch * np.arccos(np.clip(cos_g, -1.0, 1.0))
+        t2 = gamma - beta
+        t1 = np.arctan2(d[:, 1], d[:, 0]) - alpha_a
+        t1 -= np.arctan2(l2 * np.sin(gamma), l1 + l2 * np.cos(gamma))
+        t4 = (yaw - self.yaw0) - t1 - t2
+        q3 = (p[:, 2] - self.z0) / s3
+        return np.stack([s1 * t1, s2 * t2, q3, s4 * t4], axis=1), cos_g
 
 
 def _nearest_turn(angle: float, near: float, lo: float, hi: float) -> float | None:

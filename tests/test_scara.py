@@ -154,3 +154,24 @@ def test_reachability_agrees_with_a_brute_force_solve_of_the_model(model, kin):
 def test_unreachable_targets_name_their_cause(kin, target, z_min, cause):
     with pytest.raises(ControlError, match=cause):
         kin.inverse(np.array(target), 0.0, ELBOW_UP, z_min=z_min)
+
+
+def test_inverse_path_is_inverse_pose_by_pose_and_stops_where_reach_ends(kin):
+    """Along a line through the workspace with the yaw turning past pi, the vectorised
+    path equals `inverse` at each pose nearest the previous one; a line running out of
+    the annulus ends at its last reachable pose."""
+    q = np.array([0.0, 1.2, 0.0, 0.0])
+    f = np.linspace(0.0, 1.0, 60)[:, None]
+    p = np.array([0.55, -0.25, 0.6]) + f * np.array([-0.1, 0.45, -0.05])
+    yaw = 0.3 + 3.5 * f[:, 0]
+    path, reached = kin.inverse_path(p, yaw, q)
+    assert reached and path.shape == (60, 4)
+    for pk, yk, qk in zip(p, yaw, path, strict=True):
+        q = kin.inverse(pk, yk, q)
+        np.testing.assert_allclose(qk, q, atol=1e-12)
+    far = np.array([0.5, 0.0, 0.6]) + f * np.array([1.0, 0.0, 0.0])  # out to 1.5 m
+    path, reached = kin.inverse_path(far, np.zeros(60), np.array([0.0, 1.2, 0.0, 0.0]))
+    assert not reached and 0 < len(path) < 60
+    kin.inverse(far[len(path) - 1], 0.0, path[-2])  # the last one kept is reachable
+    with pytest.raises(ControlError):
+        kin.inverse(far[len(path)], 0.0, path[-1])
