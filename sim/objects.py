@@ -24,7 +24,7 @@ import trimesh
 from dm_control import mjcf
 
 from symgrasp.planner import shapes
-from symgrasp.sim import mesh_decompose, novel, poses, rest_poses, solids
+from symgrasp.sim import mesh_decompose, novel, novel3d, poses, rest_poses, solids
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.frames import quat_axis_angle
 from symgrasp.sim.object_geometry import (
@@ -169,6 +169,12 @@ def _novel_geometry(k: int, size: float) -> ObjectGeometry:
     return outline_extrusion(novel.novel_outline(spec), size, spec["height"])
 
 
+@functools.lru_cache(maxsize=128)
+def _novel3d_geometry(k: int, size: float) -> ObjectGeometry:
+    mesh = _scaled(novel3d.novel3d_mesh(novel3d.novel3d_spec(k)), size)
+    return _mesh_solid(mesh, "solid", f"novel3d:{k}")
+
+
 def clear_cache(disk: bool = True) -> int:
     """Forget the memoised built-in geometry and (with ``disk``) the disk cache of CoACD.
 
@@ -182,6 +188,7 @@ def clear_cache(disk: bool = True) -> int:
     """
     _builtin_geometry.cache_clear()
     _novel_geometry.cache_clear()
+    _novel3d_geometry.cache_clear()
     return mesh_decompose.clear_cache() if disk else 0
 
 
@@ -243,8 +250,9 @@ def load_object(
     """A built-in object by name, or a mesh file (anything trimesh reads) by path.
 
     Args:
-        name_or_path: one of `list_objects()`, ``novel:K`` (procedural object K of
-            `symgrasp.sim.novel`), or a path to an OBJ/STL/PLY/GLB file.
+        name_or_path: one of `list_objects()`, ``novel:K`` / ``novel3d:K`` (procedural
+            object K of `symgrasp.sim.novel` / `symgrasp.sim.novel3d`), or a path to an
+            OBJ/STL/PLY/GLB file.
         size: largest extent of the object [m] (a built-in's outline for extrusions).
         scale: factor on the built-in's default size, or on a mesh file's own units (which
             are taken as metres). Give at most one of ``size`` and ``scale``.
@@ -276,6 +284,11 @@ def load_object(
         s = size if size is not None else novel.novel_spec(k)["size"] * (scale or 1.0)
         _check_size(float(s), key)
         geom, name = _novel_geometry(k, float(s)), f"novel_{k}"
+    elif novel3d.is_novel3d(key):
+        k = novel3d.novel3d_seed(key)
+        s = size if size is not None else novel3d.SIZE * (scale or 1.0)
+        _check_size(float(s), key)
+        geom, name = _novel3d_geometry(k, float(s)), f"novel3d_{k}"
     elif Path(key).suffix.lower() in MESH_FILE_SUFFIXES or Path(key).exists():
         geom, name = _file_geometry(Path(key), size, scale), Path(key).stem
     else:

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from symgrasp.sim import novel
+from symgrasp.sim import novel, novel3d
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.objects import list_objects, load_object
 from symgrasp.sim.robot import FINGER_RADIUS
@@ -48,7 +48,8 @@ def resolve_objects(text: str) -> list[tuple[str, bool]]:
         text: comma-separated items, each ``all`` (every built-in object), a built-in name,
             a mesh path, ``novel:N`` (the first N novel objects of the report range,
             `symgrasp.sim.novel.REPORT_SEEDS`), ``novel:A..B`` (novel objects A to B inclusive; the
-            tuning range is `symgrasp.sim.novel.TUNING_SEEDS`) or ``novel:K..K`` for one.
+            tuning range is `symgrasp.sim.novel.TUNING_SEEDS`) or ``novel:K..K`` for one;
+            ``novel3d:`` the same for the 3-D solids of `symgrasp.sim.novel3d`.
 
     Returns:
         (name or path, concave) pairs in the given order.
@@ -68,9 +69,12 @@ def _expand(item: str) -> list[str]:
     """One ``--objects`` item as object names (see `resolve_objects`)."""
     if item == "all":
         return list(list_objects())
-    if not novel.is_novel(item):
+    prefix = next(
+        (p for p in (novel.NOVEL_PREFIX, novel3d.NOVEL3D_PREFIX) if item.startswith(p)), None
+    )
+    if prefix is None:
         return [item] if item else []
-    arg = item[len(novel.NOVEL_PREFIX) :]
+    arg = item[len(prefix) :]
     try:
         if ".." in arg:
             low, high = (int(x) for x in arg.split(".."))
@@ -78,12 +82,12 @@ def _expand(item: str) -> list[str]:
             low = novel.REPORT_SEEDS.start
             high = low + int(arg) - 1
     except ValueError:
-        raise EvaluationError(f"--objects: {item!r} is not novel:N or novel:A..B") from None
+        raise EvaluationError(f"--objects: {item!r} is not {prefix}N or {prefix}A..B") from None
     if low < 0 or high < low:
         raise EvaluationError(f"--objects: {item!r} names no novel object")
     if high - low >= MAX_OBJECTS:
         raise EvaluationError(f"--objects: {item!r} names over {MAX_OBJECTS:,} objects")
-    return [f"{novel.NOVEL_PREFIX}{k}" for k in range(low, high + 1)]
+    return [f"{prefix}{k}" for k in range(low, high + 1)]
 
 
 @dataclass(frozen=True)

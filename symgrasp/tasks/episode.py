@@ -53,6 +53,7 @@ from symgrasp.controllers.sequence import (
 from symgrasp.planner.bspline import Contour
 from symgrasp.planner.grasps import Grasp
 from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.shapes import polygon_centroid
 from symgrasp.sim.calibration import CameraError
 from symgrasp.sim.frames import lowest_point
 from symgrasp.sim.objects import load_object
@@ -70,6 +71,7 @@ from symgrasp.tasks.gallery import (
     grasp_pixels,
     wrist_thumbnail,
 )
+from symgrasp.tasks.grip_probe import GripProbe
 from symgrasp.tasks.planners import make_planner
 from symgrasp.tasks.plugins import ViewPlanner
 from symgrasp.tasks.record import Criterion, EpisodeConfig, EpisodeRecord, contacts_dict
@@ -145,6 +147,7 @@ class GraspEpisode:
         self.camera_error: CameraError | None = None
         self.failure_frame: tuple[str, np.ndarray] | None = None  # (phase, close view)
         self.mass_scale = 1.0  # the object's mass over its nominal density's
+        self.probe: GripProbe | None = None  # the pads' 3-D contacts and how they let go
 
     # ------------------------------------------------------------------ composer hooks
 
@@ -185,6 +188,8 @@ class GraspEpisode:
         p = data.xpos[self.body]
         if p[2] < TABLE_HEIGHT - FALL_MARGIN or not TABLE_TOP.contains(p[:2]):
             raise ControlError("", FailureKind.OFF_TABLE, position=list(p))
+        if self.probe is not None:
+            self.probe.sample()
 
     def object_lowest_z(self) -> float:
         """The object's lowest point now [m]."""
@@ -252,6 +257,13 @@ class GraspEpisode:
             self.body,
             self.object_lowest_z,
             lambda: (renderer.wrist_rgb(), self.depth_frame(), believed(wrist_camera(scene))),
+        )
+        self.probe = GripProbe(
+            rig,
+            self.sequence.state,
+            self.body,
+            setup.pad_height,
+            lambda: polygon_centroid(self.sequence.looking.world_contour()[:, :2]),
         )
         if self.on_frame is not None:
             on_frame = self.on_frame
@@ -392,6 +404,7 @@ class GraspEpisode:
             camera_error=self.camera_error,
             visual=self.visual,
             dynamics=None if self.dynamics is None else self.dynamics.to_dict(),
+            grip=None if self.probe is None else self.probe.to_dict(),
         )
 
 

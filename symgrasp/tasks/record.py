@@ -169,6 +169,8 @@ class EpisodeRecord:
         dynamics: a moving object's or closed loop's record (`symgrasp.tasks.dynamics`:
             ``loop``, ``motion``, ``tracking`` keys in `to_dict`), or None (a still object,
             open loop: no such keys).
+        grip: the pads' contacts in 3-D at the close and how the grasp let go
+            (`symgrasp.tasks.grip_probe.GripProbe.to_dict`), or None without a close.
     """
 
     config: EpisodeConfig
@@ -193,6 +195,7 @@ class EpisodeRecord:
     visual: VisualSpec | None = None
     gallery: FailureGallery | None = None
     dynamics: dict[str, Any] | None = None
+    grip: dict[str, Any] | None = None
 
     @property
     def failure_reason(self) -> str | None:
@@ -237,6 +240,7 @@ class EpisodeRecord:
             "wall_time": self.wall_time,
             "camera_error": camera_error_dict(c.camera_error, self.camera_error),
             "visual": {"mode": c.visual, **({} if self.visual is None else self.visual.to_dict())},
+            "grip": self.grip,
         }
         if self.dynamics is not None:
             out.update(self.dynamics)

@@ -117,6 +117,27 @@ GALLERY = obj(
     },
 )
 CRITERION = obj({}, {"ok": optional(BOOL), "value": ANY})
+TRIPLE = _expect(
+    lambda v: isinstance(v, list) and len(v) == 3 and all(_is_number(x) for x in v),
+    "a list of three numbers",
+)
+PAD_NORMAL = obj(
+    {"normal": TRIPLE, "tilt": NUMBER, "elevation": NUMBER, "z": NUMBER, "force": NUMBER}
+)
+GRIP_EVENT = obj(
+    {"kind": TEXT, "phase": TEXT},
+    {k: NUMBER for k in ("time", "rise", "dz", "turn", "tip")},
+)
+GRIP = obj(
+    {"pads": list_of(optional(PAD_NORMAL)), "pad_band": PAIR},
+    {
+        "contour_z": optional(PAIR),
+        "event": optional(GRIP_EVENT),
+        "spread": PAIR,
+        "arm_true": optional(NUMBER),
+        "arm_planned": optional(NUMBER),
+    },
+)
 
 # the keys every grasp-episode line has (a crash record's too) and those it may have
 GRASP_REQUIRED: dict[str, Check] = {
@@ -140,6 +161,7 @@ GRASP_OPTIONAL: dict[str, Check] = {
     "gallery": optional(GALLERY),
     "criteria": optional(obj({}, {"is_held": optional(CRITERION)})),
     "episode_wall_s": optional(NUMBER),
+    "grip": optional(GRIP),
 }
 # a friction-sweep line: a grasp line with these
 FRICTION_REQUIRED: dict[str, Check] = {"ratio": POSITIVE, "mu_required_reference": NUMBER}
