@@ -18,6 +18,12 @@ novel objects of the report range, masses 0.1, 0.3 and 0.5 kg (each episode at a
 grip force 10 N, mu drawn per trial from 0.3 to 0.8, a hand-eye error of 2 mm and 1
 degree (directions per trial) and ``--visual random``.
 
+``limit`` is the friction limit of issue 23: the built-in objects plus the first
+`LIMIT_NOVEL` 3-D solids of the report range (`symgrasp.sim.novel3d`), each trial's mass,
+grip force and mu drawn so that 2 mu F / (m g) lies in ``--limit-ratio`` (1.3 to 2,
+`symgrasp.running.limit_draw`), the planners symmetry, pca and random on the same
+episodes; the summary adds their paired differences with bootstrap intervals.
+
 ``--gripper jaws|fingers``, ``--finger-radius M`` and ``--grasp-mode
 external|internal|any`` are every episode's (as in ``symgrasp episode``; each record
 carries them).
@@ -69,6 +75,7 @@ def _names(text: str) -> tuple[str, ...]:
 
 HARD_NOVEL = 26  # novel objects of the hard suite (as many as there are built-ins)
 DYNAMIC_NOVEL = 10  # novel objects (report range) of the dynamic suite
+LIMIT_NOVEL = 20  # 3-D novel solids of the limit suite (report range, `symgrasp.sim.novel3d`)
 # --suite NAME -> the value of each option it sets (an explicit option wins).
 SUITES: dict[str, dict[str, object]] = {
     "default": {
@@ -80,6 +87,7 @@ SUITES: dict[str, dict[str, object]] = {
         "visual": "default",
         "motion": None,
         "loop": ("open",),
+        "planner": ("symmetry",),
     },
     "hard": {
         "objects": f"all,novel:{HARD_NOVEL}",
@@ -90,6 +98,7 @@ SUITES: dict[str, dict[str, object]] = {
         "visual": "random",
         "motion": None,
         "loop": ("open",),
+        "planner": ("symmetry",),
     },
     # issue 20: objects that move, the open and the closed loop on the same episodes
     "dynamic": {
@@ -101,6 +110,16 @@ SUITES: dict[str, dict[str, object]] = {
         "visual": "default",
         "motion": "random",
         "loop": ("open", "closed"),
+        "planner": ("symmetry",),
+    },
+    "limit": {
+        "objects": f"all,novel3d:{LIMIT_NOVEL}",
+        "limit_ratio": MuRange(1.3, 2.0),
+        "camera_error": None,
+        "visual": "default",
+        "motion": None,
+        "loop": ("open",),
+        "planner": ("symmetry", "pca", "random"),
     },
 }
 
@@ -154,7 +173,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="default",
         help="defaults of a named benchmark (default: today's table; hard: novel objects, "
         "0.1-0.5 kg, 10 N, mu 0.3:0.8, camera error 2 mm 1 deg, visual random; dynamic: "
-        "novel objects too, --motion random, --loop open,closed); "
+        "novel objects too, --motion random, --loop open,closed; limit: 3-D solids and "
+        "built-ins near the friction limit, three planners); "
         "options given explicitly override it",
     )
     parser.add_argument(
@@ -180,6 +200,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--grip-force", type=positives, help="comma-separated pad force limits [N] (default 30)"
     )
     parser.add_argument(
+        "--limit-ratio",
+        type=mu_values,
+        metavar="LOW:HIGH",
+        help="draw each trial's mass, grip force and mu so that 2 mu F / (m g) lies in "
+        "LOW:HIGH (instead of --mu, --mass, --grip-force; the limit suite's 1.3:2)",
+    )
+    parser.add_argument(
         "--camera-error",
         metavar="MM,DEG[;MM,DEG...]",
         help="hand-eye error of the wrist camera: translation [mm] and rotation [deg], "
@@ -194,9 +221,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--planner",
         type=_names,
-        default=("symmetry",),
         help="comma-separated planners: symmetry, paper, brute, pca, random, or 'all'; "
-        "module:Class or module:function runs one of your own",
+        "module:Class or module:function runs one of your own (default: the suite's, "
+        "symmetry; the limit suite's symmetry, pca and random)",
     )
     parser.add_argument("--seed", type=seed, default=0, help="base seed of the poses")
     parser.add_argument(
@@ -300,7 +327,7 @@ def run_clear(args: argparse.Namespace) -> int:
         records = load_clear_records(args.summary_of)
         paths = write_clear_summary(records, args.summary_of)
     else:
-        planners = PLANNERS if args.planner == ("all",) else args.planner
+        planners = PLANNERS if args.planner == ("all",) else args.planner or ("symmetry",)
         mus = (1.0,) if args.mu is None else args.mu
         if isinstance(mus, MuRange) or len(mus) != 1:
             raise EvaluationError("--task clear takes one --mu value")
@@ -365,13 +392,15 @@ def run(args: argparse.Namespace) -> int:
         )
         paths = friction_report.write_report(records, args.out)
     else:
+        if args.limit_ratio is not None and not isinstance(args.limit_ratio, MuRange):
+            raise EvaluationError("--limit-ratio is a range LOW:HIGH")
         objects = planning.resolve_objects(args.objects)
         planners = PLANNERS if args.planner == ("all",) else args.planner
         plan = planning.EvaluationPlan(
             objects=tuple(name for name, _ in objects),
             concave=tuple(concave for _, concave in objects),
             trials=args.trials,
-            mus=() if isinstance(args.mu, MuRange) else args.mu,
+            mus=() if isinstance(args.mu, MuRange) else args.mu or (),
             planners=tuple(planners),
             seed=args.seed,
             masses=args.mass or (None,),
@@ -379,6 +408,7 @@ def run(args: argparse.Namespace) -> int:
             mu_range=tuple(args.mu) if isinstance(args.mu, MuRange) else None,
             camera_errors=_camera_errors(args.camera_error),
             visual=args.visual,
+            limit_ratio=None if args.limit_ratio is None else tuple(args.limit_ratio),
             **gripper_fields(args),
             motion=args.motion,
             loops=args.loop,

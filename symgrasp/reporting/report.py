@@ -14,7 +14,9 @@ from pathlib import Path
 from typing import Any
 
 from symgrasp.reporting.dynamic_report import dynamic_text
+from symgrasp.reporting.grip_report import cause_lines, grip_lines
 from symgrasp.reporting.owned_files import OwnedFolder
+from symgrasp.reporting.paired import paired_lines
 from symgrasp.reporting.plots import (
     CONDITIONS,
     condition_values,
@@ -63,6 +65,9 @@ def summary_text(records: Sequence[dict[str, Any]]) -> str:
             rows.append(row)
         lines += markdown_table(header, rows)
     lines += _condition_tables(records, planners)
+    lines += paired_lines(records)
+    lines += grip_lines(records)
+    lines += cause_lines(records)
     per_object = success_rates(records, lambda r: (r["object"], r["planner"]))
     concave = {r["object"]: bool(r.get("concave")) for r in records}
     lines += ["", "## Per object (all mu pooled; * = concave)", ""]

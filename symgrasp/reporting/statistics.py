@@ -1,4 +1,5 @@
-"""Statistics of episode records: Wilson intervals, success rates by group, failure kinds.
+"""Statistics of episode records: Wilson intervals, success rates by group, failure kinds,
+bootstrap intervals of a mean (the paired differences of `symgrasp.reporting.paired`).
 
 Everything here reads the JSON-line records alone (`symgrasp.running.batch`), so a
 summary can be recomputed from a results file.
@@ -7,9 +8,11 @@ summary can be recomputed from a results file.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from symgrasp.tasks.errors import EvaluationError
 
@@ -102,3 +105,20 @@ def failure_kind(record: dict[str, Any]) -> str:
 def unique(values: Iterable[Any]) -> list[Any]:
     """The distinct values in first-seen order."""
     return list(dict.fromkeys(values))
+
+
+BOOTSTRAP_RESAMPLES = 10_000
+
+
+def bootstrap_interval(
+    values: Sequence[float], seed: int = 0, resamples: int = BOOTSTRAP_RESAMPLES
+) -> tuple[float, float]:
+    """95 % percentile bootstrap interval of the mean of ``values`` (resampled with
+    replacement, `resamples` times, from the given seed); (nan, nan) for no values."""
+    x = np.asarray(values, dtype=float)
+    if x.size == 0:
+        return (float("nan"), float("nan"))
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, x.size, size=(resamples, x.size))].mean(axis=1)
+    low, high = np.quantile(means, [0.025, 0.975])
+    return float(low), float(high)

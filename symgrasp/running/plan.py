@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from symgrasp.running.limit_draw import limit_conditions
 from symgrasp.sim import novel, novel3d
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.objects import list_objects, load_object
@@ -114,6 +115,9 @@ class EvaluationPlan:
             trial for ``random``), None: still.
         loops: the loops each episode runs with, side by side (``"open"``, ``"closed"``):
             the same pose and motion for each, paired by episode.
+        limit_ratio: (low, high) of 2 mu F / (m g): instead of `mus`, `masses` and
+            `grip_forces`, each trial's mass, grip force and mu drawn near the friction
+            limit (`symgrasp.running.limit_draw`; the same for every planner of a trial).
     """
 
     objects: tuple[str, ...]
@@ -133,6 +137,7 @@ class EvaluationPlan:
     vision: str = "silhouette"
     motion: str | None = None
     loops: tuple[str, ...] = ("open",)
+    limit_ratio: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if not self.objects:
@@ -143,10 +148,10 @@ class EvaluationPlan:
             raise EvaluationError(f"--trials must be at least 1, got {self.trials}")
         if int(self.seed) != self.seed or self.seed < 0:
             raise EvaluationError(f"seed must be a non-negative integer, got {self.seed}")
-        n_mus = 1 if self.mu_range is not None else len(self.mus)
+        n_mus = 1 if self.mu_range is not None or self.limit_ratio is not None else len(self.mus)
         sizes = (self.masses, self.grip_forces, self.camera_errors, self.planners, self.loops)
         check_episodes(len(self.objects) * self.trials * n_mus * math.prod(map(len, sizes)))
-        if self.mu_range is None and not self.mus:
+        if self.mu_range is None and self.limit_ratio is None and not self.mus:
             raise EvaluationError("no mu values to evaluate")
         if any(not (mu > 0 and math.isfinite(mu)) for mu in self.mus):
             raise EvaluationError(f"every mu must be positive and finite, got {list(self.mus)}")
@@ -154,6 +159,8 @@ class EvaluationPlan:
             bad = [v for v in values if v is not None and not (v > 0 and math.isfinite(v))]
             if not values or bad:
                 raise EvaluationError(f"every {label} must be positive and finite, got {bad}")
+        if self.limit_ratio is not None and not 0 < self.limit_ratio[0] <= self.limit_ratio[1]:
+            raise EvaluationError(f"the limit ratio needs 0 < low <= high, got {self.limit_ratio}")
         if self.mu_range is not None:
             low, high = self.mu_range
             if not (0 < low <= high and math.isfinite(high)):
@@ -202,6 +209,21 @@ class EvaluationPlan:
         rng = np.random.default_rng(words)
         return (round(float(rng.uniform(*self.mu_range)), 4),)
 
+    def trial_conditions(self, trial: int, object_name: str) -> list[tuple]:
+        """(mass, grip force, camera error, mu) of each episode of one object's trial, before
+        the planners: the product of the plan's values, or the limit draw."""
+        if self.limit_ratio is not None:
+            c = limit_conditions(trial_seed(self.seed, trial), object_name, self.limit_ratio)
+            return [(c.mass, c.grip_force, error, c.mu) for error in self.camera_errors]
+        return list(
+            itertools.product(
+                self.masses,
+                self.grip_forces,
+                self.camera_errors,
+                self.trial_mus(trial, object_name),
+            )
+        )
+
     def episodes(self) -> list[EpisodeSpec]:
         """All episodes in batch order: object, trial, mass, grip force, camera error, mu,
         planner, loop."""
@@ -210,13 +232,8 @@ class EvaluationPlan:
             zip(self.objects, self.concave, strict=True), range(self.trials)
         ):
             seed = trial_seed(self.seed, trial)
-            for mass, force, error, mu, planner, loop in itertools.product(
-                self.masses,
-                self.grip_forces,
-                self.camera_errors,
-                self.trial_mus(trial, name),
-                self.planners,
-                self.loops,
+            for (mass, force, error, mu), planner, loop in itertools.product(
+                self.trial_conditions(trial, name), self.planners, self.loops
             ):
                 specs.append(
                     EpisodeSpec(

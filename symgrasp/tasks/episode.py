@@ -53,7 +53,6 @@ from symgrasp.controllers.sequence import (
 from symgrasp.planner.bspline import Contour
 from symgrasp.planner.grasps import Grasp
 from symgrasp.planner.gripper import ParallelJawGripper
-from symgrasp.planner.shapes import polygon_centroid
 from symgrasp.sim.calibration import CameraError
 from symgrasp.sim.frames import lowest_point
 from symgrasp.sim.objects import load_object
@@ -72,9 +71,10 @@ from symgrasp.tasks.gallery import (
     wrist_thumbnail,
 )
 from symgrasp.tasks.grip_probe import GripProbe
-from symgrasp.tasks.planners import make_planner
+from symgrasp.tasks.planners import SeeingPlanner, make_planner
 from symgrasp.tasks.plugins import ViewPlanner
 from symgrasp.tasks.record import Criterion, EpisodeConfig, EpisodeRecord, contacts_dict
+from symgrasp.tasks.relief_view import episode_seen_3d
 
 LIFT_SUCCESS = 0.05  # [m]
 SLIP_SUCCESS = 0.005  # [m]
@@ -198,11 +198,16 @@ class GraspEpisode:
     def plan(self, contour: Contour, gripper: ParallelJawGripper, mu: float) -> Grasp | None:
         """The planner, remembering the accessibility verdict of the grasp it returned.
 
-        An image-level planner (`ViewPlanner`) is shown the inspection view first.
+        An image-level planner (`ViewPlanner`) is shown the inspection view first, a
+        symmetry planner (`SeeingPlanner`) what the robot saw in 3-D: the contour's heights
+        and the relief in a depth frame from where the camera is
+        (`symgrasp.tasks.relief_view`).
         """
         if isinstance(self.planner, ViewPlanner):
             st = self.sequence.state
             self.planner.show(st.view_image, st.view[1], self.sequence.setup.table_height)
+        if isinstance(self.planner, SeeingPlanner):
+            self.planner.see(episode_seen_3d(self))
         grasp = self.planner(contour, gripper, mu)
         self.accessible = None if grasp is None else bool(grasp.accessible)
         self.bridging = None if grasp is None else bool(grasp.bridging)
@@ -248,7 +253,7 @@ class GraspEpisode:
         self.renderer = renderer = SceneRenderer(scene, sensor, PLANNER_SAMPLES)
         # The image is taken from the true pose; the planner is given the believed one.
         error = self.camera_error
-        believed = (lambda camera: camera) if error is None else error.believed
+        self.believed = believed = (lambda camera: camera) if error is None else error.believed
         self.sequence = GraspSequence(
             rig,
             setup,
@@ -258,13 +263,7 @@ class GraspEpisode:
             self.object_lowest_z,
             lambda: (renderer.wrist_rgb(), self.depth_frame(), believed(wrist_camera(scene))),
         )
-        self.probe = GripProbe(
-            rig,
-            self.sequence.state,
-            self.body,
-            setup.pad_height,
-            lambda: polygon_centroid(self.sequence.looking.world_contour()[:, :2]),
-        )
+        self.probe = GripProbe.of_episode(self, rig)
         if self.on_frame is not None:
             on_frame = self.on_frame
             rig.on_frame = lambda: on_frame(scene, rig.phase, self.sequence.state.grasp)

@@ -17,9 +17,10 @@ contact points [m]: a face held over a patch, or a point) and the weight's momen
 about the contacts' line: the true centre of mass's horizontal distance from it (the
 simulation's, for the diagnosis only) and the planner's estimate (the area centroid of
 the contour it planned on) [m]. During the lift and the hold it follows the
-object's pose in the tcp frame and ends at the first period either pad has lost the
-object (or at the end of the hold): the `GripEvent`, classified (`EVENT_KINDS`) by how
-the object had moved relative to the pads since the close.
+object's pose in the tcp frame and ends at the first period either pad lost the object
+for good (for `LOST_PERIODS` periods running: a contact that flickers is not a loss), or
+at the end of the hold: the `GripEvent`, classified (`EVENT_KINDS`) by how the object had
+moved relative to the pads since the close, when the loss began.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from mink.utils import get_subtree_geom_ids
 from symgrasp.controllers.grasping import HOLD_TIME
 from symgrasp.controllers.rig import CONTROL_DT, Rig
 from symgrasp.controllers.state import SequenceState
+from symgrasp.planner.shapes import polygon_centroid
 
 # How a grasp let go (or did not), in the order `classify_event` tests them.
 EVENT_KINDS = (
@@ -45,6 +47,7 @@ EVENT_KINDS = (
     "squeezed out",  # lost without either: pushed out along the pad faces
 )
 TURN_EVENT = np.deg2rad(15.0)  # [rad]
+LOST_PERIODS = 10  # control periods without both pads' contact that make a loss
 SLIP_EVENT = 0.003  # [m]
 
 
@@ -156,7 +159,16 @@ class GripProbe:
         self.event: GripEvent | None = None
         self._start: tuple | None = None
         self._hold_start: float | None = None
+        self._lost: tuple[GripEvent, int] | None = None  # the loss begun, periods since
         self._slip = 0.0
+
+    @classmethod
+    def of_episode(cls, episode, rig: Rig) -> GripProbe:
+        """The probe of a `symgrasp.tasks.episode.GraspEpisode` on its rig (the planner's
+        centre of mass: the area centroid of its world contour)."""
+        state = episode.sequence.state
+        centroid = lambda: polygon_centroid(episode.sequence.looking.world_contour()[:, :2])  # noqa: E731
+        return cls(rig, state, episode.body, episode.sequence.setup.pad_height, centroid)
 
     def _relative(self) -> tuple[np.ndarray, np.ndarray]:
         T = self.rig.T_world_tcp
@@ -220,9 +232,16 @@ class GripProbe:
         if phase == "hold" and self._hold_start is None:
             self._hold_start = now
         end = phase == "hold" and now >= self._hold_start + HOLD_TIME - 1.5 * CONTROL_DT
-        if c.both and not end:
-            return
-        self.event = self._event(phase, t0, z0, p, p0, R @ R0.T, line, lost=not c.both)
+        if c.both:
+            self._lost = None
+        elif self._lost is None:
+            self._lost = (self._event(phase, t0, z0, p, p0, R @ R0.T, line, lost=True), 0)
+        else:
+            self._lost = (self._lost[0], self._lost[1] + 1)
+        if self._lost is not None and (self._lost[1] + 1 >= LOST_PERIODS or end):
+            self.event = self._lost[0]
+        elif end:
+            self.event = self._event(phase, t0, z0, p, p0, R @ R0.T, line, lost=False)
 
     def _arms(self) -> tuple[float, float] | None:
         """(true, planned) horizontal distance of the centre of mass from the line through
@@ -251,6 +270,7 @@ class GripProbe:
         if self.pads is None:
             return None
         st = self.state
+        event = self.event or (None if self._lost is None else self._lost[0])
         contour_z = None if st.grasp is None else [float(st.grasp.p1_world[2]),
                                                    float(st.grasp.p2_world[2])]  # fmt: skip
         return {
@@ -260,7 +280,7 @@ class GripProbe:
             "arm_true": None if self.arms is None else float(self.arms[0]),
             "arm_planned": None if self.arms is None else float(self.arms[1]),
             "contour_z": contour_z,
-            "event": None if self.event is None else self.event.to_dict(),
+            "event": None if event is None else event.to_dict(),
         }
 
 

@@ -46,12 +46,14 @@ from symgrasp.planner.bspline import Contour
 from symgrasp.planner.fingers import ThinFingerGripper, find_finger_grasps
 from symgrasp.planner.grasps import Grasp, default_antisymmetry, find_grasps
 from symgrasp.planner.gripper import ParallelJawGripper
+from symgrasp.planner.lifting3d import Seen3D, rank_seen, seen_centre
 from symgrasp.planner.protocol import (
     ContourPlanner,
     GraspRanking,
     Planner,
 )
 from symgrasp.planner.quality import MU_UNKNOWN, rank_by_weight
+from symgrasp.planner.support_grasps import support_grasps
 from symgrasp.sim.errors import SimError
 from symgrasp.tasks.plugins import (
     PLUGIN_SYNTAX,
@@ -82,18 +84,20 @@ def first_executable(grasps: list[Grasp]) -> Grasp:
     return chosen
 
 
-def ranking(name: str, seed: int) -> GraspRanking:
+def ranking(name: str, seed: int, seen: Seen3D | None = None) -> GraspRanking:
     """The built-in planner `name`'s grasps on a contour, best first (mu None: unknown).
 
     Args:
         name: one of `PLANNERS`.
         seed: seeds "random" (its generator is drawn on by every call).
+        seen: what the robot saw of the object in 3-D (`symgrasp.planner.lifting3d`), for
+            the lifting rank of "symmetry" and "brute" (`for_lifting`); None: the outline.
     """
     if name not in PLANNERS:
         raise SimError(f"unknown built-in planner {name!r}; choose from {', '.join(PLANNERS)}")
     if name == "symmetry":
         return lambda contour, gripper, mu: for_lifting(
-            contour, optimal_grasps(contour, gripper, mu), gripper, mu
+            contour, optimal_grasps(contour, gripper, mu), gripper, mu, seen
         )
     if name == "paper":
         return lambda contour, gripper, mu: optimal_grasps(contour, gripper, mu)
@@ -103,6 +107,7 @@ def ranking(name: str, seed: int) -> GraspRanking:
             optimal_grasps(contour, gripper, mu, antisymmetry=antisymmetry_set_brute),
             gripper,
             mu,
+            seen,
         )
     if name == "pca":
         return lambda contour, gripper, mu: _listed(pca_grasp(contour, gripper))
@@ -122,16 +127,55 @@ def optimal_grasps(contour: Contour, gripper, mu: float | None, antisymmetry=Non
 
 
 def for_lifting(
-    contour: Contour, grasps: list[Grasp], gripper: ParallelJawGripper, mu: float | None
+    contour: Contour,
+    grasps: list[Grasp],
+    gripper: ParallelJawGripper,
+    mu: float | None,
+    seen: Seen3D | None = None,
 ) -> list[Grasp]:
-    """The symmetry planners' ranking: the optimal grasps by `rank_by_weight`; when the jaws
-    can take none of them, the executable grasps sampled along A
-    (`symgrasp.planner.a_samples.sampled_a_grasps`) ranked the same way, then the rest."""
+    """The symmetry planners' ranking for lifting.
+
+    Seen in 3-D (``seen``): the optimal grasps, the executable ones sampled along A
+    (`symgrasp.planner.a_samples.sampled_a_grasps`) and, for flat pads, the pads' grasps
+    through and beside the perceived centre of mass
+    (`symgrasp.planner.support_grasps`: on a lobed solid no optimal grasp passes near it)
+    together, by `symgrasp.planner.lifting3d.rank_seen`.
+    On the outline alone: the optimal grasps by `rank_by_weight`; when the jaws can take
+    none of them, the sampled ones ranked the same way, then the rest.
+    """
+    if seen is not None:
+        sampled = sampled_a_grasps(contour, default_antisymmetry(contour), gripper, mu)
+        if isinstance(gripper, ParallelJawGripper):
+            centre = seen_centre(contour, seen)
+            sampled += support_grasps(contour, centre, gripper, MU_UNKNOWN if mu is None else mu)
+        return rank_seen(contour, grasps + sampled, gripper, mu, seen)
     ranked = rank_by_weight(contour, grasps, gripper, mu)
     if any(g.executable for g in ranked):
         return ranked
     sampled = sampled_a_grasps(contour, default_antisymmetry(contour), gripper, mu)
     return rank_by_weight(contour, sampled, gripper, mu) + ranked
+
+
+class SeeingPlanner:
+    """A built-in symmetry planner as an episode runs it: the first executable grasp of
+    its ranking, which uses what the robot saw of the object in 3-D when the episode
+    shows it that first (`see`).
+
+    Args:
+        name: one of `SELECTIVE`.
+        seed: the episode's seed.
+    """
+
+    def __init__(self, name: str, seed: int):
+        self.name, self.seed = name, seed
+        self.seen: Seen3D | None = None
+
+    def see(self, seen: Seen3D | None) -> None:
+        """What the robot saw in 3-D, for the next plan (None: the outline alone)."""
+        self.seen = seen
+
+    def __call__(self, contour: Contour, gripper, mu: float | None) -> Grasp:
+        return first_executable(ranking(self.name, self.seed, self.seen)(contour, gripper, mu))
 
 
 def _listed(grasp: Grasp | None) -> list[Grasp]:
@@ -221,9 +265,9 @@ def make_planner(name: str, seed: int, isolate: bool = False) -> GraspPlanner:
         SimError: an unknown name, or a plug-in that does not resolve to a planner.
     """
     if name in PLANNERS:
-        rank = ranking(name, seed)
         if name in SELECTIVE:
-            return lambda contour, gripper, mu: first_executable(rank(contour, gripper, mu))
+            return SeeingPlanner(name, seed)
+        rank = ranking(name, seed)
         return lambda contour, gripper, mu: next(iter(rank(contour, gripper, mu)), None)
     obj, kind = _plugin(name)
     if isolate:
