@@ -26,6 +26,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from symgrasp.controllers.sequence import PHASES
 from symgrasp.tasks.episode import EpisodeConfig, run_episode
 
@@ -85,8 +87,10 @@ def run(quick: bool) -> None:
 
 def breakdown(objects: tuple[str, ...], seeds: range) -> None:
     """Prints each phase's median wall time beside its floor: its simulated time at the
-    physics' own real-time factor (the settled scene stepped alone), plus its wrist
-    images at the cost of one image alone, plus the planner's own time (`plan`)."""
+    physics' own real-time factor (the settled scene stepped alone, `_physics_rtf`),
+    plus its wrist images at the cost of one image alone, plus the planner's own time
+    (`plan`); and what the episode's own stepping (the control loop's physics with the
+    arm moving and the pads in contact, monitors included) took in that phase."""
     counts: list[dict[str, list[float]]] = []
     records = []
     with _counting(counts):
@@ -99,11 +103,12 @@ def breakdown(objects: tuple[str, ...], seeds: range) -> None:
         f"  the floor: physics alone {rtf:.0f} x real time, one wrist image "
         f"{1e3 * image_s:.1f} ms (medians, this machine now)"
     )
-    print(f"  {'phase':<14}{'wall':>8}{'floor':>8}{'sim/rtf':>9}{'images':>8}{'planner':>9}")
+    columns = ("wall", "floor", "sim/rtf", "images", "planner", "stepped")
+    print(f"  {'phase':<14}" + "".join(f"{c:>9}" for c in columns))
     rows = [("build + settle", None)] + [(name, name) for name in PHASES]
-    totals = [0.0, 0.0]
+    totals = np.zeros(len(columns))
     for label, name in rows:
-        walls, floors, sims, images, plans = [], [], [], [], []
+        values = []
         for record, count in zip(records, counts, strict=True):
             if name is None:
                 sim = record.settle_time
@@ -113,30 +118,29 @@ def breakdown(objects: tuple[str, ...], seeds: range) -> None:
                 if not logs:
                     continue
                 sim, wall = logs[0]["sim_s"], logs[0]["wall_s"]
-            n = len(count.get(name, []))
+            images = len(count.get(name, [])) * image_s
             plan = sum(count.get("planner", [])) if name == "plan" else 0.0
-            walls.append(wall)
-            sims.append(sim / rtf)
-            images.append(n * image_s)
-            plans.append(plan)
-            floors.append(sim / rtf + n * image_s + plan)
-        if walls:
-            med = [statistics.median(v) for v in (walls, floors, sims, images, plans)]
-            totals[0] += med[0]
-            totals[1] += med[1]
-            print(f"  {label:<14}" + "".join(f"{v:8.3f} " for v in med))
-    print(f"  {'sum':<14}{totals[0]:8.3f} {totals[1]:8.3f}  (gap {totals[0] - totals[1]:.3f} s)")
+            stepped = sum(count.get(f"step {name}", []))
+            values.append((wall, sim / rtf + images + plan, sim / rtf, images, plan, stepped))
+        if values:
+            med = np.median(np.array(values), axis=0)
+            totals += med
+            print(f"  {label:<14}" + "".join(f"{v:9.3f}" for v in med))
+    print(f"  {'sum':<14}" + "".join(f"{v:9.3f}" for v in totals))
 
 
 @contextlib.contextmanager
 def _counting(counts: list[dict[str, list[float]]]):
-    """Counts the wrist images of each phase and the planner's time into ``counts[-1]``."""
+    """Counts the wrist images of each phase, the planner's time and each phase's
+    stepping (`Rig.step`) into ``counts[-1]``."""
     from symgrasp.controllers import sequence
+    from symgrasp.controllers.rig import Rig
     from symgrasp.sim.render import SceneRenderer
     from symgrasp.tasks.episode import GraspEpisode
 
     phase = [""]
     run_phase, wrist_rgb, plan = sequence.run_phase, SceneRenderer.wrist_rgb, GraspEpisode.plan
+    step = Rig.step
 
     def counted_phase(rig, state, name, method, limit):
         phase[0] = name
@@ -145,6 +149,13 @@ def _counting(counts: list[dict[str, list[float]]]):
     def counted_rgb(self, *args, **kwargs):
         counts[-1].setdefault(phase[0], []).append(1.0)
         return wrist_rgb(self, *args, **kwargs)
+
+    def timed_step(self):
+        t0 = time.perf_counter()
+        try:
+            step(self)
+        finally:
+            counts[-1].setdefault(f"step {phase[0]}", []).append(time.perf_counter() - t0)
 
     def timed_plan(self, *args, **kwargs):
         t0 = time.perf_counter()
@@ -158,6 +169,7 @@ def _counting(counts: list[dict[str, list[float]]]):
         counted_rgb,
         timed_plan,
     )
+    Rig.step = timed_step
     try:
         yield
     finally:
@@ -166,6 +178,7 @@ def _counting(counts: list[dict[str, list[float]]]):
             wrist_rgb,
             plan,
         )
+        Rig.step = step
 
 
 def _physics_rtf() -> float:
