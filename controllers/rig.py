@@ -24,7 +24,11 @@ from symgrasp.sim.robot import ARM_ACTUATORS, ARM_JOINTS, TCP_SITE
 
 CONTROL_DT = 0.01  # control period [s]
 FRAME_RATE = 30.0  # frame callback rate [Hz of simulated time]
-MOVE_SPEED = 0.4  # peak tcp speed of the free moves [m/s]
+# Peak tcp speed of the free moves (quill raised) [m/s]: the paths are also held to
+# `symgrasp.controllers.ik.JOINT_SPEED`, which bounds them first on long moves. At 1.0
+# instead of 0.4 the survey takes 1.0 s of simulated time instead of 1.9 s, the default
+# suite's success unchanged (docs/RESULTS.md, "Episode speed").
+MOVE_SPEED = 1.0
 # Settling of the arm at a waypoint: joint tracking error [rad or m] and speed.
 SETTLE_TOL = 1e-3
 SETTLE_SPEED = 0.02

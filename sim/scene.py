@@ -159,6 +159,8 @@ class Scene:
     def warnings(self) -> dict[str, int]:
         """MuJoCo warnings raised so far, by name (empty when there were none)."""
         numbers = self.data.warning.number  # one array read: the episode asks every step
+        if not numbers.any():  # the common case, without naming all of MuJoCo's warnings
+            return {}
         return {mujoco.mjtWarning(i).name: int(n) for i, n in enumerate(numbers) if n}
 
 
