@@ -168,3 +168,15 @@ def test_gymnasiums_environment_checker_passes():
         warnings.filterwarnings("ignore", message=".*symmetric and normalized space")
         check_env(env.unwrapped)
     env.close()
+
+
+def test_a_moving_object_in_the_env():
+    """``motion`` reaches the episode: on a belt the object has moved by the time the
+    inspection view is handed to the agent; a bad motion is the config's one-line error."""
+    env = GraspEnv(object="box", motion="conveyor:0.05,0")
+    env.reset(seed=0)
+    episode = env._episode
+    assert episode.dynamics is not None and episode.dynamics.motion.motion.kind == "conveyor"
+    assert episode.scene.model.geom_surfacevel[episode.dynamics.motion.table, 0] == 0.05
+    with pytest.raises(SymgraspError, match="--motion must be"):
+        GraspEnv(motion="spin")

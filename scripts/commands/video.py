@@ -20,7 +20,11 @@ import argparse
 import json
 from pathlib import Path
 
-from symgrasp.scripts.commands.episode import add_adversity_options, adversity
+from symgrasp.scripts.commands.episode import (
+    add_adversity_options,
+    add_motion_options,
+    adversity,
+)
 from symgrasp.scripts.options import positive, resolution, seed
 from symgrasp.sim.errors import SimError
 from symgrasp.sim.paths import output_dir, output_file
@@ -36,6 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--mu", type=positive, default=1.0, help="pad friction (default 1.0)")
     add_planner_option(parser)
     add_adversity_options(parser)
+    add_motion_options(parser)  # --motion, --loop, as an episode's
     parser.add_argument(
         "--out",
         type=Path,
@@ -87,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
             mu=args.mu,
             planner=args.planner,
             **adversity(args),
+            motion=args.motion,
+            loop=args.loop,
         )
         configs.append((name, out, config))  # every episode's options checked first
     for name, out, config in configs:

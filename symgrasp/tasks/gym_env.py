@@ -79,6 +79,8 @@ class GraspEnv(gymnasium.Env):
             hand-eye error, or None for a perfect calibration.
         visual: ``"default"`` or ``"random"`` (`EpisodeConfig.visual`).
         depth: whether the observation holds the depth image.
+        motion: how the object moves (`EpisodeConfig.motion`: a belt from the reset, a push
+            after the action), or None: still. The grasp is executed open loop.
 
     Attributes:
         gripper: the gripper in metres, measured in the compiled model.
@@ -100,6 +102,7 @@ class GraspEnv(gymnasium.Env):
         camera_error: tuple[float, float] | None = None,
         visual: str = "default",
         depth: bool = False,
+        motion: str | None = None,
     ):
         self.config = EpisodeConfig(
             object=object,
@@ -109,6 +112,7 @@ class GraspEnv(gymnasium.Env):
             grip_force=grip_force,
             camera_error=None if camera_error is None else tuple(map(float, camera_error)),
             visual=visual,
+            motion=motion,
         )
         self.depth = bool(depth)
         model = mujoco.MjModel.from_xml_path(str(SCENE_PATH))
