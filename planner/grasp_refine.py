@@ -1,6 +1,7 @@
 """Candidate grasps on the ordered branches of A or S: seeds, then Newton refinement.
 
-The branches (`symgrasp.planner.antisymmetry`, `symgrasp.planner.symmetry`) are polylines of parameter pairs
+The branches (`symgrasp.planner.antisymmetry`, `symgrasp.planner.symmetry`) are polylines
+of parameter pairs
 (u1, u2). On them, the critical points of section 6 are seeded at the sampled vertices and
 refined by Newton's method in the spline parameters (u1, u2) (the conditions are invariant
 under reparameterisation):

@@ -1,4 +1,5 @@
-"""Tests of symgrasp.planner.bspline against analytic circles and ellipses and finite differences."""
+"""Tests of symgrasp.planner.bspline against analytic circles and ellipses and finite
+differences."""
 
 import numpy as np
 import pytest

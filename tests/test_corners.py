@@ -1,4 +1,5 @@
-"""Outlines with corners, fitted by default with the corner-keeping fit (symgrasp.planner.corner_fit):
+"""Outlines with corners, fitted by default with the corner-keeping fit
+(symgrasp.planner.corner_fit):
 exact against the polygons' own geometry, against the smooth ring fit on smooth curves, and
 the corners' normal cones checked at every corner contact."""
 

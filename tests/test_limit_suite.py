@@ -104,7 +104,10 @@ def _gripped(arm, dz, lateral=0.0, success=False):
     return {
         "success": success, "mu": 0.3, "mass": 0.4, "grip_force": 10.0,
         "grasp": {"closing_yaw": 0.0, "width": 0.05, "mu_required": 0.0},
-        "measured_contacts": {"left_point": [0.0, 0.0, 0.51], "right_point": [0.05, lateral, 0.51 + dz]},
+        "measured_contacts": {
+            "left_point": [0.0, 0.0, 0.51],
+            "right_point": [0.05, lateral, 0.51 + dz],
+        },
         "grip": {"arm_true": arm, "pads": [{}, {}]},
     }  # fmt: skip
 

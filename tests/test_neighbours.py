@@ -1,4 +1,5 @@
-"""Grasps among neighbours (symgrasp.planner.neighbours): the jaws' sweeps, polygon distances against
+"""Grasps among neighbours (symgrasp.planner.neighbours): the jaws' sweeps, polygon distances
+against
 a brute-force reference, and a grasp blocked by a neighbour."""
 
 import numpy as np

@@ -1,4 +1,5 @@
-"""symgrasp.planner.protocol: observations, planar grasps, the built-in planners behind the protocol.
+"""symgrasp.planner.protocol: observations, planar grasps, the built-in planners behind the
+protocol.
 
 The image-level tests look straight down from 0.3 m at a synthetic ellipse whose outline
 lies 20 mm above the table (a flat-topped extrusion seen from above), with and without

@@ -107,7 +107,8 @@ def scores(masks: list[tuple[str, np.ndarray]]) -> dict[str, tuple[int, int, int
         row = out.setdefault(name, [0, 0, 0, 0])
         image = np.where(mask[..., None], 255, 0).astype(np.uint8).repeat(3, axis=2)
         try:
-            grasps = [g for g in plan_image(image, gripper=JAWS_PX).objects[0].grasps if g.accessible]
+            planned = plan_image(image, gripper=JAWS_PX).objects[0].grasps
+            grasps = [g for g in planned if g.accessible]
         except SymgraspError:
             grasps = []
         passed = [check_on_mask(mask, g.p1, g.p2, g.mu_required).passed for g in grasps]
