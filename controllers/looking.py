@@ -176,19 +176,32 @@ class Looking:
         st.parallax = height_from_parallax(curves, cameras)
 
     def _depth(self) -> None:
-        """One colour and depth frame from the inspection pose: the outline of the object
-        nearest the inspected silhouette, in metres, each point at its own height."""
+        """One colour and depth frame from the inspection pose (`depth_heights`)."""
         if self.capture_depth is None:
             raise ControlError("vision 'rgbd' needs a depth camera", FailureKind.VISION)
-        st = self.state
-        sil0, _ = st.view
         color, depth, camera = self.capture_depth()
+        self.depth_heights(color, depth, camera, self.state.view[0].centroid)
+
+    def depth_heights(
+        self, color: np.ndarray, depth: np.ndarray, camera: PinholeCamera, near_px: np.ndarray
+    ) -> None:
+        """The contour from a colour and depth frame taken together: the outline of the
+        object nearest ``near_px`` (u, v) [px], in metres, each point at its own height,
+        through the RGB-D planner's path (`symgrasp.planner.rgbd.depth_outline`); sets the
+        view, its image and the measured contour (``state.parallax``).
+
+        Args:
+            color: RGB (H, W, 3) uint8; depth: along the optical axis (H, W) [m];
+            camera: the frame's camera model.
+        """
+        st = self.state
         K = camera.K
         intrinsics = Intrinsics(fx=K[0, 0], fy=K[1, 1], cx=K[0, 2], cy=K[1, 2])
-        outline = depth_outline(color, depth, intrinsics, near_px=sil0.centroid)
+        outline = depth_outline(color, depth, intrinsics, near_px=near_px)
         p_cam = outline.points_opt * _OPTICAL_TO_CAM  # optical (y down, z ahead) -> MuJoCo's
         p_world = p_cam @ camera.R_world_cam.T + camera.position
-        st.view = (outline.silhouette, camera)  # the contour's own view
+        st.view, st.view_image = (outline.silhouette, camera), color  # the contour's view
+        self.image = color
         st.parallax = measured_contour(p_world)
 
     def world_contour(self) -> np.ndarray:

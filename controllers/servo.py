@@ -3,8 +3,9 @@
 `ClosedLoop.phases` replaces four phases of the sequence (`symgrasp.controllers.sequence`):
 
 - parallax: one colour and depth image from the inspection pose, taken together; the
-  silhouette is found again in it and its heights come from the depth
-  (`symgrasp.planner.depth_heights`), since parallax needs an object that keeps still.
+  silhouette is found again in it and its heights come from the depth through the RGB-D
+  path (`symgrasp.controllers.looking.Looking.depth_heights`), since parallax needs an
+  object that keeps still.
   The plan (unchanged) is made on that contour, whose instant is the tracking's origin.
 - pre_grasp: the jaws open; every control period mink servoes the tcp (`ArmIK.servo`,
   the setpoint's speed limited to `SERVO_SPEED` beyond the object's own) to the tracked
@@ -30,7 +31,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 
@@ -39,8 +40,8 @@ from symgrasp.controllers.failures import FailureKind
 from symgrasp.controllers.grasping import APPROACH_SPEED, TABLE_CLEARANCE
 from symgrasp.controllers.rig import CONTROL_DT
 from symgrasp.controllers.state import WorldGrasp
+from symgrasp.controllers.tracking_log import TrackingLog
 from symgrasp.planner.camera import PinholeCamera
-from symgrasp.planner.depth_heights import heights_from_depth
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.periodic import wrap_angle
 from symgrasp.planner.silhouette import find_silhouettes
@@ -85,46 +86,6 @@ DepthView = Callable[[], tuple[np.ndarray, np.ndarray, PinholeCamera]]
 Truth = Callable[[np.ndarray], np.ndarray]
 
 
-@dataclass
-class TrackingLog:
-    """What the loop measured (JSON through `to_dict`).
-
-    Attributes:
-        frames: wrist frames rendered; tracked: registered and accepted.
-        frame_ms: wall time of each registered frame's find + track (after its render) [ms].
-        close_time: simulated time of the close's start after the plan [s], or None.
-        error_mm: tracked grasp centre to its true position at the close [mm].
-        servo_mm: jaw centre to the tracked grasp centre at the close [mm].
-        speed: tracked speed of the object at the close [m/s].
-        last_rms_mm: the last accepted registration's residual [mm].
-        retracks: times a surprise (a push seen during the strike) sent the camera back.
-    """
-
-    frames: int = 0
-    tracked: int = 0
-    frame_ms: list[float] = field(default_factory=list)
-    close_time: float | None = None
-    error_mm: float | None = None
-    servo_mm: float | None = None
-    speed: float | None = None
-    last_rms_mm: float | None = None
-    retracks: int = 0
-
-    def to_dict(self) -> dict:
-        ms = self.frame_ms
-        return {
-            "frames": self.frames,
-            "tracked": self.tracked,
-            "frame_ms_median": float(np.median(ms)) if ms else None,
-            "close_time": self.close_time,
-            "error_mm": self.error_mm,
-            "servo_mm": self.servo_mm,
-            "speed": self.speed,
-            "last_rms_mm": self.last_rms_mm,
-            "retracks": self.retracks,
-        }
-
-
 class ClosedLoop:
     """The closed-loop phases on a grasp sequence (`phases`: name -> method).
 
@@ -163,10 +124,9 @@ class ClosedLoop:
         sil = looking.nearest(silhouettes, camera)
         if sil.touches_border:
             raise ControlError("in the depth view", FailureKind.OUT_OF_VIEW)
-        st.view, st.view_image = (sil, camera), image
-        looking.image, looking.view_silhouettes = image, silhouettes
+        looking.view_silhouettes = silhouettes
         st.object_xy = looking.table_xy(camera, sil.centroid)
-        st.parallax = heights_from_depth(sil.boundary, camera, depth)
+        looking.depth_heights(image, depth, camera, sil.centroid)
         self.t_plan = self.rig.data.time
 
     def pre_grasp(self) -> None:

@@ -7,6 +7,7 @@ import pytest
 from symgrasp.planner.camera import PinholeCamera, look_at
 from symgrasp.planner.errors import SymgraspError
 from symgrasp.running.plan import EvaluationPlan
+from symgrasp.scripts import suites
 from symgrasp.sim.calibration import CameraError, parse_camera_error
 from symgrasp.sim.errors import SimError
 from symgrasp.tasks.episode import EpisodeConfig, GraspEpisode
@@ -177,13 +178,13 @@ def _evaluate_args(*argv):
     parser = argparse.ArgumentParser()
     evaluate.add_arguments(parser)
     args = parser.parse_args(list(argv))
-    evaluate._apply_suite(args)
+    suites.apply_suite(args)
     return args, evaluate
 
 
 def test_the_hard_suite_sets_every_adversity_and_explicit_options_win():
     args, evaluate = _evaluate_args("--suite", "hard")
-    assert args.objects == f"all,novel:{evaluate.HARD_NOVEL}"
+    assert args.objects == f"all,novel:{suites.HARD_NOVEL}"
     assert args.mass == (0.1, 0.3, 0.5) and args.grip_force == (10.0,)
     assert tuple(args.mu) == (0.3, 0.8) and isinstance(args.mu, evaluate.MuRange)
     assert args.visual == "random"

@@ -194,3 +194,17 @@ def test_import_symgrasp_is_light():
         "assert callable(symgrasp.plan_image) and 'mujoco' not in sys.modules\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+MAX_MODULE_LINES = 400  # small modules, one concept each (tests included)
+
+
+def test_no_module_is_over_400_lines():
+    folders = ("planner", "sim", "controllers", "scripts", "symgrasp", "tests")
+    long = {
+        str(path.relative_to(ROOT)): n
+        for folder in folders
+        for path in (ROOT / folder).rglob("*.py")
+        if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES
+    }
+    assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"

@@ -1,12 +1,11 @@
-"""Tracking (planner/tracking.py, planner/depth_heights.py): the constant-velocity filter
-predicts a constant-velocity target exactly; the outline tracker recovers a known rigid
-motion from a whole and from a partial view; depth gives a flat object's height."""
+"""Tracking (planner/tracking.py): the constant-velocity filter predicts a constant-velocity
+target exactly; the outline tracker recovers a known rigid motion from a whole and from a
+partial view. (The depth heights of the closed loop are the RGB-D path's:
+tests/test_vision_rgbd.py.)"""
 
 import numpy as np
 import pytest
 
-from symgrasp.planner.camera import PinholeCamera, look_at
-from symgrasp.planner.depth_heights import heights_from_depth
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.tracking import ConstantVelocityFilter, OutlineTracker, Pose2D
 
@@ -59,22 +58,3 @@ def test_tracker_recovers_a_rigid_motion(part):
 def test_tracker_needs_enough_points():
     with pytest.raises(PlannerError, match="need 12"):
         OutlineTracker(_ellipse()).track(_ellipse()[:5], Pose2D(0.0, np.zeros(2)))
-
-
-def test_depth_gives_the_height_of_a_flat_object():
-    """A synthetic depth image of a 2 cm tall square block on a table at z = 0.5: its
-    silhouette's points get z = 0.52 from the depth (the rim's nearest surface)."""
-    T = look_at(np.array([0.5, 0.0, 0.8]), np.array([0.5, 0.0, 0.5]))
-    cam = PinholeCamera.from_fovy(320, 240, 40.0, T)
-    u, v = np.meshgrid(np.arange(320) + 0.5, np.arange(240) + 0.5)
-    uv = np.column_stack([u.ravel(), v.ravel()])
-    top = cam.intersect_plane(uv, 0.52)
-    inside = (np.abs(top[:, 0] - 0.5) < 0.02) & (np.abs(top[:, 1]) < 0.02)
-    depth = np.where(inside, 0.8 - 0.52, 0.8 - 0.5).reshape(240, 320)  # looking straight down
-    r = 0.0195  # the outline 0.5 mm inside the block's edge
-    corners = np.array([[0.5 - r, -r], [0.5 + r, -r], [0.5 + r, r], [0.5 - r, r]])
-    edge = np.concatenate([np.linspace(corners[k], corners[(k + 1) % 4], 20) for k in range(4)])
-    boundary = cam.project(np.column_stack([edge, np.full(80, 0.52)]))
-    result = heights_from_depth(boundary, cam, depth)
-    np.testing.assert_allclose(result.heights, 0.52, atol=1e-9)
-    assert result.height == pytest.approx(0.52) and result.is_planar and result.n_dropped == 0

@@ -63,6 +63,7 @@ from symgrasp.scripts.options import (
     seed,
     table_sizes,
 )
+from symgrasp.scripts.suites import SUITES, apply_suite
 from symgrasp.sim.paths import input_file
 from symgrasp.tasks.errors import EvaluationError
 
@@ -71,64 +72,6 @@ MAX_COUNT = 1_000_000  # --trials, --scenes at most (`symgrasp.running.plan.MAX_
 
 def _names(text: str) -> tuple[str, ...]:
     return tuple(x.strip() for x in text.split(",") if x.strip())
-
-
-HARD_NOVEL = 26  # novel objects of the hard suite (as many as there are built-ins)
-DYNAMIC_NOVEL = 10  # novel objects (report range) of the dynamic suite
-LIMIT_NOVEL = 20  # 3-D novel solids of the limit suite (report range, `symgrasp.sim.novel3d`)
-# --suite NAME -> the value of each option it sets (an explicit option wins).
-SUITES: dict[str, dict[str, object]] = {
-    "default": {
-        "objects": "all",
-        "mu": (1.0,),
-        "mass": None,
-        "grip_force": None,
-        "camera_error": None,
-        "visual": "default",
-        "motion": None,
-        "loop": ("open",),
-        "planner": ("symmetry",),
-    },
-    "hard": {
-        "objects": f"all,novel:{HARD_NOVEL}",
-        "mu": MuRange(0.3, 0.8),
-        "mass": (0.1, 0.3, 0.5),
-        "grip_force": (10.0,),
-        "camera_error": "2,1",
-        "visual": "random",
-        "motion": None,
-        "loop": ("open",),
-        "planner": ("symmetry",),
-    },
-    # issue 20: objects that move, the open and the closed loop on the same episodes
-    "dynamic": {
-        "objects": f"all,novel:{DYNAMIC_NOVEL}",
-        "mu": (1.0,),
-        "mass": None,
-        "grip_force": None,
-        "camera_error": None,
-        "visual": "default",
-        "motion": "random",
-        "loop": ("open", "closed"),
-        "planner": ("symmetry",),
-    },
-    "limit": {
-        "objects": f"all,novel3d:{LIMIT_NOVEL}",
-        "limit_ratio": MuRange(1.3, 2.0),
-        "camera_error": None,
-        "visual": "default",
-        "motion": None,
-        "loop": ("open",),
-        "planner": ("symmetry", "pca", "random"),
-    },
-}
-
-
-def _apply_suite(args: argparse.Namespace) -> None:
-    """Fill every option left unset (None) with the value of ``--suite``."""
-    for name, value in SUITES[args.suite].items():
-        if getattr(args, name) is None:
-            setattr(args, name, value)
 
 
 def _camera_errors(text: str | None) -> tuple[tuple[float, float] | None, ...]:
@@ -365,7 +308,7 @@ def run(args: argparse.Namespace) -> int:
         check_outputs(args.out)
     if args.task == "clear" or (args.summary_of is not None and is_clear_results(args.summary_of)):
         return run_clear(args)
-    _apply_suite(args)
+    apply_suite(args)
     if args.summary_of is not None:
         records = batch.load_records(args.summary_of)
         if not records:

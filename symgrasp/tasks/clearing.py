@@ -46,7 +46,6 @@ from symgrasp.sim.scene import Scene
 from symgrasp.sim.workspace import TABLE_HEIGHT, TABLE_TOP
 from symgrasp.tasks.clear_config import ClearConfig
 from symgrasp.tasks.clear_record import ClearRecord, PickRecord
-from symgrasp.tasks.episode import BLOW_UP_WARNINGS, SETTLE_MAX_TIME, sequence_setup
 from symgrasp.tasks.planners import (
     PLANNERS,
     SELECTIVE,
@@ -55,6 +54,7 @@ from symgrasp.tasks.planners import (
     ranking,
 )
 from symgrasp.tasks.plugins import ContourPlugin
+from symgrasp.tasks.setup import BLOW_UP_WARNINGS, SETTLE_MAX_TIME, sequence_setup
 
 DROP_ABOVE_WALLS = 0.02  # the carried object's lowest point over the bin's walls [m]
 

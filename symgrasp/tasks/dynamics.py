@@ -59,7 +59,7 @@ class Dynamics:
             def depth_view():
                 d = scene.data
                 self._view_pose = (d.xpos[body].copy(), d.xmat[body].reshape(3, 3).copy())
-                image, depth = renderer.wrist_rgb(), renderer.wrist_depth()
+                image, depth = renderer.wrist_rgb(), episode.depth_frame()
                 return image, depth, believed(wrist_camera(scene))
 
             def truth(p_world: np.ndarray) -> np.ndarray:
@@ -72,7 +72,7 @@ class Dynamics:
 
     def to_dict(self) -> dict[str, Any]:
         """The record's keys: ``loop``, ``motion`` (the draws and when they acted) and
-        ``tracking`` (`symgrasp.controllers.servo.TrackingLog`, closed loop), or None."""
+        ``tracking`` (`symgrasp.controllers.tracking_log.TrackingLog`, closed loop), or None."""
         return {
             "loop": self.loop,
             "motion": None if self.motion is None else self.motion.to_dict(),

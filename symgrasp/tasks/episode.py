@@ -47,7 +47,6 @@ from symgrasp.controllers.sequence import (
     PHASES,
     GraspPlanner,
     GraspSequence,
-    SequenceSetup,
     WorldGrasp,
 )
 from symgrasp.planner.bspline import Contour
@@ -57,11 +56,11 @@ from symgrasp.sim.calibration import CameraError
 from symgrasp.sim.frames import lowest_point
 from symgrasp.sim.objects import load_object
 from symgrasp.sim.render import PLANNER_SAMPLES, SceneRenderer, Sensor, wrist_camera
-from symgrasp.sim.robot import grip_force_limit, gripper_from_model, gripper_geometry
+from symgrasp.sim.robot import grip_force_limit
 from symgrasp.sim.scene import Scene, SettleReport
 from symgrasp.sim.scene_cache import episode_scene, scene_key
 from symgrasp.sim.visual import VisualSpec, random_visual
-from symgrasp.sim.workspace import TABLE_HEIGHT, TABLE_TOP, WORKSPACE
+from symgrasp.sim.workspace import TABLE_HEIGHT, TABLE_TOP
 from symgrasp.tasks.dynamics import attach_dynamics
 from symgrasp.tasks.gallery import (
     FailureGallery,
@@ -75,45 +74,18 @@ from symgrasp.tasks.planners import SeeingPlanner, make_planner
 from symgrasp.tasks.plugins import ViewPlanner
 from symgrasp.tasks.record import Criterion, EpisodeConfig, EpisodeRecord, contacts_dict
 from symgrasp.tasks.relief_view import episode_seen_3d
+from symgrasp.tasks.setup import (
+    BLOW_UP_WARNINGS,
+    SETTLE_MAX_TIME,
+    noisy_depth,
+    sequence_setup,
+)
 
 LIFT_SUCCESS = 0.05  # [m]
 SLIP_SUCCESS = 0.005  # [m]
-SETTLE_MAX_TIME = 2.0  # [s]
 FALL_MARGIN = 0.02  # an object this far below the table top has fallen [m]
-# MuJoCo's instability warnings: after any of them MuJoCo has reset the state.
-BLOW_UP_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
-# Survey views: the camera over two points splitting the workspace along y (each view
-# covers about 0.22 m x 0.29 m of the table from the raised quill).
-SURVEY_XY = np.array(
-    [
-        [0.5 * (WORKSPACE.x_min + WORKSPACE.x_max), (1 - f) * WORKSPACE.y_min + f * WORKSPACE.y_max]
-        for f in (0.25, 0.75)
-    ]
-)
-
-# The simulated depth camera's noise [m] (a structured-light sensor's at 0.3 m is 1-2 mm)
-# and the stream of the episode's seed it is drawn from.
-DEPTH_NOISE_M = 0.001
-DEPTH_NOISE_STREAM = 7
-
 # on_frame(scene, phase name, planned grasp or None), at ~30 Hz of simulated time.
 FrameCallback = Callable[[Scene, str, WorldGrasp | None], None]
-
-
-def sequence_setup(
-    scene: Scene, mu: float, grasp_mode: str = "external", vision: str = "silhouette"
-) -> SequenceSetup:
-    """What the robot's sequence knows of this world before it starts: the survey views,
-    the table, mu, the gripper measured in the compiled model and how it measures heights."""
-    return SequenceSetup(
-        survey_xy=SURVEY_XY,
-        table_height=TABLE_HEIGHT,
-        mu=mu,
-        gripper=gripper_from_model(scene.model),
-        pad_height=gripper_geometry(scene.model).pad_height,
-        grasp_mode=grasp_mode,
-        vision=vision,
-    )
 
 
 class GraspEpisode:
@@ -286,11 +258,8 @@ class GraspEpisode:
         return state.failure is None
 
     def depth_frame(self) -> np.ndarray:
-        """The wrist camera's depth along its optical axis [m] (H, W), with a depth
-        sensor's noise: Gaussian, `DEPTH_NOISE_M`, drawn from the episode's seed."""
-        depth = self.renderer.wrist_depth().astype(float)
-        rng = np.random.default_rng([self.config.adversity_seed, DEPTH_NOISE_STREAM])
-        return depth + rng.normal(0.0, DEPTH_NOISE_M, depth.shape)
+        """The wrist camera's depth with the depth sensor's noise (`noisy_depth`)."""
+        return noisy_depth(self.renderer, self.config.adversity_seed)
 
     def finish(self) -> EpisodeRecord:
         """Score the outcome, record it (with its gallery if it failed), close the
