@@ -225,6 +225,8 @@ def fit_with_corners(
     # straight sides parallel within the noise made exactly parallel (`parallel_sides`)
     pieces = [snap_parallel(xy, corners, straight, noise.tolerance)[i] for i in index]
     lengths = np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in pieces])
+    if not (np.all(np.isfinite(lengths)) and lengths.sum() > 0):
+        raise PlannerError("cannot fit the outline: a degenerate piece between corners")
     # a curved piece gets the span density of the smooth fit (n_spans over the whole
     # length): the corners' spans are spatially tiny and take nothing from it
     free = np.where(straight, 0, np.maximum(2, np.round(n_spans * lengths / lengths.sum())))

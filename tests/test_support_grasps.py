@@ -26,7 +26,11 @@ def test_grasps_through_the_centre_of_an_ellipse_rest_on_its_support_points():
         chord = g.p2 - g.p1
         assert g.width == pytest.approx(chord @ c)
         assert g.mu_required == pytest.approx(abs(chord[0] * c[1] - chord[1] * c[0]) / (chord @ c))
-    through = [g for g in grasps if abs(np.cross(g.p2 - g.p1, -g.p1)) / g.width < 1e-4]
+
+    def cross(a, b):
+        return a[0] * b[1] - a[1] * b[0]
+
+    through = [g for g in grasps if abs(cross(g.p2 - g.p1, -g.p1)) / g.width < 1e-4]
     # a closing line along an axis: contacts at the axis' ends, no in-plane friction
     widths = sorted(round(g.width, 4) for g in through if g.mu_required < 1e-3)
     assert widths[0] == pytest.approx(2 * B, abs=2e-4)
