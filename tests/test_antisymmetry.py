@@ -209,6 +209,7 @@ def test_cusps_are_where_the_midpoint_curve_reverses(seed: int | None) -> None:
     assert cKDTree(reversals).query(points)[0].max() < 1e-4
 
 
+@pytest.mark.slow  # seconds of worker start-ups / curves; make test-all
 def test_cusp_counts_of_convex_curves_are_odd() -> None:
     histogram = cusp_census(n_curves=100, seed=0, n_samples=512)
     print(f"\ncusp counts over 100 random convex curves: {histogram}")

@@ -221,6 +221,7 @@ def test_ctrl_c_exits_130_and_sigkill_loses_only_the_running_episodes(tmp_path):
     assert proc.returncode == 0 and _indices(out) == list(range(120))
 
 
+@pytest.mark.slow  # seconds of worker start-ups / curves; make test-all
 def test_a_second_imap_on_a_pool_runs_on_its_warm_workers():
     """The pool's workers stay for the next `imap` (the benchmark warms them first): the
     second call's items run on the same two processes, in order."""
@@ -235,6 +236,7 @@ def test_a_second_imap_on_a_pool_runs_on_its_warm_workers():
     assert len({r["pid"] for r in first}) == 2
 
 
+@pytest.mark.slow  # seconds of worker start-ups / curves; make test-all
 def test_a_pool_with_affinity_keeps_each_objects_episodes_on_one_worker():
     """Two objects x 3 trials of equal duration on 2 warm workers: the second worker starts
     on the other object (not the first object's second trial), each object's episodes run
