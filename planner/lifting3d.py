@@ -20,7 +20,7 @@ lobe's tip, where the grasps through a lobed solid's centre of mass rest).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,6 +35,7 @@ from symgrasp.planner.quality import (
     contour_size,
     grasp_quality,
     instability_factor,
+    with_quality,
 )
 from symgrasp.planner.quality3d import flank_elevation, grip_per_weight_3d, slope_factor
 from symgrasp.planner.relief import Relief, relief_centre
@@ -161,11 +162,7 @@ def rank_seen(
     error = POSE_ERROR * size
     keyed = []
     for g in grasps:
-        kappa = contour.curvature(np.array([g.u1, g.u2]))
-        q = grasp_quality(
-            g.p1, g.p2, g.mu_required, tuple(kappa), centre, gripper.torsion_length, mu, error
-        )
-        g = replace(g, quality=q)
+        g = with_quality(contour, g, centre, gripper, mu, error)
         q3 = grasp_quality_3d(g, contour, seen, centre, gripper, mu, error)
         scale = instability_factor(g) * (1.0 + WIDTH_PREFERENCE * g.width / size)
         key = (not g.executable, scale * q3.robust_grip_per_weight, scale * q3.grip_per_weight)

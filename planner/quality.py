@@ -147,6 +147,30 @@ def instability_factor(grasp: Grasp) -> float:
     return 1.0 - float(s)
 
 
+def with_quality(
+    contour: Contour,
+    grasp: Grasp,
+    centre: np.ndarray,
+    gripper: ParallelJawGripper,
+    mu: float | None,
+    pose_error: float,
+) -> Grasp:
+    """``grasp`` carrying its `grasp_quality` on ``contour`` (the contacts' curvatures)
+    about the centre of mass ``centre`` (2,) [units], with ``pose_error`` [units]."""
+    kappa = contour.curvature(np.array([grasp.u1, grasp.u2]))
+    q = grasp_quality(
+        grasp.p1,
+        grasp.p2,
+        grasp.mu_required,
+        tuple(kappa),
+        centre,
+        gripper.torsion_length,
+        mu,
+        pose_error,
+    )
+    return replace(grasp, quality=q)
+
+
 def rank_by_weight(
     contour: Contour,
     grasps: list[Grasp],
@@ -170,13 +194,7 @@ def rank_by_weight(
     com = centre_of_mass(contour)
     size = contour_size(contour)
     error = POSE_ERROR * size
-    rated = []
-    for g in grasps:
-        kappa = contour.curvature(np.array([g.u1, g.u2]))
-        q = grasp_quality(
-            g.p1, g.p2, g.mu_required, tuple(kappa), com, gripper.torsion_length, mu, error
-        )
-        rated.append(replace(g, quality=q))
+    rated = [with_quality(contour, g, com, gripper, mu, error) for g in grasps]
 
     def key(g: Grasp) -> tuple[bool, float, float]:
         q = g.quality

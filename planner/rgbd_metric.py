@@ -82,18 +82,10 @@ def _circular_median(values: np.ndarray, size: int) -> np.ndarray:
 
 def _at_the_edge(reads: np.ndarray, insets) -> tuple[np.ndarray, np.ndarray]:
     """(height at inset 0 (N,), known (N,) bool) from heights read at ``insets`` (K, N): a
-    least-squares line through the valid reads (one read: that read), never above the
-    highest of them nor below 0."""
-    x = np.asarray(insets, dtype=float)[:, None]
-    w = np.isfinite(reads).astype(float)
-    r = np.nan_to_num(reads)
-    s0, s1, s2 = w.sum(0), (w * x).sum(0), (w * x * x).sum(0)
-    t0, t1 = (w * r).sum(0), (w * x * r).sum(0)
-    det = s0 * s2 - s1 * s1
-    known = s0 > 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        h = np.where(det > 1e-9, (s2 * t0 - s1 * t1) / det, t0 / s0)
-    h = np.minimum(h, np.max(np.where(w > 0, r, -np.inf), axis=0))
+    least-squares line through the valid reads (`_line_at_zero`), never above the highest
+    of them nor below 0."""
+    h, known = _line_at_zero(reads, insets)
+    h = np.minimum(h, np.max(np.where(np.isfinite(reads), reads, -np.inf), axis=0))
     return np.where(known, np.maximum(h, 0.0), np.nan), known
 
 

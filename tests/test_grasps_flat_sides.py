@@ -5,6 +5,7 @@ corner fit, and exactly the middle double normals of a polygon's facing sides.""
 import numpy as np
 import pytest
 
+from symgrasp.bench.noisy_masks import facing_side_middles
 from symgrasp.planner import shapes
 from symgrasp.planner.bspline import Contour
 from symgrasp.planner.corner_fit import CORNER_ANGLE
@@ -115,30 +116,6 @@ def test_square_fitted_with_corners_has_its_two_side_intervals_centred():
         assert g.width == pytest.approx(np.sqrt(2), abs=1e-3) and g.stability < 0
 
 
-def _facing_side_middles(vertices: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
-    """From a polygon's vertices alone: for every two antiparallel sides facing each other
-    whose projections overlap, the middle double normal (its two contacts)."""
-    ends = np.roll(vertices, -1, 0)
-    edges = ends - vertices
-    found = []
-    for i in range(len(vertices)):
-        t = edges[i] / np.linalg.norm(edges[i])
-        inward = np.array([-t[1], t[0]])
-        for j in range(i + 1, len(vertices)):
-            if edges[j] @ t > -np.linalg.norm(edges[j]) * (1 - 1e-12):
-                continue  # not antiparallel
-            if (vertices[j] - vertices[i]) @ inward <= 0:
-                continue  # back to back
-            a = np.sort([vertices[i] @ t, ends[i] @ t])
-            b = np.sort([vertices[j] @ t, ends[j] @ t])
-            low, high = max(a[0], b[0]), min(a[1], b[1])
-            if high > low + 1e-12:  # sides meeting in one point do not count
-                x = 0.5 * (low + high)
-                on = [v + (x - v @ t) * t for v in (vertices[i], vertices[j])]
-                found.append((on[0], on[1]))
-    return found
-
-
 @pytest.mark.parametrize("name", ["l_shape", "t_shape", "u_shape", "cross", "square"])
 def test_two_facing_straight_sides_give_one_grasp_their_middle(name):
     """A polygon sampled along its sides, fitted with its corners (exactly straight sides):
@@ -165,7 +142,7 @@ def test_two_facing_straight_sides_give_one_grasp_their_middle(name):
 
     grasps = [g for g in find_grasps(contour) if g.kind == "1"]
     across = [g for g in grasps if g.compressive and on_a_side(g.p1) and on_a_side(g.p2)]
-    expected = _facing_side_middles(vertices)
+    expected = facing_side_middles(vertices)
     assert len(across) == len(expected) > 0
     for a, b in expected:
         gap = [
