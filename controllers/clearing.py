@@ -36,6 +36,8 @@ from symgrasp.controllers.grasping import APPROACH_SPEED, Grasping
 from symgrasp.controllers.looking import Capture, Looking
 from symgrasp.controllers.rig import Rig
 from symgrasp.controllers.sequence import TIME_LIMITS, run_phase
+from symgrasp.controllers.servo import ClosedLoop
+from symgrasp.controllers.servo_look import FollowingLook
 from symgrasp.controllers.state import SequenceSetup, SequenceState, WorldGrasp
 from symgrasp.controllers.wrist import Wrist
 from symgrasp.planner.bspline import Contour
@@ -125,6 +127,9 @@ class Picker:
             spread over the bin, so the drops do not pile up in one place).
         drop_low: lowest the carried object's lowest point comes down to over the bin
             before the jaws open, z [m] (just above the walls).
+        closed: (a pick's state, its looking) -> the pick's `ClosedLoop` (objects on a
+            belt: its following survey and inspection, parallax, approach and close replace
+            the open loop's, every pick surveys afresh); None: open-loop picks.
     """
 
     def __init__(
@@ -137,6 +142,7 @@ class Picker:
         lowest_point: Callable[[int], float],
         drop_spots: np.ndarray,
         drop_low: float,
+        closed: Callable[[SequenceState, Looking], ClosedLoop] | None = None,
     ):
         self.rig = rig
         self.setup = setup
@@ -147,6 +153,7 @@ class Picker:
         self.drop_spots = np.asarray(drop_spots, dtype=float).reshape(-1, 2)
         self.drops = 0
         self.drop_low = float(drop_low)
+        self.closed = closed
         self.wrist = Wrist.from_model(rig.model)
         self.deferred: list[np.ndarray] = []
         # objects no grasp can take, alone (no neighbour to wait for): never tried again
@@ -165,28 +172,35 @@ class Picker:
         st = pick.sequence
         looking = Looking(self.rig, self.setup_from_here(), st, self.wrist, self.capture)
         looking.deferred = self._deferred
+        loop = None if self.closed is None else self.closed(st, looking)
+        look = {"survey": looking.survey, "inspect": looking.inspect, "parallax": looking.parallax}
+        if loop is not None:  # on a belt what was seen is gone: no pending regions
+            look.update(FollowingLook(loop).phases, parallax=loop.parallax)
+            self.pending = []
         pending = self._order(self.pending)
         self.pending = []
         from_pending = bool(pending) and not self._deferred(pending[0])
         if from_pending:
             # the last survey's other regions: inspect them without surveying again
             st.candidates = pending
-        elif not self._survey(st, looking, pick):
+        elif not self._survey(st, look["survey"], pick):
             return pick
         st.candidates = [c for c in st.candidates if not self._near(c, self.abandoned)]
         if not st.candidates:
             pick.given_up = True
             return pick
-        if not self._run(st, "inspect", looking.inspect) and from_pending:
+        if not self._run(st, "inspect", look["inspect"]) and from_pending:
             # nothing where the last survey saw it (moved, or gone): survey afresh
             st.failure = None
-            if not self._survey(st, looking, pick) or not self._run(st, "inspect", looking.inspect):
+            if not self._survey(st, look["survey"], pick) or not self._run(
+                st, "inspect", look["inspect"]
+            ):
                 self._defer(st)
                 return pick
         elif st.failure is not None:
             self._defer(st)  # what it lost there, the next picks try after the others
             return pick
-        if not self._run(st, "parallax", looking.parallax):
+        if not self._run(st, "parallax", look["parallax"]):
             self._defer(st)
             return pick
         chosen = self._inspected_region(st)
@@ -221,10 +235,17 @@ class Picker:
         if pick.body != grasping.object_body:
             grasping = grasping_of(pick.body)
         body = pick.body
-        phases = (
+        approach = (
             ("pre_grasp", lambda: self._pre_grasp(grasping, st)),
             ("descend", grasping.descend),
             ("close", grasping.close),
+        )
+        if loop is not None:
+            loop.grasping = grasping
+            approach = (("pre_grasp", loop.pre_grasp), ("descend", loop.descend),
+                        ("close", loop.close))  # fmt: skip
+        phases = (
+            *approach,
             ("lift", lambda: self._lift(grasping, st)),
             ("transport", lambda: self._transport(st, body)),
             ("drop", lambda: self._drop(st)),
@@ -249,9 +270,9 @@ class Picker:
     def _run(self, st: SequenceState, name: str, method: Callable[[], None]) -> bool:
         return run_phase(self.rig, st, name, method, PICK_LIMITS[name]).ok
 
-    def _survey(self, st: SequenceState, looking: Looking, pick: PickState) -> bool:
+    def _survey(self, st: SequenceState, survey: Callable[[], None], pick: PickState) -> bool:
         """Run the survey; False (``table_clear`` when it saw nothing) if it failed."""
-        if not self._run(st, "survey", looking.survey):
+        if not self._run(st, "survey", survey):
             pick.table_clear = st.failure.kind is FailureKind.NO_OBJECT_IN_VIEW
             return False
         st.candidates = self._order(st.candidates)

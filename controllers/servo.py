@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import replace
 
 import numpy as np
 
@@ -39,6 +38,7 @@ from symgrasp.controllers.errors import ControlError
 from symgrasp.controllers.failures import FailureKind
 from symgrasp.controllers.grasping import APPROACH_SPEED, TABLE_CLEARANCE
 from symgrasp.controllers.rig import CONTROL_DT
+from symgrasp.controllers.servo_geometry import Sightings, far_side, moved_grasp, sightings_at
 from symgrasp.controllers.state import WorldGrasp
 from symgrasp.controllers.tracking_log import TrackingLog
 from symgrasp.planner.camera import PinholeCamera
@@ -62,6 +62,8 @@ MAX_RMS = 0.0025  # largest registration residual of an accepted frame [m]
 BORDER_PX = 2.0  # outline points this near the image border are the border's [px]
 MIN_TRACK = 0.6  # shortest tracking with the camera over the object [s]
 MIN_FRAMES = 8  # frames in the filter's window before the strike
+STEADY_TOL = 0.002  # the strike waits until every tracked centroid of the window lies this
+# near the filter's line (a push going on, or just ended, is not a constant velocity) [m]
 HOVER = 0.03  # the strike stays this high above the grasp until over it [m]
 MAX_VIEW_ANGLE = np.deg2rad(4.0)  # frames seeing the object more aslant are not used
 GATE = 0.01  # a registration this far from the prediction is refused [m]
@@ -103,6 +105,9 @@ class ClosedLoop:
         self.frame, self.depth_view, self.truth = frame, depth_view, truth
         self.log = TrackingLog()
         self.live: tuple[np.ndarray, PinholeCamera] | None = None  # last tracked frame
+        # the object seen before the plan (the following inspection's, `symgrasp.controllers
+        # .servo_look`): the tracking starts from the velocity of its centroid
+        self.prior: Sightings = []
         self.phases = {
             "parallax": self.parallax,
             "pre_grasp": self.pre_grasp,
@@ -139,7 +144,8 @@ class ClosedLoop:
 
     def track(self) -> None:
         """The camera over the tracked object at the raised height until the filter has
-        `MIN_FRAMES` in its window (at least `MIN_TRACK`) and the camera is over it."""
+        `MIN_FRAMES` in its window (at least `MIN_TRACK`), the motion in it is steady
+        (`STEADY_TOL`) and the camera is over it."""
         self.descending = self.surprise = False
         self.misfits = 0
         t0 = self.rig.data.time
@@ -148,7 +154,8 @@ class ClosedLoop:
             if self.rig.data.time - t0 < MIN_TRACK or len(self.filter) < MIN_FRAMES:
                 continue
             e_xy, e_yaw = self._tcp_error(camera_over=True)
-            if self.slow and np.hypot(*e_xy) < APPROACH_TOL and abs(e_yaw) < YAW_TOL:
+            steady = bool(np.all(self.filter.residual()[1:] < STEADY_TOL))
+            if self.slow and steady and np.hypot(*e_xy) < APPROACH_TOL and abs(e_yaw) < YAW_TOL:
                 return
 
     def descend(self) -> None:
@@ -205,6 +212,14 @@ class ClosedLoop:
         self.height = float(st.parallax.height)
         self.tracker = OutlineTracker(self.looking.world_contour()[:, :2])
         self.filter = ConstantVelocityFilter(FILTER_WINDOW)
+        if len(self.prior) >= 2:  # the centroid's path before the plan, moved onto the outline's
+            path = sightings_at(self.prior, self.height, self.setup.table_height)
+            fit = ConstantVelocityFilter(FILTER_WINDOW, dim=2)
+            for t, xy in path:
+                fit.update(t, xy)
+            shift = self.tracker.centroid - fit.predict(self.t_plan)
+            for t, xy in path:
+                self.filter.update(t, np.array([0.0, *(xy + shift)]))
         self.filter.update(self.t_plan, np.array([0.0, *self.tracker.centroid]))
         self.last_tracked = self.t_plan
         self.next_frame = self.rig.data.time
@@ -303,18 +318,21 @@ class ClosedLoop:
         aslant = oblique > MAX_VIEW_ANGLE  # the silhouette of a solid shifts seen aslant
         if aslant and not self.descending:
             return
+        misfit = False  # aslant: a surprise (see the module)
         try:
-            result = self._register(image, camera, guess)
+            points, inside, start = self._seen(image, camera, guess)
+            result = self.tracker.track(points[inside], start)
+            jump = float(np.linalg.norm(result.pose.apply(self.tracker.centroid) - centre[:2]))
+            if aslant and jump > SURPRISE_JUMP and result.n_points >= SURPRISE_POINTS:
+                # unless the far side, true seen aslant, stayed where predicted
+                misfit = not self._far_side_stayed(points, inside, camera, guess, centre[:2])
         except PlannerError:
             result = None
         self.log.frame_ms.append((time.perf_counter() - t_wall) * 1e3)
         if result is None:
             return
-        seen_centre = result.pose.apply(self.tracker.centroid)
-        jump = float(np.linalg.norm(seen_centre - centre[:2]))
-        measured = np.array([result.pose.theta, *seen_centre])
+        measured = np.array([result.pose.theta, *result.pose.apply(self.tracker.centroid)])
         if aslant:  # during the strike only a surprise counts: misfits in a row
-            misfit = jump > SURPRISE_JUMP and result.n_points >= SURPRISE_POINTS
             self.misfits = self.misfits + 1 if misfit else 0
             if self.misfits >= SURPRISE_FRAMES and self.log.retracks < MAX_RETRACKS:
                 self.surprise, self.last_tracked = True, t
@@ -334,7 +352,11 @@ class ClosedLoop:
         self.state.view_image = image  # the live view (videos, gallery) with its camera
         self.state.view = (self.state.view[0], camera)
 
-    def _register(self, image: np.ndarray, camera: PinholeCamera, guess: Pose2D):
+    def _seen(self, image: np.ndarray, camera: PinholeCamera, guess: Pose2D):
+        """The frame's silhouette nearest the guess on the extremal contour's plane: its
+        outline points (N, 2) [m], which of them are off the image border (N,) bool, and
+        the registration's start (the guess moved onto a whole silhouette's centroid, for
+        a push)."""
         silhouettes = find_silhouettes(image, self.looking.silhouette_config)
         centre = guess.apply(self.tracker.centroid)
         target = camera.project(np.array([[*centre, self.height]]))[0]
@@ -347,24 +369,19 @@ class ClosedLoop:
             & (uv[:, 1] > BORDER_PX)
             & (uv[:, 1] < h - BORDER_PX)
         )
-        points = camera.intersect_plane(uv[inside], self.height)[:, :2]
+        points = camera.intersect_plane(uv, self.height)[:, :2]
         if not sil.touches_border:  # a whole view: start from its centroid (a push)
             seen = camera.intersect_plane(sil.centroid[None], self.height)[0, :2]
             guess = Pose2D(guess.theta, guess.t + seen - guess.apply(self.tracker.centroid))
-        return self.tracker.track(points, guess)
+        return points, inside, guess
 
-
-def moved_grasp(grasp: WorldGrasp, pose: Pose2D) -> WorldGrasp:
-    """A world grasp carried by a rigid motion of the table plane (heights kept)."""
-
-    def move(p: np.ndarray) -> np.ndarray:
-        return np.array([*pose.apply(p[:2]), p[2]])
-
-    axis = None if grasp.axis_xy is None else pose.apply(grasp.axis_xy[:2])
-    return replace(
-        grasp,
-        p1_world=move(grasp.p1_world),
-        p2_world=move(grasp.p2_world),
-        closing=float(grasp.closing + pose.theta),
-        axis_xy=axis,
-    )
+    def _far_side_stayed(self, points, inside, camera, guess: Pose2D, centre) -> bool:
+        """Whether the outline's far side from the camera (`far_side`: a solid's top edge,
+        where seen aslant its near side is its bottom edge) registers within
+        `SURPRISE_JUMP` / 2 of the prediction on at least `SURPRISE_POINTS` / 2 points."""
+        far = inside & far_side(points, camera.position[:2])
+        if far.sum() < SURPRISE_POINTS // 2:
+            return False
+        result = self.tracker.track(points[far], guess)
+        jump = np.linalg.norm(result.pose.apply(self.tracker.centroid) - centre)
+        return bool(jump < 0.5 * SURPRISE_JUMP)

@@ -188,3 +188,11 @@ class ConstantVelocityFilter:
     def velocity(self) -> np.ndarray:
         """The fitted velocity, shape (dim,) [units/s]."""
         return self.estimate()[2]
+
+    def residual(self) -> np.ndarray:
+        """Each component's largest distance of a measurement in the window from the
+        fitted line, shape (dim,) [units] (0 for a constant velocity: the motion is steady)."""
+        t_ref, x, v = self.estimate()
+        times = np.array([s[0] for s in self._samples])
+        values = np.stack([s[1] for s in self._samples])
+        return np.max(np.abs(values - x - np.outer(times - t_ref, v)), axis=0)

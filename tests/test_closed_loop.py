@@ -36,3 +36,27 @@ def test_still_open_loop_record_has_no_dynamic_keys():
     assert EpisodeRecord.__dataclass_fields__["dynamics"].default is None
     config = EpisodeConfig(object="box")
     assert config.motion is None and config.loop == "open"
+
+
+@pytest.mark.slow
+def test_following_inspection_measures_the_belt():
+    """The closed loop's survey and following inspection (controllers/servo_look.py) on a
+    belt of known velocity: the inspection's estimate is where the object is (its body's
+    centre, within 4 mm) and its sightings, moved to the measured contour's height, move
+    at the belt's velocity (within 6 mm/s)."""
+    import numpy as np
+
+    from symgrasp.controllers.servo_geometry import sightings_at
+    from symgrasp.planner.tracking import ConstantVelocityFilter
+    from symgrasp.tasks.episode import GraspEpisode
+
+    config = EpisodeConfig(object="egg", seed=0, motion="conveyor:0.06,-0.03", loop="closed")
+    episode = GraspEpisode(config)
+    assert episode.start() and episode.run_phases(["survey", "inspect"])
+    st = episode.sequence.state
+    assert np.linalg.norm(st.object_xy - episode.scene.data.xpos[episode.body][:2]) < 0.004
+    assert episode.run_phases(["parallax"])
+    fit = ConstantVelocityFilter(1.0, dim=2)
+    for t, xy in sightings_at(episode.dynamics.closed.prior, st.parallax.height, 0.5):
+        fit.update(t, xy)
+    assert len(fit) >= 4 and np.allclose(fit.velocity(), [0.06, -0.03], atol=0.006)

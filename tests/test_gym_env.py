@@ -180,3 +180,21 @@ def test_a_moving_object_in_the_env():
     assert episode.scene.model.geom_surfacevel[episode.dynamics.motion.table, 0] == 0.05
     with pytest.raises(SymgraspError, match="--motion must be"):
         GraspEnv(motion="spin")
+
+
+@pytest.mark.slow
+def test_the_closed_loop_in_the_env_grasps_on_a_belt():
+    """``loop="closed"``: the symmetry planner's grasp on the observed view is tracked on the
+    box the belt carries (rewarded); the observation is the depth frame's view, its depth
+    taken at the same instant (the box's top where the loop measured the contour)."""
+    env = GraspEnv(object="box", motion="conveyor:0.04,0.02", loop="closed", depth=True)
+    obs, info = env.reset(seed=0)
+    assert info["failure"] is None and obs in env.observation_space
+    observation = env.planner_observation(obs)
+    height = contour_height(observation, largest_visible(observation))
+    assert height > TABLE_HEIGHT + 0.02
+    action = protocol_planner("symmetry").plan(observation)[0].pose
+    _, reward, _, _, info = env.step(action)
+    assert reward == 1.0, info["failure_reason"]
+    assert env.record.to_dict()["tracking"]["error_mm"] < 3.0
+    env.close()

@@ -20,6 +20,20 @@ def test_filter_predicts_a_constant_velocity_target_exactly():
     for t in (times[-1], times[-1] + 0.5, 7.0):
         np.testing.assert_allclose(f.predict(t), x0 + v * t, rtol=0, atol=1e-12)
     np.testing.assert_allclose(f.velocity(), v, atol=1e-11)
+    np.testing.assert_allclose(f.residual(), 0.0, atol=1e-12)  # a steady motion
+
+
+def test_filter_residual_of_a_push_is_its_departure_from_a_line():
+    """A target that stops at t = 0.15 s: its positions depart from their least-squares
+    line by the largest residual computed directly."""
+    f = ConstantVelocityFilter(window=0.3, dim=1)
+    times = np.arange(10) / 30.0
+    x = np.minimum(times, 0.15) * 0.2
+    for t, xt in zip(times, x, strict=True):
+        f.update(t, [xt])
+    slope, intercept = np.polyfit(times, x, 1)
+    expected = np.max(np.abs(x - (slope * times + intercept)))
+    assert expected > 1e-3 and f.residual()[0] == pytest.approx(expected, rel=1e-9)
 
 
 def test_filter_averages_noise_and_restarts():

@@ -23,6 +23,7 @@ SECTIONS: dict[str, str] = {
     "outlines": "symgrasp.bench.outlines",
     "real_masks": "symgrasp.bench.real_masks",
     "rendering": "symgrasp.bench.rendering",
+    "loop": "symgrasp.bench.loop",
 }
 
 

@@ -49,12 +49,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=count(1, MAX_PICKS, "--max-picks"),
         help="most picks tried (default 2 N + 2)",
     )
+    parser.add_argument(
+        "--motion",
+        type=conveyor_argument,
+        help="conveyor:VX,VY: the table top is a belt moving at that velocity [m/s] from the "
+        "first look; the picks track the objects in closed loop (default: still)",
+    )
     parser.add_argument("--video", metavar="OUT.mp4", type=Path, help="also record an H.264 video")
     parser.add_argument("--json", action="store_true", help="print the record as JSON")
     parser.add_argument("--record", metavar="OUT.json", type=Path, help="write the record here")
 
 
 MAX_PICKS = 1000  # --max-picks at most
+
+
+def conveyor_argument(text: str) -> str:
+    """``--motion`` of a clear: ``conveyor:VX,VY`` only, checked as it is parsed."""
+    from symgrasp.scripts.commands.episode import motion_argument
+
+    if not motion_argument(text).startswith("conveyor:"):
+        raise argparse.ArgumentTypeError(f"a clear's motion is conveyor:VX,VY [m/s], got {text!r}")
+    return text
 
 
 def config_of(args: argparse.Namespace) -> ClearConfig:
@@ -71,6 +86,7 @@ def config_of(args: argparse.Namespace) -> ClearConfig:
         planner=args.planner,
         max_picks=args.max_picks,
         touching=args.touching,
+        motion=args.motion,
     )
 
 
@@ -98,6 +114,8 @@ def summary(record: ClearRecord) -> str:
         text += f"; left on the table: {', '.join(record.left)}"
     if record.knocked_off:
         text += f"; knocked off: {', '.join(record.knocked_off)}"
+    if record.left_workspace:
+        text += f"; left the workspace unpicked: {', '.join(record.left_workspace)}"
     if record.failure is not None:
         text += f"; {record.failure.text}"
     return text

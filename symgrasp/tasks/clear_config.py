@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from symgrasp.sim.errors import SimError
+from symgrasp.sim.motion import parse_motion
 from symgrasp.sim.novel import REPORT_SEEDS
 from symgrasp.sim.objects import list_objects
 from symgrasp.tasks.planners import check_planner
@@ -48,6 +49,9 @@ class ClearConfig:
             bounding cylinders), else the probability that an object is laid against an
             earlier one (`symgrasp.sim.layout.layout_scene`: touching pairs, the rest 6 mm
             or more apart).
+        motion: ``conveyor:VX,VY`` [m/s]: the table top is a belt from the first look on
+            (`symgrasp.sim.motion`), and the picks are the closed loop's
+            (`symgrasp.tasks.clear_dynamics`); None: a still table, open-loop picks.
     """
 
     objects: tuple[str, ...]
@@ -57,6 +61,7 @@ class ClearConfig:
     planner: str = "symmetry"
     max_picks: int | None = None
     touching: float = 0.0
+    motion: str | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "objects", tuple(str(o) for o in self.objects))
@@ -69,6 +74,8 @@ class ClearConfig:
             raise SimError(f"seed must be a non-negative integer, got {self.seed}")
         if not 0.0 <= self.touching <= 1.0:
             raise SimError(f"touching must be a probability in [0, 1], got {self.touching}")
+        if self.motion is not None and parse_motion(self.motion)[0] != "conveyor":
+            raise SimError(f"clear --motion must be conveyor:VX,VY [m/s], got {self.motion!r}")
         if self.max_picks is not None and self.max_picks < 1:
             raise SimError(f"max picks must be at least 1, got {self.max_picks}")
 

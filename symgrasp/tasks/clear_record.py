@@ -55,6 +55,8 @@ class ClearRecord:
         in_bin: the objects in the bin at the end.
         left: the objects still on the table.
         knocked_off: the objects neither on the table nor in the bin.
+        left_workspace: the objects not in the bin and outside the workspace at the end
+            (on a belt: carried away unpicked).
         success: every object in the bin.
         failure: the world's failure before the robot moved, or one that ended the
             episode (a physics blow-up), else None.
@@ -73,6 +75,7 @@ class ClearRecord:
     picks_per_hour: float
     sim_time: float
     wall_time: float
+    left_workspace: tuple[str, ...] = ()
 
     @property
     def failure_reason(self) -> str | None:
@@ -103,6 +106,7 @@ class ClearRecord:
             "in_bin": list(self.in_bin),
             "left": list(self.left),
             "knocked_off": list(self.knocked_off),
+            "left_workspace": list(self.left_workspace),
             "picks_per_hour": self.picks_per_hour,
             "sim_time": self.sim_time,
             "wall_time": self.wall_time,

@@ -45,6 +45,7 @@ from symgrasp.sim.render import PLANNER_SAMPLES, SceneRenderer, wrist_camera
 from symgrasp.sim.scene import Scene
 from symgrasp.sim.workspace import TABLE_HEIGHT, TABLE_TOP
 from symgrasp.tasks.clear_config import ClearConfig
+from symgrasp.tasks.clear_dynamics import BeltPicks
 from symgrasp.tasks.clear_record import ClearRecord, PickRecord
 from symgrasp.tasks.planners import (
     PLANNERS,
@@ -120,6 +121,7 @@ class ClearEpisode:
         self._vertices = [np.asarray(o.vertices) for o in self.objects]
         self.renderer: SceneRenderer | None = None  # while the picks run
         self._seen: tuple[float, PinholeCamera, np.ndarray] | None = None  # `_segmentation`
+        self.belt: BeltPicks | None = None  # a conveyor's closed-loop picks, while they run
 
     def monitor(self) -> None:
         """Raises ControlError on a physics blow-up."""
@@ -208,6 +210,7 @@ class ClearEpisode:
             picks_per_hour=3600.0 * good / sim_time if sim_time > 0 else 0.0,
             sim_time=sim_time,
             wall_time=time.perf_counter() - t_wall,
+            left_workspace=() if self.belt is None else self.belt.left_workspace(names, where),
         )
 
     def _picks(self, picks: list[PickRecord]) -> Failure | None:
@@ -218,6 +221,7 @@ class ClearEpisode:
             on_frame = self.on_frame
             rig.on_frame = lambda: on_frame(scene, rig.phase)
         self.renderer = renderer = SceneRenderer(scene, None, PLANNER_SAMPLES)
+        self.belt = None if self.config.motion is None else BeltPicks(self, rig)
         picker = Picker(
             rig,
             setup,
@@ -227,6 +231,7 @@ class ClearEpisode:
             self.lowest,
             DEFAULT_BIN.drop_spots,
             TABLE_HEIGHT + DEFAULT_BIN.wall_height + DROP_ABOVE_WALLS,
+            closed=None if self.belt is None else self.belt.loop,
         )
         try:
             for _ in range(self.config.pick_budget):

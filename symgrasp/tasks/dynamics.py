@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from symgrasp.controllers.servo import ClosedLoop
+from symgrasp.controllers.servo_look import FollowingLook
 from symgrasp.sim.motion import MotionDriver, draw_motion
 from symgrasp.sim.render import SceneRenderer, wrist_camera
 
@@ -69,6 +70,7 @@ class Dynamics:
 
             self.closed = ClosedLoop(episode.sequence, frame, depth_view, truth)
             episode.sequence.phases.update(self.closed.phases)
+            episode.sequence.phases.update(FollowingLook(self.closed).phases)
 
     def to_dict(self) -> dict[str, Any]:
         """The record's keys: ``loop``, ``motion`` (the draws and when they acted) and

@@ -80,7 +80,11 @@ class GraspEnv(gymnasium.Env):
         visual: ``"default"`` or ``"random"`` (`EpisodeConfig.visual`).
         depth: whether the observation holds the depth image.
         motion: how the object moves (`EpisodeConfig.motion`: a belt from the reset, a push
-            after the action), or None: still. The grasp is executed open loop.
+            after the action), or None: still.
+        loop: ``"open"``: the agent's grasp is executed blind; ``"closed"``: the looking
+            follows the object and the grasp is tracked on the moving object as the
+            episode's closed loop tracks a planned one (`symgrasp.controllers.servo`; the
+            observation is then the view of the depth frame the loop measured).
 
     Attributes:
         gripper: the gripper in metres, measured in the compiled model.
@@ -103,6 +107,7 @@ class GraspEnv(gymnasium.Env):
         visual: str = "default",
         depth: bool = False,
         motion: str | None = None,
+        loop: str = "open",
     ):
         self.config = EpisodeConfig(
             object=object,
@@ -113,6 +118,7 @@ class GraspEnv(gymnasium.Env):
             camera_error=None if camera_error is None else tuple(map(float, camera_error)),
             visual=visual,
             motion=motion,
+            loop=loop,
         )
         self.depth = bool(depth)
         model = mujoco.MjModel.from_xml_path(str(SCENE_PATH))
@@ -157,10 +163,12 @@ class GraspEnv(gymnasium.Env):
         self._ready = episode.start()
         sequence = episode.sequence
         depth = None
+        # the observed view: the inspection's, or (closed loop) the depth frame's, at once
+        view_phase = "parallax" if config.loop == "closed" else "inspect"
         for name in LOOKING_PHASES if self._ready else ():
             self._ready = sequence.run_phase(name).ok
-            if name == "inspect" and self._ready and self.depth:
-                depth = episode.renderer.wrist_depth()  # at the inspection pose
+            if name == view_phase and self._ready and self.depth:
+                depth = episode.renderer.wrist_depth()  # at the view's pose
             if not self._ready:
                 break
         state = sequence.state
