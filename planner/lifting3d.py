@@ -16,6 +16,15 @@ first; but the pose error only moves the axis (d + e): flat pads shifted along a
 side rest on its new support point, whose normal is still the pads' (the outline's
 ranking also turns each contact normal by |kappa| e, which ruled out every grasp on a
 lobe's tip, where the grasps through a lobed solid's centre of mass rest).
+
+A grasp whose pad bridges a concavity is rated where its pads rest, not at its planned
+contacts (`rest_pairs`): each choice of one end of each bridge, with that chord's own
+tan a against the closing line, and the worse of them counts. On a solid the two ends of
+a bridge need not both touch: of the 5 bridging grasps main's rank executed on 60 tuning
+solids near the limit, the 2 whose pad touched one end only (grip probe: contact spread
+under 3 mm) turned, their true moment arms 10 and 7 mm where the planned contacts gave 2
+and 1 mm; 2 of the 3 that touched both ends held. The conservative rating (one end) cost
+one of those and won one other (24 of the 60 held either way).
 """
 
 from __future__ import annotations
@@ -103,6 +112,17 @@ class Quality3D:
     robust_grip_per_weight: float
 
 
+def rest_pairs(grasp: Grasp) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The pairs of points (2,), (2,) the pads may rest on: the contacts (p1, p2), or for a
+    grasp with a bridging pad each choice of one end of each pad's bridge (its
+    ``pad_contacts``): on a solid the two ends are seldom level to within the soft pad's
+    give, and a pad touches one of them."""
+    if grasp.pad_contacts is None:
+        return [(np.asarray(grasp.p1, float), np.asarray(grasp.p2, float))]
+    first, second = (np.atleast_2d(np.asarray(p, float)) for p in grasp.pad_contacts)
+    return [(a, b) for a in first for b in second]
+
+
 def grasp_quality_3d(
     grasp: Grasp,
     contour: Contour,
@@ -112,9 +132,32 @@ def grasp_quality_3d(
     mu: float,
     pose_error: float,
 ) -> Quality3D:
-    """The 3-D quality of one grasp (module doc)."""
-    z1, z2 = seen.height_at(grasp.p1), seen.height_at(grasp.p2)
-    chord = np.asarray(grasp.p2, float) - np.asarray(grasp.p1, float)
+    """The 3-D quality of one grasp (module doc), at the worse of its `rest_pairs`."""
+    pairs = rest_pairs(grasp)
+    if grasp.pad_contacts is None:
+        tan_as = [grasp.mu_required]
+    else:  # the squeeze along the closing line c on a bridge's end: the chord's own tan a
+        closing = np.array([np.cos(grasp.angle), np.sin(grasp.angle)])
+        tan_as = [_chord_tan(p2 - p1, closing) for p1, p2 in pairs]
+    rated = [
+        _pair_quality(p1, p2, tan_a, seen, centre, gripper, mu, pose_error)
+        for (p1, p2), tan_a in zip(pairs, tan_as, strict=True)
+    ]
+    return max(rated, key=lambda q: (q.robust_grip_per_weight, q.grip_per_weight))
+
+
+def _chord_tan(chord: np.ndarray, closing: np.ndarray) -> float:
+    """|chord x c| / |chord . c|: the in-plane friction two contacts squeezed along the
+    unit direction c need (infinite for a chord across c)."""
+    along = abs(float(chord @ closing))
+    across = abs(float(chord[0] * closing[1] - chord[1] * closing[0]))
+    return across / along if along > 0 else np.inf
+
+
+def _pair_quality(p1, p2, tan_a, seen, centre, gripper, mu, pose_error) -> Quality3D:
+    """The 3-D quality of the pads resting on p1 and p2 (2,) with in-plane friction tan a."""
+    z1, z2 = seen.height_at(p1), seen.height_at(p2)
+    chord = p2 - p1
     width = float(np.hypot(*chord))
     tan_b = abs(z1 - z2) / width if width > 0 else 0.0
     elevations = (0.0, 0.0)
@@ -124,17 +167,13 @@ def grasp_quality_3d(
         # a contact inside the band is a vertical face: only one below it meets a flank
         elevations = tuple(
             flank_elevation(seen.relief, p, d, bottom) if z < bottom else 0.0
-            for p, d, z in ((grasp.p1, inward, z1), (grasp.p2, -inward, z2))
+            for p, d, z in ((p1, inward, z1), (p2, -inward, z2))
         )
     slope = max(slope_factor(e, mu) for e in elevations)
-    q = grasp_quality(
-        grasp.p1, grasp.p2, grasp.mu_required, (0.0, 0.0), centre, gripper.torsion_length, mu
-    )
+    q = grasp_quality(p1, p2, tan_a, (0.0, 0.0), centre, gripper.torsion_length, mu)
     a_t = gripper.torsion_length
-    grip = slope * grip_per_weight_3d(q.moment_arm, grasp.mu_required, tan_b, mu, a_t)
-    robust = slope * grip_per_weight_3d(
-        q.moment_arm + pose_error, grasp.mu_required, tan_b, mu, a_t
-    )
+    grip = slope * grip_per_weight_3d(q.moment_arm, tan_a, tan_b, mu, a_t)
+    robust = slope * grip_per_weight_3d(q.moment_arm + pose_error, tan_a, tan_b, mu, a_t)
     return Quality3D(tan_b, elevations, grip, robust)
 
 

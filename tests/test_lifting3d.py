@@ -1,5 +1,7 @@
 """The 3-D lifting rank on an ellipse whose perceived heights and centre of mass are known."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -11,6 +13,7 @@ from symgrasp.planner.lifting3d import (
     grasp_quality_3d,
     looks_extruded,
     rank_seen,
+    rest_pairs,
 )
 from symgrasp.planner.quality3d import grip_per_weight_3d
 from symgrasp.planner.relief import Relief
@@ -73,3 +76,23 @@ def test_a_flat_top_looks_extruded_a_dome_does_not():
     )
     assert looks_extruded(flat) and not looks_extruded(dome)
     assert looks_extruded(Seen3D(seen.points, None, BAND))  # one contour height, no relief
+
+
+def test_a_bridging_grasp_is_rated_on_the_worse_end_of_its_bridge():
+    contour, seen = _seen(lambda x: 0.01 + 0.0 * x)
+    grasps = support_grasps(contour, np.zeros(2), GRIPPER, 0.3)
+    across = min(grasps, key=lambda g: abs(np.cos(g.angle)))  # along y, through the centre
+    ends = (np.array([[-0.01, across.p1[1]], [0.004, across.p1[1]]]), across.p2[None, :])
+    bridged = replace(across, pad_contacts=ends)
+    assert len(rest_pairs(bridged)) == 2 and len(rest_pairs(across)) == 1
+    q = grasp_quality_3d(bridged, contour, seen, np.zeros(2), GRIPPER, 0.3, 0.0)
+    # the worse end is the one 10 mm off the axis: the centre's distance from the line
+    # through it and p2, and that chord's lean across the closing line (y)
+    p1, p2 = ends[0][0], across.p2
+    chord = p2 - p1
+    arm = abs(p1[0] * p2[1] - p1[1] * p2[0]) / np.hypot(*chord)
+    tan_a = abs(chord[0]) / abs(chord[1])
+    expected = grip_per_weight_3d(arm, tan_a, 0.0, 0.3, GRIPPER.torsion_length)
+    assert q.grip_per_weight == pytest.approx(expected, rel=1e-6)
+    plain = grasp_quality_3d(across, contour, seen, np.zeros(2), GRIPPER, 0.3, 0.0)
+    assert q.grip_per_weight > plain.grip_per_weight
