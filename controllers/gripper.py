@@ -67,6 +67,10 @@ class GripperControl:
             }
             for b in jaw_bodies
         )
+        # geom id -> whether it is the left (right) pad's, either jaw's collision geoms
+        self.pad_masks = tuple(_geom_mask(model, {pad}) for pad in self.pads)
+        self.jaw_masks = tuple(_geom_mask(model, geoms) for geoms in self.jaw_geoms)
+        self._subtrees: dict[int, np.ndarray] = {}  # body id -> its subtree's geom mask
         joints = names_to_ids(model, "joint", JAW_JOINTS)
         self._jaw_qadr = [int(model.jnt_qposadr[j]) for j in joints]
         self.ctrl_range = model.actuator_ctrlrange[self.actuator].copy()
@@ -132,6 +136,15 @@ class GripperControl:
         """Squeeze force of the actuator [N] (positive when closing)."""
         return float(-data.actuator_force[self.actuator] * np.sign(self._ctrl_per_width))
 
+    def _subtree_mask(self, body: int) -> np.ndarray:
+        """Geom id -> whether it belongs to the subtree rooted at `body`, shape (ngeom,)."""
+        mask = self._subtrees.get(body)
+        if mask is None:
+            mask = self._subtrees[body] = _geom_mask(
+                self.model, get_subtree_geom_ids(self.model, body)
+            )
+        return mask
+
     def contacts(self, data: mujoco.MjData, body: int, whole_jaws: bool = False) -> PadContacts:
         """Contacts between each pad and the subtree rooted at `body` (a body id).
 
@@ -142,20 +155,28 @@ class GripperControl:
                 internal grasp pushes outwards with the jaws' backs; else the pads only.
         """
         model = self.model
-        geoms = set(get_subtree_geom_ids(model, body))
-        sides = self.jaw_geoms if whole_jaws else tuple({pad} for pad in self.pads)
+        objects = self._subtree_mask(body)
+        sides = self.jaw_masks if whole_jaws else self.pad_masks
+        ncon = data.ncon
+        g1, g2, pos = data.contact.geom1[:ncon], data.contact.geom2[:ncon], data.contact.pos
         counts, forces, points = [0, 0], [0.0, 0.0], [np.zeros(3), np.zeros(3)]
         wrench = np.zeros(6)
-        for i in range(data.ncon):
-            contact = data.contact[i]
-            g1, g2 = int(contact.geom1), int(contact.geom2)
-            for side, jaw in enumerate(sides):
-                other = g2 if g1 in jaw else g1 if g2 in jaw else -1
-                if other < 0 or other not in geoms:
-                    continue
-                mujoco.mj_contactForce(model, data, i, wrench)
+        for side, jaw in enumerate(sides):
+            # a contact of the jaw with the object: its other geom (geom2 when geom1 is
+            # the jaw's) is the object's; in contact order
+            on_jaw1 = jaw[g1]
+            other = np.where(on_jaw1, g2, g1)
+            for i in np.flatnonzero((on_jaw1 | jaw[g2]) & objects[other]):
+                mujoco.mj_contactForce(model, data, int(i), wrench)
                 counts[side] += 1
                 forces[side] += float(wrench[0])
-                points[side] += float(wrench[0]) * contact.pos
+                points[side] += float(wrench[0]) * pos[i]
         mean = [p / f if f > 0 else None for p, f in zip(points, forces, strict=True)]
         return PadContacts(counts[0], counts[1], forces[0], forces[1], mean[0], mean[1])
+
+
+def _geom_mask(model: mujoco.MjModel, geoms) -> np.ndarray:
+    """Geom id -> whether it is among `geoms` (ids), shape (ngeom,) bool."""
+    mask = np.zeros(model.ngeom, dtype=bool)
+    mask[list(geoms)] = True
+    return mask

@@ -119,8 +119,7 @@ class Rig:
         """One control period of physics, then the monitors and the frame callback."""
         if self.data.time >= self.deadline:
             raise ControlError(f"the {self.phase} phase", FailureKind.TIMED_OUT)
-        for _ in range(self.substeps):
-            mujoco.mj_step(self.model, self.data)
+        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         self.monitor()
         if self.on_frame is not None and self.data.time >= self._next_frame - 1e-9:
             self.on_frame()

@@ -56,6 +56,7 @@ NOISE_STREAM = 17  # second seed word of a sensor's noise generator
 CACHED_CONTEXTS = 4
 PLANNER_SAMPLES = 0  # multisampling of the images the planner sees (see the module docstring)
 VIDEO_SAMPLES = 4  # multisampling of films
+MAX_GEOMS = 10000  # geoms an MjvScene holds (``mujoco.Renderer``'s default)
 # MjModel arrays that MjrContext uploads or sizes its buffers from
 _ASSET_PREFIXES = ("tex_", "mesh_", "hfield_", "skin_", "flex_")
 _ASSET_ARRAYS = ("geom_type", "geom_size", "geom_dataid")
@@ -152,6 +153,7 @@ class _Contexts:
         self.pid: int | None = None
         self.gl: object | None = None
         self.mjr: OrderedDict[bytes, mujoco.MjrContext] = OrderedDict()
+        self.scenes: OrderedDict[bytes, mujoco.MjvScene] = OrderedDict()
 
 
 _CONTEXTS = _Contexts()
@@ -164,6 +166,7 @@ def _mjr_context(model: mujoco.MjModel, key: bytes, samples: int) -> mujoco.MjrC
     if _CONTEXTS.pid != os.getpid():  # first use, or a forked child: the parent's are not ours
         _CONTEXTS.gl = mujoco.GLContext(*SCENE_RESOLUTION)  # the size is unused under EGL
         _CONTEXTS.mjr = OrderedDict()
+        _CONTEXTS.scenes = OrderedDict()
         _CONTEXTS.pid = os.getpid()
     _CONTEXTS.gl.make_current()
     cached = key + bytes([samples])
@@ -184,6 +187,26 @@ def _mjr_context(model: mujoco.MjModel, key: bytes, samples: int) -> mujoco.MjrC
     return context
 
 
+def _mjv_scene(model: mujoco.MjModel, key: bytes) -> mujoco.MjvScene:
+    """The process's ``MjvScene`` (`MAX_GEOMS` geoms) for models whose
+    `render_assets_key` is ``key``, made when not cached (the last `CACHED_CONTEXTS`).
+
+    ``mjv_makeScene`` sizes its buffers from what the key digests (skins, flexes), and
+    ``mjv_updateScene`` rewrites every geom, light and camera of it from the model and
+    data it is given at each render, so the renderers of the episodes on one compiled
+    scene share one: making one (and freeing it after the episode) cost 20 to 60 ms, as
+    much as an image (docs/RESULTS.md, "Episode speed"). One renderer draws at a time,
+    and ``mujoco.Renderer.render`` restores the flags it sets for depth and segmentation.
+    """
+    scene = _CONTEXTS.scenes.get(key)
+    if scene is None:
+        scene = _CONTEXTS.scenes[key] = mujoco.MjvScene(model=model, maxgeom=MAX_GEOMS)
+        while len(_CONTEXTS.scenes) > CACHED_CONTEXTS:
+            _CONTEXTS.scenes.popitem(last=False)
+    _CONTEXTS.scenes.move_to_end(key)
+    return scene
+
+
 class _SharedRenderer(mujoco.Renderer):
     """``mujoco.Renderer`` (its rgb, depth and segmentation modes and read-back) drawing
     through the process's shared GL context and the cached MjrContext of its model.
@@ -200,11 +223,11 @@ class _SharedRenderer(mujoco.Renderer):
             raise ValueError(f"larger than the model's off-screen buffer {buffer[0]}x{buffer[1]}")
         self._model, self._key, self._samples = model, key, samples
         self._width, self._height = width, height
-        self._scene = mujoco.MjvScene(model=model, maxgeom=10000)
+        self._mjr_context = _mjr_context(model, key, samples)  # the GL context first
+        self._scene = _mjv_scene(model, key)
         self._scene_option = mujoco.MjvOption()
         self._rect = mujoco.MjrRect(0, 0, width, height)
         self._depth_rendering = self._segmentation_rendering = False
-        self._mjr_context = _mjr_context(model, key, samples)
         self._gl_context = _CONTEXTS.gl
 
     def render(self, *, out: np.ndarray | None = None) -> np.ndarray:

@@ -147,17 +147,22 @@ class GraspEpisode:
             self.object, key, c.mu, c.seed, c.grip_force, mass_scale=self.mass_scale
         )
         self.body = int(self.scene.ids.object_bodies[0])
+        data = self.scene.data
+        self._qacc, self._xpos = data.qacc, data.xpos[self.body]
+        self._warning_counts = data.warning.number
         self._vertices = np.asarray(self.object.vertices)
         self.settle = self.scene.settle(SETTLE_MAX_TIME)
 
     def monitor(self) -> None:
         """Raises ControlError on a physics blow-up or the object off the table."""
-        data = self.scene.data
-        warnings = self.scene.warnings()
-        bad = [name[7:] for name in BLOW_UP_WARNINGS if warnings.get(name)]
-        if bad or not np.all(np.isfinite(data.qacc)):
-            raise ControlError(", ".join(bad) or "non-finite qacc", FailureKind.BLOW_UP)
-        p = data.xpos[self.body]
+        # views into the MjData (read every control period: no array made for them)
+        finite = bool(np.isfinite(self._qacc).all())
+        if self._warning_counts.any() or not finite:
+            warnings = self.scene.warnings()
+            bad = [name[7:] for name in BLOW_UP_WARNINGS if warnings.get(name)]
+            if bad or not finite:
+                raise ControlError(", ".join(bad) or "non-finite qacc", FailureKind.BLOW_UP)
+        p = self._xpos
         if p[2] < TABLE_HEIGHT - FALL_MARGIN or not TABLE_TOP.contains(p[:2]):
             raise ControlError("", FailureKind.OFF_TABLE, position=list(p))
         if self.probe is not None:
