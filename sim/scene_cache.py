@@ -62,6 +62,7 @@ class SceneCache:
         self.capacity = capacity
         self._scenes: OrderedDict[SceneKey, CompiledScene] = OrderedDict()
         self._assets: dict[SceneKey, bytes] = {}  # render_assets_key of each
+        self._objects: dict[SceneKey, SimObject] = {}  # the object each was compiled with
         self.compiles = 0  # scenes compiled so far (a miss each)
 
     def compiled(self, key: SceneKey, obj: SimObject) -> CompiledScene:
@@ -73,8 +74,10 @@ class SceneCache:
             self.compiles += 1
             self._scenes[key] = compiled
             self._assets[key] = render_assets_key(compiled.model)
+            self._objects[key] = obj
             while len(self._scenes) > self.capacity:
-                del self._assets[self._scenes.popitem(last=False)[0]]
+                evicted = self._scenes.popitem(last=False)[0]
+                del self._assets[evicted], self._objects[evicted]
         self._scenes.move_to_end(key)
         return compiled
 
@@ -83,10 +86,17 @@ class SceneCache:
         of what it reads)."""
         return self._assets[key]
 
+    def sim_object(self, key: SceneKey) -> SimObject | None:
+        """The object a cached scene was compiled with, or None when `key` is not cached:
+        `symgrasp.sim.objects.load_object` builds the object's MJCF anew at each call
+        (10 to 20 ms), and a cached scene needs none."""
+        return self._objects.get(key)
+
     def clear(self) -> None:
         """Forget every compiled scene."""
         self._scenes.clear()
         self._assets.clear()
+        self._objects.clear()
 
 
 SCENES = SceneCache()  # this process's

@@ -81,3 +81,6 @@ def test_the_cache_compiles_once_per_object_look_and_gripper():
     cache.compiled(scene_key("egg"), egg)  # evicts the least recently used
     cache.compiled(scene_key("box"), box)
     assert cache.compiles == 5
+    # the object a cached scene was compiled with, for the next episode's use
+    assert cache.sim_object(scene_key("box")) is box
+    assert cache.sim_object(scene_key("box", gripper="fingers")) is None  # evicted

@@ -58,7 +58,7 @@ from symgrasp.sim.objects import load_object
 from symgrasp.sim.render import PLANNER_SAMPLES, SceneRenderer, Sensor, wrist_camera
 from symgrasp.sim.robot import grip_force_limit
 from symgrasp.sim.scene import Scene, SettleReport
-from symgrasp.sim.scene_cache import episode_scene, scene_key
+from symgrasp.sim.scene_cache import SCENES, episode_scene, scene_key
 from symgrasp.sim.visual import VisualSpec, random_visual
 from symgrasp.sim.workspace import TABLE_HEIGHT, TABLE_TOP
 from symgrasp.tasks.dynamics import attach_dynamics
@@ -140,9 +140,9 @@ class GraspEpisode:
         self.camera_error = (
             None if c.camera_error is None else CameraError.draw(*c.camera_error, seed=seed)
         )
-        self.object = load_object(c.object, size=c.size)
-        self.mass_scale = 1.0 if c.mass is None else c.mass / self.object.mass
         key = scene_key(c.object, c.size, self.visual, c.gripper, c.finger_radius)
+        self.object = SCENES.sim_object(key) or load_object(c.object, size=c.size)
+        self.mass_scale = 1.0 if c.mass is None else c.mass / self.object.mass
         self.scene = episode_scene(
             self.object, key, c.mu, c.seed, c.grip_force, mass_scale=self.mass_scale
         )
