@@ -30,7 +30,7 @@ import numpy as np
 from symgrasp.controllers.errors import ControlError
 from symgrasp.controllers.failures import FailureKind
 from symgrasp.controllers.gripper import PadContacts
-from symgrasp.controllers.rig import CONTROL_DT, SETTLE_TOL, Rig
+from symgrasp.controllers.rig import CONTROL_DT, MOVE_SPEED, SETTLE_TOL, Rig
 from symgrasp.controllers.state import GraspPlanner, SequenceSetup, SequenceState, WorldGrasp
 from symgrasp.controllers.wrist import Wrist
 from symgrasp.planner.bspline import Contour
@@ -41,6 +41,19 @@ from symgrasp.planner.periodic import wrap_angle
 from symgrasp.planner.spline_fit import SMOOTHING_WORLD
 
 APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
+# The descent and the put-down come at the free move's speed (`MOVE_SPEED`, bounded by the
+# quill's `JOINT_SPEED`) to FAST_APPROACH_MARGIN above where something can touch, then at
+# APPROACH_SPEED: the descent until the pad bottoms are the margin above the contour's top
+# (where the pads land when they are not beside the object; the clearing task's rule,
+# `symgrasp.controllers.clearing`), the put-down until the object's bottom is the margin
+# above the table. Measured (docs/RESULTS.md, "Episode speed"): the descent 1.67 -> x s,
+# the release 1.96 -> y s of simulated time, the default suite's success unchanged.
+FAST_APPROACH_MARGIN = 0.02  # [m]
+# After the put-down the jaws open this much wider than they held the object before the
+# arm leaves (at most RELEASE_WAIT): the pads then stand clear of it (they open at about
+# 0.1 m/s: 0.1 s instead of the fixed 0.3 s).
+RELEASE_OPENING = 0.01  # [m]
+RELEASE_WAIT = 0.3  # [s]
 LIFT_HEIGHT = 0.10  # [m]
 HOLD_TIME = 1.0  # [s]
 # Lowest pad bottom above the table [m]: low enough that the pads cover most of the side of
@@ -218,8 +231,13 @@ class Grasping:
         z_min = setup.table_height + TABLE_CLEARANCE + 0.5 * setup.pad_height
         z_min -= float(self.wrist.p_tcp_pad[2])
         target = np.array([*st.grasp.centre[:2], st.grasp_z])
+        # the pad bottoms FAST_APPROACH_MARGIN above the contour's top
+        pad_bottom = float(self.wrist.p_tcp_pad[2]) - 0.5 * setup.pad_height
+        z_fast = float(self.world_contour()[:, 2].max()) + FAST_APPROACH_MARGIN - pad_bottom
+        above = target[2] < z_fast < rig.tcp[0][2]
+        fast = ((np.array([*target[:2], z_fast]), MOVE_SPEED),) if above else ()
         try:
-            rig.move_to(target, st.yaw, APPROACH_SPEED, z_min=z_min)
+            rig.move_to(target, st.yaw, APPROACH_SPEED, z_min=z_min, via=fast)
         except ControlError as err:
             short = rig.tcp[0][2] - st.grasp_z
             not_settled = (
@@ -322,7 +340,11 @@ class Grasping:
     def release(self) -> None:
         rig = self.rig
         p, _ = rig.tcp
-        rig.move_to(p - np.array([0.0, 0.0, LIFT_HEIGHT]), self.state.yaw, APPROACH_SPEED)
+        fast = ((p - np.array([0.0, 0.0, LIFT_HEIGHT - FAST_APPROACH_MARGIN]), MOVE_SPEED),)
+        rig.move_to(p - np.array([0.0, 0.0, LIFT_HEIGHT]), self.state.yaw, APPROACH_SPEED, via=fast)
+        opened = rig.gripper.width(rig.data) + RELEASE_OPENING
         rig.gripper.open_to(rig.data, self.open_width())
-        rig.wait(0.3)
+        end = rig.data.time + RELEASE_WAIT - 1e-9
+        while rig.data.time < end and rig.gripper.width(rig.data) < opened:
+            rig.step()
         rig.move_to(np.array([*p[:2], self.top_z]), self.state.yaw)

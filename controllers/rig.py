@@ -146,30 +146,46 @@ class Rig:
         yaw: float,
         speed: float = MOVE_SPEED,
         z_min: float = -np.inf,
+        via: tuple[tuple[np.ndarray, float], ...] = (),
     ) -> None:
-        """Move the tcp to a position [m] and yaw [rad] along a smooth IK path, then settle.
+        """Move the tcp to a position [m] and yaw [rad] along smooth IK paths, then settle.
+
+        Args:
+            p_world_tcp, yaw: the target.
+            speed: peak tcp speed of the path to it [m/s].
+            z_min: lowest tcp z of the IK [m].
+            via: (position [m], peak speed [m/s]) of each pose passed through first, at
+                the target's yaw, one path after another without settling between them
+                (a fast approach, then a slow one); every pose is checked before moving.
 
         Raises:
             ControlError: an unreachable target (checked in closed form before moving),
                 an IK that does not converge, or servos that do not settle in time.
         """
         q_cmd = self.data.ctrl[self._act].copy()
-        try:
-            q_goal = self.ik.kinematics.inverse(p_world_tcp, yaw, q_cmd, z_min=z_min)
-        except ControlError as err:
-            raise ControlError(str(err), FailureKind.UNREACHABLE) from None
-        path = self.ik.path(q_cmd, q_goal, speed)
-        if not path.converged:
-            raise ControlError(
-                f"tcp error {path.position_error * 1e3:.1f} mm, yaw error {path.yaw_error:.3f} rad",
-                FailureKind.IK_NOT_CONVERGED,
-                position_error=path.position_error,
-                yaw_error=path.yaw_error,
-            )
-        for q in path.q:
-            self.data.ctrl[self._act] = q
-            self.step()
-        self.settle(path.q[-1])
+        goals = []
+        for p, v in (*via, (p_world_tcp, speed)):
+            try:
+                q_cmd = self.ik.kinematics.inverse(p, yaw, q_cmd, z_min=z_min)
+            except ControlError as err:
+                raise ControlError(str(err), FailureKind.UNREACHABLE) from None
+            goals.append((q_cmd, v))
+        q_cmd = self.data.ctrl[self._act].copy()
+        for q_goal, v in goals:
+            path = self.ik.path(q_cmd, q_goal, v)
+            if not path.converged:
+                raise ControlError(
+                    f"tcp error {path.position_error * 1e3:.1f} mm, yaw error "
+                    f"{path.yaw_error:.3f} rad",
+                    FailureKind.IK_NOT_CONVERGED,
+                    position_error=path.position_error,
+                    yaw_error=path.yaw_error,
+                )
+            for q in path.q:
+                self.data.ctrl[self._act] = q
+                self.step()
+            q_cmd = path.q[-1]
+        self.settle(q_cmd)
 
     def settle(self, q_target: np.ndarray) -> None:
         """Wait until the arm tracks `q_target` (shape (4,)) and is still."""
