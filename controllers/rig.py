@@ -98,6 +98,23 @@ class Rig:
         self.tcp_site = name_to_id(model, "site", TCP_SITE)
         self.deadline = np.inf  # simulated time at which the current phase times out
         self.phase = ""
+        # phases run without MuJoCo's no-slip post-solver (`begin_phase`)
+        self.free_phases: frozenset[str] = frozenset()
+        self._noslip = int(model.opt.noslip_iterations)  # the compiled iterations
+
+    def begin_phase(self, name: str, limit: float) -> None:
+        """Start phase `name` under a simulated-time limit [s] (its deadline), with MuJoCo's
+        no-slip post-solver off in `free_phases` and at its compiled iterations otherwise.
+
+        The no-slip solver stops a held object creeping in the pads
+        (assets/adept1/README.md); it needs the full constraint matrix, whose cost grows
+        with the square of the contact rows: an extrusion of 32 convex pieces resting on
+        the table (the washer: 128 contacts, 769 rows) stepped 3.6 ms a timestep with it
+        and 0.38 ms without (docs/RESULTS.md, "Episode speed").
+        """
+        self.phase = name
+        self.deadline = self.data.time + limit
+        self.model.opt.noslip_iterations = 0 if name in self.free_phases else self._noslip
 
     @property
     def q_arm(self) -> np.ndarray:

@@ -39,7 +39,15 @@ from symgrasp.controllers.state import (
 from symgrasp.controllers.wrist import Wrist
 from symgrasp.planner.errors import PlannerError, SymgraspError
 
-__all__ = ["PHASES", "TIME_LIMITS", "GraspPlanner", "GraspSequence", "SequenceSetup", "WorldGrasp"]
+__all__ = [
+    "BEFORE_GRIP",
+    "PHASES",
+    "TIME_LIMITS",
+    "GraspPlanner",
+    "GraspSequence",
+    "SequenceSetup",
+    "WorldGrasp",
+]
 
 # Simulated-time limit of each phase [s], in the order the phases run.
 TIME_LIMITS = {
@@ -55,6 +63,9 @@ TIME_LIMITS = {
     "release": 4.0,
 }
 PHASES = tuple(TIME_LIMITS)
+# The phases before the pads touch the object (`Rig.free_phases` of a still object: resting
+# on a still table, nothing loads it sideways, and nothing creeps).
+BEFORE_GRIP = PHASES[: PHASES.index("close")]
 LOOKING_PHASES = ("survey", "inspect", "parallax")
 
 
@@ -149,8 +160,7 @@ def run_phase(
     Returns:
         The phase's log.
     """
-    rig.phase = name
-    rig.deadline = rig.data.time + limit
+    rig.begin_phase(name, limit)
     t_sim, t_wall = rig.data.time, time.perf_counter()
     failure = None
     try:

@@ -92,6 +92,27 @@ def test_close_on_a_box_touches_both_pads_at_the_force_limit():
         for p in (contacts.left_point, contacts.right_point)
     )
     np.testing.assert_allclose(ys, [-0.025, 0.025], atol=1e-3)
+    # Counts, forces and points: a plain loop over every contact, for the pads and the jaws.
+    for whole_jaws, sides in ((False, [{p} for p in gripper.pads]), (True, gripper.jaw_geoms)):
+        c = gripper.contacts(data, box, whole_jaws=whole_jaws)
+        assert (c.left_count, c.right_count) == _brute_counts(model, data, sides)[0]
+        forces = _brute_counts(model, data, sides)[1]
+        assert [c.left_force, c.right_force] == pytest.approx(forces, rel=1e-12)
+
+
+def _brute_counts(model, data, sides):
+    """((left, right) contact count, [left, right] normal force) of the box's geom with
+    each side's geoms, summed contact by contact."""
+    counts, forces, wrench = [0, 0], [0.0, 0.0], np.zeros(6)
+    box_geom = model.geom("box").id
+    for i in range(data.ncon):
+        pair = {int(data.contact[i].geom1), int(data.contact[i].geom2)}
+        for side, geoms in enumerate(sides):
+            if box_geom in pair and pair & geoms:
+                mujoco.mj_contactForce(model, data, i, wrench)
+                counts[side] += 1
+                forces[side] += wrench[0]
+    return tuple(counts), forces
 
 
 def test_close_on_nothing_shuts_the_jaws_without_contacts():

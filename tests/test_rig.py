@@ -1,6 +1,7 @@
 """The control loop: whole physics steps per control period, or a clear refusal."""
 
 import mujoco
+import numpy as np
 import pytest
 
 from symgrasp.controllers.errors import ControlError
@@ -27,3 +28,18 @@ def test_the_rig_refuses_such_a_model_and_takes_the_scene_as_it_is():
     model.opt.timestep = 0.003
     with pytest.raises(ControlError, match=r"timestep 0.003 s does not divide .* 0.01 s"):
         Rig(model, mujoco.MjData(model))
+
+
+def test_a_control_period_is_its_physics_steps_one_by_one_bit_for_bit():
+    """`Rig.step` advances the physics in one ``mj_step(nstep=substeps)``: the state of
+    stepping one timestep at a time, exactly."""
+    model = mujoco.MjModel.from_xml_path(str(robot.SCENE_PATH))
+    rig, one_by_one = Rig(model, mujoco.MjData(model)), mujoco.MjData(model)
+    rig.data.ctrl[:] = one_by_one.ctrl[:] = 0.3  # every joint moving
+    for _ in range(3):
+        rig.step()
+        for _ in range(rig.substeps):
+            mujoco.mj_step(model, one_by_one)
+    assert rig.data.time == one_by_one.time
+    assert np.array_equal(rig.data.qpos, one_by_one.qpos)
+    assert np.array_equal(rig.data.qvel, one_by_one.qvel)

@@ -209,19 +209,32 @@ def _image_seconds() -> float:
         renderer.close()
 
 
-def throughput(quick: bool) -> None:
+def throughput(quick: bool, rounds: int = 3) -> None:
     """Prints 1 against 2 warm workers on `THROUGHPUT_OBJECTS` x 2 trials (20 episodes)
-    beside the machine's own two-process ceiling (`symgrasp.bench.scale`)."""
+    beside the machine's own two-process ceiling (`symgrasp.bench.scale`), measured right
+    before each list: `rounds` rounds in turn (the other sessions' load swings within
+    minutes), then the medians and the ratio as a share of its ceiling."""
     from symgrasp.bench.scale import _machine_parallelism, _pool, _specs
 
     objects = THROUGHPUT_OBJECTS[:3] if quick else THROUGHPUT_OBJECTS
     specs = _specs(objects, 2, seed=0)
-    elapsed = {jobs: _pool(specs, jobs)[2] for jobs in (1, 2)}
-    machine = _machine_parallelism()
+    ratios, ceilings = [], []
+    for k in range(1 if quick else rounds):
+        ceiling = _machine_parallelism()
+        one = _pool(specs, 1)[2]
+        two = _pool(specs, 2)[2]
+        ratios.append(one / two)
+        ceilings.append(ceiling)
+        print(
+            f"  {len(specs)} episodes, round {k + 1}: 1 worker {one:.1f} s, 2 workers "
+            f"{two:.1f} s: {one / two:.2f}x beside the machine's two-process ceiling "
+            f"{ceiling:.2f}x (load {os.getloadavg()[0]:.1f})"
+        )
+    share = [r / c for r, c in zip(ratios, ceilings, strict=True)]
     print(
-        f"  {len(specs)} episodes: 1 worker {elapsed[1]:.1f} s, 2 workers {elapsed[2]:.1f} s: "
-        f"{elapsed[1] / elapsed[2]:.2f}x (target >= 1.85); the machine's own two-process "
-        f"ceiling now {machine:.2f}x (load {os.getloadavg()[0]:.1f})"
+        f"  2 workers / 1: median {statistics.median(ratios):.2f}x (target >= 1.85), the "
+        f"ceiling's median {statistics.median(ceilings):.2f}x; ratio / ceiling median "
+        f"{statistics.median(share):.2f}"
     )
 
 

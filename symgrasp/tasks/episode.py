@@ -44,6 +44,7 @@ from symgrasp.controllers.errors import ControlError
 from symgrasp.controllers.failures import Failure, FailureKind
 from symgrasp.controllers.rig import Rig
 from symgrasp.controllers.sequence import (
+    BEFORE_GRIP,
     PHASES,
     GraspPlanner,
     GraspSequence,
@@ -245,6 +246,8 @@ class GraspEpisode:
             on_frame = self.on_frame
             rig.on_frame = lambda: on_frame(scene, rig.phase, self.sequence.state.grasp)
         self.dynamics = attach_dynamics(self)  # a moving object, the closed loop (or None)
+        if self.dynamics is None:  # a still object: no-slip solver from the close on
+            rig.free_phases = frozenset(BEFORE_GRIP)
         self._sim_start = scene.data.time
         state = self.sequence.state
         if self.settle.off_table:
