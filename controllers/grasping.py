@@ -46,8 +46,9 @@ APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
 # APPROACH_SPEED: the descent until the pad bottoms are the margin above the contour's top
 # (where the pads land when they are not beside the object; the clearing task's rule,
 # `symgrasp.controllers.clearing`), the put-down until the object's bottom is the margin
-# above the table. Measured (docs/RESULTS.md, "Episode speed"): the descent 1.67 -> x s,
-# the release 1.96 -> y s of simulated time, the default suite's success unchanged.
+# above the table. Measured (docs/RESULTS.md, "Episode speed"): the descent 1.67 -> 0.99 s,
+# the release 1.96 -> 1.29 s of simulated time (medians of 10 episodes), the default suite's
+# success unchanged episode by episode.
 FAST_APPROACH_MARGIN = 0.02  # [m]
 # After the put-down the jaws open this much wider than they held the object before the
 # arm leaves (at most RELEASE_WAIT): the pads then stand clear of it (they open at about

@@ -40,7 +40,7 @@ from symgrasp.controllers.wrist import Wrist
 from symgrasp.planner.errors import PlannerError, SymgraspError
 
 __all__ = [
-    "BEFORE_GRIP",
+    "CREEP_FREE",
     "PHASES",
     "TIME_LIMITS",
     "GraspPlanner",
@@ -63,9 +63,10 @@ TIME_LIMITS = {
     "release": 4.0,
 }
 PHASES = tuple(TIME_LIMITS)
-# The phases before the pads touch the object (`Rig.free_phases` of a still object: resting
-# on a still table, nothing loads it sideways, and nothing creeps).
-BEFORE_GRIP = PHASES[: PHASES.index("close")]
+# The phases in which a still object's creep changes nothing (`Rig.free_phases`): before
+# the pads touch it (resting on a still table, nothing loads it sideways) and the release
+# (the hold has been scored; the object is put down).
+CREEP_FREE = (*PHASES[: PHASES.index("close")], "release")
 LOOKING_PHASES = ("survey", "inspect", "parallax")
 
 

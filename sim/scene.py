@@ -128,11 +128,15 @@ class Scene:
             or self.object_position(k)[2] < TABLE_HEIGHT
         )
 
-    def settle(self, max_time: float = 2.0) -> SettleReport:
+    def settle(self, max_time: float = 2.0, no_slip: bool = True) -> SettleReport:
         """Step with the robot holding home until the objects are at rest.
 
         Args:
             max_time: longest simulated time to wait [s].
+            no_slip: run MuJoCo's no-slip post-solver at the model's iterations; False:
+                without it (restored after), for objects on a still table: it stops a
+                held object's creep and costs 10 times the rest of a step on an object
+                of many pieces (`symgrasp.controllers.rig.Rig.begin_phase`).
 
         Returns:
             Whether everything came to rest, how long it took, and what fell off.
@@ -142,12 +146,17 @@ class Scene:
         t0 = self.data.time
         at_rest = False
         before = self._object_poses()
-        while not at_rest and self.data.time - t0 < max_time - 1e-9:
-            for _ in range(window):
-                self.step()
-            now = self._object_poses()
-            at_rest = _at_rest(before, now)
-            before = now
+        iterations = self.model.opt.noslip_iterations
+        if not no_slip:
+            self.model.opt.noslip_iterations = 0
+        try:
+            while not at_rest and self.data.time - t0 < max_time - 1e-9:
+                self.step(window)
+                now = self._object_poses()
+                at_rest = _at_rest(before, now)
+                before = now
+        finally:
+            self.model.opt.noslip_iterations = iterations
         return SettleReport(
             at_rest=at_rest, time=float(self.data.time - t0), off_table=self.off_table()
         )

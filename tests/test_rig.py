@@ -43,3 +43,14 @@ def test_a_control_period_is_its_physics_steps_one_by_one_bit_for_bit():
     assert rig.data.time == one_by_one.time
     assert np.array_equal(rig.data.qpos, one_by_one.qpos)
     assert np.array_equal(rig.data.qvel, one_by_one.qvel)
+
+
+def test_the_no_slip_solver_is_off_in_the_free_phases_only():
+    model = mujoco.MjModel.from_xml_path(str(robot.SCENE_PATH))
+    compiled = model.opt.noslip_iterations
+    rig = Rig(model, mujoco.MjData(model))
+    rig.free_phases = frozenset({"survey"})
+    rig.begin_phase("survey", 2.0)
+    assert model.opt.noslip_iterations == 0 and rig.deadline == rig.data.time + 2.0
+    rig.begin_phase("close", 1.0)
+    assert model.opt.noslip_iterations == compiled > 0 and rig.phase == "close"

@@ -204,9 +204,11 @@ def test_workspace_is_on_the_table_and_reachable_with_the_camera_offset():
 def test_settle_reports_an_object_that_fell_off_the_table():
     scene = build_scene([load_object("sphere")], mu=0.5, seed=0)
     scene.place(0, np.array([1.1, 0.0, TABLE_HEIGHT + 0.2]), np.array([1.0, 0, 0, 0]))
-    report = scene.settle(max_time=1.0)
+    iterations = scene.model.opt.noslip_iterations
+    report = scene.settle(max_time=1.0, no_slip=False)
     assert report.off_table == ("sphere",)
     assert not report.ok
+    assert scene.model.opt.noslip_iterations == iterations > 0  # restored after settling
 
 
 @pytest.mark.parametrize("mu", [-0.1, float("nan")])

@@ -44,7 +44,7 @@ PROFILED = {
     ("sim/scene.py", "settle"): "settling before the robot moves",
     ("sim/render.py", "_render"): "rendering the wrist images",
     ("planner/silhouette.py", "find_silhouettes"): "silhouettes",
-    ("controllers/ik.py", "path"): "IK paths (mink)",
+    ("controllers/ik.py", "path"): "IK paths (closed form)",
     ("~", "<built-in method mujoco._functions.mj_step>"): "physics (mj_step)",
     ("symgrasp/tasks/episode.py", "monitor"): "monitors (every step)",
 }

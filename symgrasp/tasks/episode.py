@@ -44,7 +44,7 @@ from symgrasp.controllers.errors import ControlError
 from symgrasp.controllers.failures import Failure, FailureKind
 from symgrasp.controllers.rig import Rig
 from symgrasp.controllers.sequence import (
-    BEFORE_GRIP,
+    CREEP_FREE,
     PHASES,
     GraspPlanner,
     GraspSequence,
@@ -152,7 +152,7 @@ class GraspEpisode:
         self._qacc, self._xpos = data.qacc, data.xpos[self.body]
         self._warning_counts = data.warning.number
         self._vertices = np.asarray(self.object.vertices)
-        self.settle = self.scene.settle(SETTLE_MAX_TIME)
+        self.settle = self.scene.settle(SETTLE_MAX_TIME, no_slip=c.motion is not None)
 
     def monitor(self) -> None:
         """Raises ControlError on a physics blow-up or the object off the table."""
@@ -246,8 +246,8 @@ class GraspEpisode:
             on_frame = self.on_frame
             rig.on_frame = lambda: on_frame(scene, rig.phase, self.sequence.state.grasp)
         self.dynamics = attach_dynamics(self)  # a moving object, the closed loop (or None)
-        if self.dynamics is None:  # a still object: no-slip solver from the close on
-            rig.free_phases = frozenset(BEFORE_GRIP)
+        if self.dynamics is None:  # a still object: the no-slip solver holding it only
+            rig.free_phases = frozenset(CREEP_FREE)
         self._sim_start = scene.data.time
         state = self.sequence.state
         if self.settle.off_table:
