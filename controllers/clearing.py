@@ -58,9 +58,6 @@ PICK_PHASES = tuple(PICK_LIMITS)
 # quill did not settle (tracking error 2.5 mm with the box).
 TRAVEL_BELOW_TOP = 0.02  # [m]
 DROP_WAIT = 0.25  # jaws open over the bin before the arm leaves [s]
-# The jaws come down at the free-move speed to this far above their grasp height plus the
-# pad height (the pad bottoms then clear the object's top by the margin), then slowly.
-FAST_APPROACH_MARGIN = 0.02  # [m]
 LIFT_SPEED = 0.25  # lifting to the travelling height [m/s]
 GRASP_BAND = 0.002  # half width of the band along a grasp that identifies its object [m]
 DEFER_RADIUS = 0.02  # a survey region this near a deferred object is that object [m]
@@ -236,7 +233,7 @@ class Picker:
             grasping = grasping_of(pick.body)
         body = pick.body
         approach = (
-            ("pre_grasp", lambda: self._pre_grasp(grasping, st)),
+            ("pre_grasp", grasping.pre_grasp),
             ("descend", grasping.descend),
             ("close", grasping.close),
         )
@@ -334,16 +331,6 @@ class Picker:
 
     def _nothing_there(self) -> None:
         raise ControlError("no object lies where the inspection saw one", FailureKind.LOST_OBJECT)
-
-    def _pre_grasp(self, grasping: Grasping, st: SequenceState) -> None:
-        """Over the grasp at the travelling height, then straight down at the free-move
-        speed to FAST_APPROACH_MARGIN above the pads' reach (the slow descent follows).
-        Straight down: the jaws' column is clear of the neighbours at every height."""
-        grasping.pre_grasp()
-        z_fast = st.grasp_z + self.setup.pad_height + FAST_APPROACH_MARGIN
-        p, _ = self.rig.tcp
-        if z_fast < p[2]:
-            self.rig.move_to(np.array([*p[:2], z_fast]), st.yaw)
 
     def _lift(self, grasping: Grasping, st: SequenceState) -> None:
         """Straight up to the travelling height at `LIFT_SPEED` (one move instead of the

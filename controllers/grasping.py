@@ -44,9 +44,9 @@ APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
 # The descent and the put-down come at the free move's speed (`MOVE_SPEED`, bounded by the
 # quill's `JOINT_SPEED`) to FAST_APPROACH_MARGIN above where something can touch, then at
 # APPROACH_SPEED: the descent until the pad bottoms are the margin above the contour's top
-# (where the pads land when they are not beside the object; the clearing task's rule,
-# `symgrasp.controllers.clearing`), the put-down until the object's bottom is the margin
-# above the table. Measured (docs/RESULTS.md, "Episode speed"): the descent 1.67 -> 0.99 s,
+# (where the pads land when they are not beside the object; the clearing task's picks
+# descend the same way), the put-down until the object's bottom is the margin above the
+# table. Measured (docs/RESULTS.md, "Episode speed"): the descent 1.67 -> 0.99 s,
 # the release 1.96 -> 1.29 s of simulated time (medians of 10 episodes), the default suite's
 # success unchanged episode by episode.
 FAST_APPROACH_MARGIN = 0.02  # [m]
