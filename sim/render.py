@@ -194,8 +194,8 @@ def _mjv_scene(model: mujoco.MjModel, key: bytes) -> mujoco.MjvScene:
     ``mjv_makeScene`` sizes its buffers from what the key digests (skins, flexes), and
     ``mjv_updateScene`` rewrites every geom, light and camera of it from the model and
     data it is given at each render, so the renderers of the episodes on one compiled
-    scene share one: making one (and freeing it after the episode) cost 20 to 60 ms, as
-    much as an image (docs/RESULTS.md, "Episode speed"). One renderer draws at a time,
+    scene share one: making one and freeing it cost 44 ms at load 10 (0.22 s at load
+    17), about an image (docs/RESULTS.md, "Episode speed"). One renderer draws at a time,
     and ``mujoco.Renderer.render`` restores the flags it sets for depth and segmentation.
     """
     scene = _CONTEXTS.scenes.get(key)
