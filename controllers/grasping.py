@@ -43,12 +43,12 @@ from symgrasp.planner.spline_fit import SMOOTHING_WORLD
 APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
 # The descent and the put-down come at the free move's speed (`MOVE_SPEED`, bounded by the
 # quill's `JOINT_SPEED`) to FAST_APPROACH_MARGIN above where something can touch, then at
-# APPROACH_SPEED: the descent until the pad bottoms are the margin above the contour's top
-# (where the pads land when they are not beside the object; the clearing task's picks
-# descend the same way), the put-down until the object's bottom is the margin above the
-# table. Measured (docs/RESULTS.md, "Episode speed"): the descent 1.67 -> 0.99 s,
-# the release 1.96 -> 1.29 s of simulated time (medians of 10 episodes), the default suite's
-# success unchanged episode by episode.
+# APPROACH_SPEED: the descent until the pad bottoms are the margin above where the pad tops
+# will be (just above the contour at the contacts: where the pads land when they are not
+# beside the object; the clearing task's picks descend the same way), the put-down until
+# the object's bottom is the margin above the table. Measured (docs/RESULTS.md, "Episode
+# speed"): the descent 1.67 -> 0.99 s, the release 1.96 -> 1.29 s of simulated time
+# (medians of 10 episodes), nothing that succeeded in the default suite failed.
 FAST_APPROACH_MARGIN = 0.02  # [m]
 # After the put-down the jaws open this much wider than they held the object before the
 # arm leaves (at most RELEASE_WAIT): the pads then stand clear of it (they open at about
@@ -232,9 +232,8 @@ class Grasping:
         z_min = setup.table_height + TABLE_CLEARANCE + 0.5 * setup.pad_height
         z_min -= float(self.wrist.p_tcp_pad[2])
         target = np.array([*st.grasp.centre[:2], st.grasp_z])
-        # the pad bottoms FAST_APPROACH_MARGIN above the contour's top
-        pad_bottom = float(self.wrist.p_tcp_pad[2]) - 0.5 * setup.pad_height
-        z_fast = float(self.world_contour()[:, 2].max()) + FAST_APPROACH_MARGIN - pad_bottom
+        # the pad bottoms FAST_APPROACH_MARGIN above the pad tops at the grasp
+        z_fast = st.grasp_z + setup.pad_height + FAST_APPROACH_MARGIN
         above = target[2] < z_fast < rig.tcp[0][2]
         fast = ((np.array([*target[:2], z_fast]), MOVE_SPEED),) if above else ()
         try:

@@ -214,7 +214,9 @@ def test_an_object_that_never_settled_is_not_scored(monkeypatch):
     monkeypatch.setattr(
         sim_scene.Scene,
         "settle",
-        lambda self, max_time=2.0: dataclasses.replace(settle(self, max_time), at_rest=False),
+        lambda self, max_time=2.0, **kw: dataclasses.replace(
+            settle(self, max_time, **kw), at_rest=False
+        ),
     )
     record = run_episode(EpisodeConfig(object="box", seed=0))
     assert not record.success and not record.settled
