@@ -47,7 +47,7 @@ APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
 # will be (just above the contour at the contacts: where the pads land when they are not
 # beside the object; the clearing task's picks descend the same way), the put-down until
 # the object's bottom is the margin above the table. Measured (docs/RESULTS.md, "Episode
-# speed"): the descent 1.67 -> 0.99 s, the release 1.96 -> 1.29 s of simulated time
+# speed"): the descent 1.67 -> 1.01 s, the release 1.96 -> 1.29 s of simulated time
 # (medians of 10 episodes), nothing that succeeded in the default suite failed.
 FAST_APPROACH_MARGIN = 0.02  # [m]
 # After the put-down the jaws open this much wider than they held the object before the
