@@ -200,7 +200,10 @@ class ClosedLoop:
         log.speed = float(np.linalg.norm(self.filter.velocity()[1:]))
 
     def close(self) -> None:
+        """The squeeze, the servo on the prediction; no frames (from the grasp height the
+        camera sees the object too aslant to measure, and no surprise can be acted on)."""
         z = self.state.grasp_z
+        self.next_frame = np.inf
         self.grasping.close(step=lambda: self.servo_step(z))
 
     # ------------------------------------------------------------------ the loop

@@ -12,8 +12,12 @@ follows the object, so that a belt cannot carry it out of view before the plan.
   inside it), or cut by the border over `CUT_FRAMES` frames in a row (an object moves a
   few millimetres in a frame period, the arm's own shadow moves with the arm), or at the
   first view whose last frame shows only regions cut by the border (the candidates; when
-  the inspection loses every one of them, shadows, the survey goes on to the next view).
-  Only regions inside the survey views' footprints count (not the bin beside the table).
+  the inspection loses every one of them, shadows, the survey goes on to the next view);
+  after the last view, the last region seen cut on the way is the candidate; with none,
+  the survey goes on once over the views `OUTER_STEP` beyond them along x (a belt may
+  have carried the object out of the views' footprints before they were taken).
+  Only regions within `BELT_MARGIN` of the views' footprints count, and none the caller
+  put off (`Looking.deferred`: the clearing's failed picks and its bin).
 - inspect (follow): mink servoes the camera over the region's predicted centroid on the
   table (a constant-velocity fit over `FOLLOW_WINDOW` of its whole sightings; a sighting
   cut by the image border re-centres the prediction on it); it ends when the region is
@@ -40,6 +44,8 @@ from symgrasp.planner.silhouette import Silhouette, find_silhouettes
 from symgrasp.planner.tracking import ConstantVelocityFilter
 
 CONFIRM_DIST = 0.012  # a region in two successive frames within this on the table [m]
+OUTER_STEP = 0.2  # the views beyond: each survey view moved this far along x, both ways [m]
+BELT_MARGIN = 0.08  # regions this far beyond the survey views' footprints count [m]
 CUT_FRAMES = 3  # a region cut by the border seen in this many frames in a row is followed
 VIEW_SETTLE = 0.2  # frames taken this long at each survey view after the path [s]
 FOLLOW_WINDOW = 0.3  # the follow's constant-velocity fit over this much of the past [s]
@@ -63,6 +69,8 @@ class FollowingLook:
         self.kinematics = self.rig.ik.kinematics
         self.fit = ConstantVelocityFilter(FOLLOW_WINDOW, dim=2)
         self.views: list[np.ndarray] = []  # survey views not yet travelled to
+        self.last_cut: list[np.ndarray] = []  # the last region seen cut by the border, if any
+        self.outer: list[np.ndarray] | None = None  # views beyond the survey's, not yet used
         self.phases = {"survey": self.survey, "inspect": self.inspect}
 
     # ------------------------------------------------------------------ survey
@@ -72,6 +80,11 @@ class FollowingLook:
         views = np.asarray(self.looking.setup.survey_xy, dtype=float)
         p, _ = self.rig.tcp  # the nearest view first, as the clearing does
         self.views = list(views[np.argsort(np.linalg.norm(views - p[:2], axis=1), kind="stable")])
+        step = np.array([OUTER_STEP, 0.0])
+        outer = np.concatenate([views + step, views - step])
+        last = self.views[-1]  # beyond, the nearest to the last view first
+        self.outer = list(outer[np.argsort(np.linalg.norm(outer - last, axis=1), kind="stable")])
+        self.all_views = np.concatenate([views, outer])
         self._survey_on()
 
     def _survey_on(self) -> None:
@@ -99,8 +112,9 @@ class FollowingLook:
                 next_frame = rig.data.time + 1.0 / TRACK_RATE
                 silhouettes, camera = self._frame()
                 regions = [(self.looking.table_xy(camera, s.centroid), s) for s in silhouettes]
-                regions = [(xy, sil) for xy, sil in regions if self._surveyed(xy, camera)]
+                regions = [(xy, sil) for xy, sil in regions if self._counts(xy, camera)]
                 cut = [xy for xy, sil in regions if sil.touches_border]
+                self.last_cut = cut[:1] or self.last_cut
                 seen = []  # (table point, frames in a row it was seen) of this frame's regions
                 for xy, sil in regions:
                     runs = [n for p, n in previous if self._again(p, xy, sil, camera)]
@@ -112,6 +126,14 @@ class FollowingLook:
             if cut:  # the view's last frame cuts a region: follow it (an object, or a shadow)
                 self._found(cut)
                 return
+        if self.last_cut:  # the last region seen cut on the way (a belt carried it off)
+            self._found(self.last_cut)
+            self.last_cut = []
+            return
+        if self.outer is not None:  # nothing anywhere: look beyond the views, once
+            self.views, self.outer = self.outer, None
+            self._survey_on()
+            return
         raise ControlError(
             f"{len(self.looking.setup.survey_xy)} survey views show nothing (an empty table, "
             "or an object larger than the wrist camera's view)",
@@ -123,13 +145,16 @@ class FollowingLook:
         self.state.candidates = candidates
         self.state.object_xy = candidates[0]
 
-    def _surveyed(self, xy: np.ndarray, camera) -> bool:
-        """Whether a table point [m] lies in a survey view's footprint (seen on the way, a
-        region beside the workspace, such as the bin, is not the survey's)."""
+    def _counts(self, xy: np.ndarray, camera) -> bool:
+        """Whether a region seen at a table point [m] is the survey's: within `BELT_MARGIN`
+        of a survey view's footprint, or one beyond (where a belt may have carried an
+        object), and not put off by the caller (`Looking.deferred`: the clearing's bin)."""
         K, height = camera.K, camera.position[2] - self.looking.setup.table_height
-        half_u, half_v = K[0, 2] / K[0, 0] * height, K[1, 2] / K[1, 1] * height  # [m]
-        d = np.abs(np.asarray(self.looking.setup.survey_xy, dtype=float) - xy)
-        return bool(np.any((d[:, 1] < half_u) & (d[:, 0] < half_v)))  # columns along y
+        half_u = K[0, 2] / K[0, 0] * height + BELT_MARGIN  # [m], image columns along y
+        half_v = K[1, 2] / K[1, 1] * height + BELT_MARGIN
+        d = np.abs(self.all_views - xy)
+        inside = bool(np.any((d[:, 1] < half_u) & (d[:, 0] < half_v)))
+        return inside and not self.looking.deferred(xy)
 
     def _again(self, p: np.ndarray, xy: np.ndarray, sil: Silhouette, camera) -> bool:
         """Whether this frame's region at ``xy`` [m] is one seen at ``p`` in the last frame:

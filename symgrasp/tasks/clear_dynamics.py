@@ -8,8 +8,9 @@ the `symgrasp.controllers.clearing.Picker` its ``closed`` factory: per pick, a `
 on the pick's state and looking, with the live wrist frames at
 `symgrasp.tasks.dynamics.TRACK_SIZE`, a colour and depth view of one instant (the depth with
 the sensor's noise, `symgrasp.tasks.setup.noisy_depth`) and the ground truth of the picked
-object's motion since that view (for the tracking record only). `left_workspace` names the
-objects the belt carried out of the workspace unpicked.
+object's motion since that view (for the tracking record only); its survey, looking on the
+way, does not take what lies in the bin for an object (`over_bin`). `left_workspace` names
+the objects the belt carried out of the workspace unpicked.
 """
 
 from __future__ import annotations
@@ -23,11 +24,14 @@ from symgrasp.controllers.looking import Looking
 from symgrasp.controllers.rig import Rig
 from symgrasp.controllers.servo import ClosedLoop
 from symgrasp.controllers.state import SequenceState
+from symgrasp.sim.drop_bin import DEFAULT_BIN
 from symgrasp.sim.motion import MotionDriver, draw_motion
 from symgrasp.sim.render import wrist_camera
 from symgrasp.sim.workspace import WORKSPACE
 from symgrasp.tasks.dynamics import TRACK_SIZE
 from symgrasp.tasks.setup import noisy_depth
+
+BIN_MARGIN = 0.03  # a region this near the bin's walls is the bin's (its walls, its rim) [m]
 
 
 class BeltPicks:
@@ -52,6 +56,8 @@ class BeltPicks:
         object is identified)."""
         episode, scene = self.episode, self.episode.scene
         renderer = episode.renderer
+        deferred = looking.deferred  # the picker's; the survey looks over the bin on its way
+        looking.deferred = lambda xy: deferred(xy) or self.over_bin(xy)
         at_view: dict[str, np.ndarray] = {}
         sequence = SimpleNamespace(
             rig=self.rig, state=state, setup=looking.setup, looking=looking, grasping=None
@@ -74,6 +80,12 @@ class BeltPicks:
 
         loop = ClosedLoop(sequence, frame, depth_view, truth)
         return loop
+
+    @staticmethod
+    def over_bin(xy: np.ndarray) -> bool:
+        """Whether a table point [m] lies over the bin (its walls with `BIN_MARGIN`)."""
+        d = np.abs(np.asarray(xy, dtype=float) - np.asarray(DEFAULT_BIN.centre))
+        return bool(np.all(d <= np.asarray(DEFAULT_BIN.inner_half) + BIN_MARGIN))
 
     def left_workspace(self, names: list[str], where: list[str]) -> tuple[str, ...]:
         """The objects not in the bin whose centre is outside the workspace."""
