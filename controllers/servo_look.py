@@ -60,7 +60,7 @@ class FollowingLook:
     Args:
         loop: the `ClosedLoop` of the episode (its rig, sequence state, live frames); its
             ``prior`` is set to the follow's last `FOLLOW_WINDOW` of whole sightings when
-            the inspection view is taken (`symgrasp.controllers.servo.Sightings`).
+            the inspection view is taken (`symgrasp.controllers.servo_geometry.Sightings`).
     """
 
     def __init__(self, loop):
