@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from symgrasp.planner.boundary_confirm import confirmed
 from symgrasp.planner.bspline import Contour
 from symgrasp.planner.depth_image import as_depth
 from symgrasp.planner.errors import PlannerError
@@ -121,6 +122,7 @@ class _Outline:
     contour_px: Contour
     samples_px: np.ndarray
     q_plane: np.ndarray
+    raw_px: np.ndarray  # the boundary samples the pixel contour was fitted to (N, 2) [px]
 
 
 def _outline(points_px, scene: RGBDObjects, intrinsics, fallback, footprint, inward=1.0):
@@ -138,7 +140,7 @@ def _outline(points_px, scene: RGBDObjects, intrinsics, fallback, footprint, inw
         footprint,
     )
     spacing = float(np.median(np.linalg.norm(np.diff(q[:, :2], axis=0), axis=1)))
-    return _Outline(contour, samples, tidy_outline(q, max(0.5 * spacing, MIN_STEP_M)))
+    return _Outline(contour, samples, tidy_outline(q, max(0.5 * spacing, MIN_STEP_M)), points_px)
 
 
 def _neighbour_outline(sil: Silhouette, scene: RGBDObjects, intrinsics, fallback):
@@ -194,6 +196,10 @@ def _plan(outline: _Outline, find, gripper, mu, neighbours, intrinsics, scene, q
         if len(grasps)
         else np.zeros((0, 2, 2))
     )
+    if len(grasps):  # less the grasps the raw boundary contradicts (`boundary_confirm`)
+        keep = confirmed(contacts_px, np.array([g.mu_required for g in grasps]), outline.raw_px)
+        grasps = tuple(g for g, k in zip(grasps, keep, strict=True) if k)
+        contacts, contacts_px = contacts[keep], contacts_px[keep]
     half_band = 0.5 * gripper.jaw_depth if isinstance(gripper, ParallelJawGripper) else 0.0
     metric = metric_fields(
         grasps,

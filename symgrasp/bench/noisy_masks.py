@@ -33,6 +33,8 @@ from symgrasp.bench.mask_truth import HEIGHT, WIDTH, TrueRegion
 from symgrasp.planner import shapes
 
 JITTER_CORRELATION_PX = 1.0  # blur of the jitter field's white noise [px]
+SIZES_PX = (110.0, 380.0)  # range of a mask's drawn extent [px]
+SMALL_SIZES_PX = (30.0, 110.0)  # small objects: a real frame's objects span 14 to 264 px
 
 POLYGONS = ("rectangle", "square", "octagon", "hexagon", "triangle", "trapezoid",
             "l_shape", "t_shape", "u_shape", "cross")  # fmt: skip
@@ -150,13 +152,19 @@ def _boundary_discs(region: TrueRegion, rng, count: int, depth, length) -> list:
     return discs
 
 
-def noisy_mask(seed: int, shape: str | None = None, jitter_px: float | None = None,
-               defects: bool = True) -> NoisyMask:  # fmt: skip
+def noisy_mask(
+    seed: int,
+    shape: str | None = None,
+    jitter_px: float | None = None,
+    defects: bool = True,
+    sizes_px: tuple[float, float] = SIZES_PX,
+) -> NoisyMask:
     """The synthetic mask of ``seed`` (module doc); ``shape`` and ``jitter_px`` override
-    the seed's draw, ``defects`` False cuts no bites, notches or holes."""
+    the seed's draw, ``defects`` False cuts no bites, notches or holes, ``sizes_px`` the
+    range of the extent drawn (`SMALL_SIZES_PX` for small objects)."""
     rng = np.random.default_rng(seed)
     name = shape or SHAPES[int(rng.integers(len(SHAPES)))]
-    size = rng.uniform(110, 380)
+    size = rng.uniform(*sizes_px)
     base = true_shape(name, rng, size)
     jitter = rng.uniform(0.3, 0.7) if jitter_px is None else jitter_px
     counts = (int(rng.integers(0, 3)), int(rng.integers(0, 3)), int(rng.integers(0, 3)))

@@ -9,7 +9,8 @@ git and patched in for the run (`baseline_fit`); "after" is the working tree. Si
   fit was tuned on, 1000-1999 held out): planned by `plan_image` with 8 x 24 px jaws, each
   accessible grasp checked against the analytic truth
   (`symgrasp.bench.mask_truth.check_grasp`: contacts within 1 px of the true boundary,
-  mu_required within 0.05 of what it needs there). Printed: the fraction of masks whose
+  mu_required within 0.05 of what it needs there), at 110 to 380 px and small (30 to
+  110 px, `symgrasp.bench.noisy_masks.SMALL_SIZES_PX`). Printed: the fraction of masks whose
   every accessible grasp passes, whose top grasp and top three pass, the mean number of
   grasps and the mean planning time;
 - anti-aliased polygons (`polygon_drawing`, 9 shapes x 12 seeds): the fraction planned
@@ -36,7 +37,13 @@ from typing import NamedTuple
 import numpy as np
 
 from symgrasp.bench.mask_truth import check_grasp
-from symgrasp.bench.noisy_masks import facing_side_middles, noisy_mask, polygon_drawing
+from symgrasp.bench.noisy_masks import (
+    SIZES_PX,
+    SMALL_SIZES_PX,
+    facing_side_middles,
+    noisy_mask,
+    polygon_drawing,
+)
 from symgrasp.planner.errors import SymgraspError
 from symgrasp.planner.gripper import ParallelJawGripper
 
@@ -103,14 +110,15 @@ class MaskScores(NamedTuple):
     seconds: float  # mean planning time [s]
 
 
-def mask_scores(seeds) -> MaskScores:
-    """`MaskScores` of the masks of ``seeds`` with the planner as it is patched now."""
+def mask_scores(seeds, sizes_px: tuple[float, float] = SIZES_PX) -> MaskScores:
+    """`MaskScores` of the masks of ``seeds`` (extents drawn from ``sizes_px``) with the
+    planner as it is patched now."""
     from symgrasp.planner.pipeline import plan_image
 
     every = top1 = top3 = 0
     counts, seconds = [], []
     for seed in seeds:
-        mask = noisy_mask(seed)
+        mask = noisy_mask(seed, sizes_px=sizes_px)
         start = time.perf_counter()
         try:
             plan = plan_image(mask.image, gripper=JAWS_PX, grasp_mode="external")
@@ -188,6 +196,12 @@ def _measure(quick: bool) -> dict[str, tuple]:
     return {
         f"masks, seeds {tuning.start}-{tuning.stop - 1} (tuning)": mask_scores(tuning),
         f"masks, seeds {held_out.start}-{held_out.stop - 1} (held out)": mask_scores(held_out),
+        f"small masks, seeds {tuning.start}-{tuning.stop - 1} (tuning)": mask_scores(
+            tuning, SMALL_SIZES_PX
+        ),
+        f"small masks, seeds {held_out.start}-{held_out.stop - 1} (held out)": mask_scores(
+            held_out, SMALL_SIZES_PX
+        ),
         "drawn polygons": drawing_scores(drawn),
         "noisy closed curves": noisy_curve_scores(),
     }

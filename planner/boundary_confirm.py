@@ -1,0 +1,82 @@
+"""Grasps confirmed by the raw boundary: a fitted contour's claim checked against the
+samples it was fitted to.
+
+The fit (`symgrasp.planner.bspline.Contour.fit`) smooths a silhouette's boundary at the
+scale of its spans; on a real sensor's mask that scale can hide a side's slope (a staircase
+read as a straight side, a rounded corner as a continuum of normals), and a grasp then
+claims less friction than the boundary under its contacts needs: a type 1 grasp claiming
+``mu_required`` 0 where the mask's own sides meet the closing line at 6 to 37 degrees.
+
+Here each contact is measured again on the raw boundary samples: the total-least-squares
+line of the samples within `REACH_PX` of it gives the boundary's tangent t there, and the
+friction the boundary needs at the contact is |t . c| / |t x c| (c the unit closing line
+p1 -> p2: the tangent of the angle between the boundary's normal and c). A grasp is
+contradicted when, at either contact, that need exceeds its claimed ``mu_required`` by more
+than `MU_TOLERANCE` plus `SE_FACTOR` standard errors of the measured slope (the line's
+angle has standard error rms(across) / (rms(along) sqrt(n - 2)) [rad]; its tangent's, that
+over cos^2 of the angle): noise does not drop a true grasp, a side the fit misread does.
+A contact with fewer than `MIN_SAMPLES` samples in reach (a boundary run the sensor
+missed) cannot be measured and does not count against the grasp.
+
+Tuned on the synthetic masks of `symgrasp.bench.noisy_masks` (seeds 0-59 of the tuning
+range 0-999) and the real masks of `symgrasp.bench.real_masks`; the held-out figures are
+in docs/RESULTS.md. Pixels throughout.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+REACH_PX = 6.0  # boundary samples within this of a contact measure its slope [px]
+MU_TOLERANCE = 0.1  # a need this far over the claim (plus the noise) contradicts it
+SE_FACTOR = 2.0  # ... plus this many standard errors of the measured need
+MIN_SAMPLES = 4  # fewer samples in reach: the contact is not measured
+
+
+def boundary_need(boundary_px: np.ndarray, contact_px: np.ndarray, closing: np.ndarray):
+    """(need, standard error) of the friction the raw boundary needs at a contact, or None.
+
+    Args:
+        boundary_px: the silhouette's boundary samples, (N, 2) [px].
+        contact_px: the contact, (2,) [px].
+        closing: the unit closing line p1 -> p2, (2,).
+
+    Returns:
+        (|tan a|, its standard error), a the angle between the boundary's normal and the
+        closing line; None when fewer than `MIN_SAMPLES` samples lie within `REACH_PX`.
+    """
+    near = boundary_px[np.linalg.norm(boundary_px - contact_px, axis=1) <= REACH_PX]
+    if len(near) < MIN_SAMPLES:
+        return None
+    _, spread, axes = np.linalg.svd(near - near.mean(axis=0), full_matrices=False)
+    along, across = spread / np.sqrt(len(near))
+    tangent = axes[0]
+    cos_t = abs(float(tangent @ closing))  # = |sin a|
+    sin_t = max(np.sqrt(max(1.0 - cos_t**2, 0.0)), 1e-9)  # = |cos a|
+    se_angle = across / (max(along, 1e-12) * np.sqrt(max(len(near) - 2, 1)))
+    return cos_t / sin_t, se_angle / sin_t**2
+
+
+def confirmed(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarray):
+    """Which grasps the raw boundary does not contradict (module doc).
+
+    Args:
+        contacts_px: each grasp's contacts p1, p2, (G, 2, 2) [px].
+        mu_claimed: each grasp's ``mu_required``, (G,).
+        boundary_px: the boundary samples the contour was fitted to, (N, 2) [px].
+
+    Returns:
+        Bool array (G,): True where the grasp stands.
+    """
+    keep = np.ones(len(contacts_px), dtype=bool)
+    boundary = np.asarray(boundary_px, dtype=float)
+    for k, (pair, mu) in enumerate(zip(contacts_px, mu_claimed, strict=True)):
+        chord = pair[1] - pair[0]
+        size = float(np.linalg.norm(chord))
+        if size <= 0:
+            continue
+        for contact in pair:
+            need = boundary_need(boundary, contact, chord / size)
+            if need is not None and need[0] - mu > MU_TOLERANCE + SE_FACTOR * need[1]:
+                keep[k] = False
+    return keep
