@@ -143,13 +143,14 @@ def test_rendered_wrist_image_of_an_extruded_ellipse():
     from symgrasp.sim.render import SceneRenderer, wrist_camera
     from symgrasp.sim.robot import gripper_from_model, gripper_geometry
     from symgrasp.sim.workspace import TABLE_HEIGHT
+    from symgrasp.tasks.setup import SURVEY_XY
 
     obj = load_object("ellipse")
     scene = build_scene([obj], 0.5, 3)
     body = int(scene.ids.object_bodies[0])
     scene.settle(2.0)
     setup = SequenceSetup(
-        survey_xy=np.array([[0.35, 0.0], [0.3, 0.2], [0.3, -0.2]]),
+        survey_xy=SURVEY_XY,
         table_height=TABLE_HEIGHT,
         mu=0.5,
         gripper=gripper_from_model(scene.model),
