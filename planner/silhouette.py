@@ -26,14 +26,7 @@ is at least 200 px on its short side):
    half resolution, halve: a U on a checker table was cut in two at the edge of the arm's
    shadow there). When nothing is found at half resolution, every full-resolution
    silhouette is taken. A region the opening removes even there (under 3 px wide) is
-   named in the error when no object is left. Small objects (under `SMALL_EXTENT_PX`
-   across) are traced again at full resolution: at half resolution their boundary has a
-   sample every 2 to 3 px and the opening and closing round their corners over 4 to 6 px,
-   a large part of a 50 px object's side (real depth-camera masks of 14 to 264 px: the
-   share of grasps passing the mask check 59 % -> 79 %, `symgrasp bench --only
-   real_masks`); the full-resolution silhouette replaces the half-resolution one where
-   exactly one meets it with an area within `SMALL_AREA_AGREEMENT` (a segmentation that
-   cut differently at full resolution keeps the half-resolution silhouette).
+   named in the error when no object is left.
 4. Sub-pixel boundary (`symgrasp.planner.subpixel`): each traced boundary point is moved
    along its normal to the peak of the colour-gradient magnitude of the full-resolution
    image (smoothed by ``refine_sigma_px`` around the object, which averages noise along
@@ -191,8 +184,6 @@ def as_rgb(image: np.ndarray) -> np.ndarray:
 
 
 MIN_WIDTH_PX = 3  # the 3 x 3 opening removes anything narrower at the working resolution
-SMALL_EXTENT_PX = 110  # objects narrower than this [px] are traced at full resolution
-SMALL_AREA_AGREEMENT = 0.25  # ... when the full-resolution area is within this share
 
 
 @dataclass(frozen=True)
@@ -317,22 +308,19 @@ def find_silhouettes(
         )
     detection = _detect(img, config, 2 if min(height, width) >= 200 else 1, depth)
     found = _silhouettes(img, detection, config)
-    if detection.scale == 2 and (detection.lost or not found or any(map(_small, found))):
-        # thin objects (under 6 px wide) vanish at half resolution, small ones lose their
-        # corners: look at full resolution
+    if detection.scale == 2 and (detection.lost or not found):
+        # thin objects (under 6 px wide) vanish at half resolution: look at full
         lost = detection.lost_mask
         detection = _detect(img, config, 1, depth)
         full = _silhouettes(img, detection, config)
-        if found:
-            thin = []
-            if lost is not None:
-                lost = lost.repeat(2, axis=0).repeat(2, axis=1)[:height, :width]
-                thin = [s for s in full if _meets(s, lost)]
+        if found and lost is not None:
+            lost = lost.repeat(2, axis=0).repeat(2, axis=1)[:height, :width]
+            thin = [s for s in full if _meets(s, lost)]
             taken = np.zeros((height, width), bool)
             for s in thin:
                 u0, v0, u1, v1 = s.box
                 taken[v0:v1, u0:u1] |= s.box_mask
-            full = thin + [_at_full(s, full) for s in found if not _meets(s, taken)]
+            full = thin + [s for s in found if not _meets(s, taken)]
         found = full
     if not found:
         if detection.lost:
@@ -348,26 +336,6 @@ def find_silhouettes(
         )
     found.sort(key=lambda s: -s.area)
     return found
-
-
-def _small(silhouette: Silhouette) -> bool:
-    """Whether a silhouette spans under `SMALL_EXTENT_PX` (traced again at full resolution)."""
-    u0, v0, u1, v1 = silhouette.box
-    return max(u1 - u0, v1 - v0) < SMALL_EXTENT_PX
-
-
-def _at_full(sil: Silhouette, full: list[Silhouette]) -> Silhouette:
-    """A small half-resolution silhouette's full-resolution one: the one of ``full`` that
-    meets it, when exactly one does, also small, with an area within
-    `SMALL_AREA_AGREEMENT` of it; else (and for a large one) ``sil`` itself."""
-    if not _small(sil):
-        return sil
-    mask = np.zeros((sil.image_size[1], sil.image_size[0]), bool)
-    u0, v0, u1, v1 = sil.box
-    mask[v0:v1, u0:u1] = sil.box_mask
-    meet = [f for f in full if _meets(f, mask)]
-    agree = len(meet) == 1 and _small(meet[0])
-    return meet[0] if agree and abs(meet[0].area / sil.area - 1) <= SMALL_AREA_AGREEMENT else sil
 
 
 def _meets(silhouette: Silhouette, pixels: np.ndarray) -> bool:

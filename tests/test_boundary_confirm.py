@@ -1,12 +1,10 @@
 """Grasps confirmed by the raw boundary (`symgrasp.planner.boundary_confirm`), against
-lines and polygons of known slope, and small objects traced at full resolution."""
+lines and polygons of known slope."""
 
 import numpy as np
 import pytest
 
 from symgrasp.planner.boundary_confirm import MU_TOLERANCE, boundary_need, confirmed
-from symgrasp.planner.silhouette import SMALL_EXTENT_PX, find_silhouettes
-from symgrasp.sim import synthetic as syn
 
 
 def _ring(vertices: np.ndarray, spacing: float, noise: float, seed: int) -> np.ndarray:
@@ -58,26 +56,3 @@ def test_a_contact_where_the_boundary_is_missing_is_not_measured():
     far = np.array([[[-30.0, 30.0], [110.0, 30.0]]])  # both contacts 30 px off the boundary
     assert boundary_need(ring, far[0, 0], np.array([1.0, 0.0])) is None
     assert confirmed(far, np.array([0.0]), ring)[0]
-
-
-def test_a_small_square_is_traced_at_full_resolution():
-    """A 60 px square (under `SMALL_EXTENT_PX`) on a 640 x 480 image: its boundary has a
-    sample about every pixel (half resolution: every 2 to 3) and its corners are kept
-    within 1.5 px (the half-resolution opening rounds them by 3 px or more)."""
-    assert SMALL_EXTENT_PX > 60
-    a = 0.3
-    vertices = np.array([300.0, 200.0]) + 30.0 * np.sqrt(2) * np.column_stack(
-        [
-            np.cos(a + np.pi / 4 + np.arange(4) * np.pi / 2),
-            np.sin(a + np.pi / 4 + np.arange(4) * np.pi / 2),
-        ]
-    )
-    ends = zip(vertices, np.roll(vertices, -1, axis=0), strict=True)
-    dense = np.vstack(
-        [p + np.linspace(0, 1, 200, endpoint=False)[:, None] * (q - p) for p, q in ends]
-    )
-    (sil,) = find_silhouettes(syn.render([dense], [(30, 30, 200)], syn.SceneStyle(noise_sigma=3)))
-    step = np.linalg.norm(np.diff(sil.boundary, axis=0), axis=1)
-    assert np.median(step) < 1.5
-    for v in vertices:
-        assert np.linalg.norm(sil.boundary - v, axis=1).min() < 1.5
