@@ -10,13 +10,18 @@ claims less friction than the boundary under its contacts needs: a type 1 grasp 
 Here each contact is measured again on the raw boundary samples: the total-least-squares
 line of the samples within `REACH_PX` of it gives the boundary's tangent t there, and the
 friction the boundary needs at the contact is |t . c| / |t x c| (c the unit closing line
-p1 -> p2: the tangent of the angle between the boundary's normal and c). A grasp is
-contradicted when, at either contact, that need exceeds its claimed ``mu_required`` by more
-than `MU_TOLERANCE` plus `SE_FACTOR` standard errors of the measured slope (the line's
-angle has standard error rms(across) / (rms(along) sqrt(n - 2)) [rad]; its tangent's, that
-over cos^2 of the angle): noise does not drop a true grasp, a side the fit misread does.
+p1 -> p2: the tangent of the angle between the boundary's normal and c). A grasp's claim
+is contradicted when, at either contact, that need exceeds its claimed ``mu_required`` by
+more than `MU_TOLERANCE` plus `SE_FACTOR` standard errors of the measured slope (the
+line's angle has standard error rms(across) / (rms(along) sqrt(n - 2)) [rad]; its
+tangent's, that over cos^2 of the angle): noise does not contradict a true claim, a side
+the fit misread does. The grasp then claims what the boundary needs and ranks after every
+confirmed one (`confirmed_order`).
 A contact with fewer than `MIN_SAMPLES` samples in reach (a boundary run the sensor
-missed) cannot be measured and does not count against the grasp.
+missed) cannot be measured and does not count against the grasp. A contact further than
+`MAX_OFFSET_PX` from the raw boundary (the distance to its nearest segment) is dropped:
+the fit left the boundary there (a notch smoothed over, a corner cut), so the contact is
+not where the jaws would touch.
 
 Tuned on the synthetic masks of `symgrasp.bench.noisy_masks` (seeds 0-59 of the tuning
 range 0-999) and the real masks of `symgrasp.bench.real_masks`; the held-out figures are
@@ -25,12 +30,15 @@ in docs/RESULTS.md. Pixels throughout.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 REACH_PX = 6.0  # boundary samples within this of a contact measure its slope [px]
 MU_TOLERANCE = 0.1  # a need this far over the claim (plus the noise) contradicts it
 SE_FACTOR = 2.0  # ... plus this many standard errors of the measured need
 MIN_SAMPLES = 4  # fewer samples in reach: the contact is not measured
+MAX_OFFSET_PX = 2.0  # a contact further than this from the raw boundary contradicts [px]
 
 
 def boundary_need(boundary_px: np.ndarray, contact_px: np.ndarray, closing: np.ndarray):
@@ -57,8 +65,16 @@ def boundary_need(boundary_px: np.ndarray, contact_px: np.ndarray, closing: np.n
     return cos_t / sin_t, se_angle / sin_t**2
 
 
-def confirmed(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarray):
-    """Which grasps the raw boundary does not contradict (module doc).
+def boundary_offset(boundary_px: np.ndarray, point_px: np.ndarray) -> float:
+    """Distance [px] from a point (2,) to the closed polyline ``boundary_px`` (N, 2)."""
+    a = boundary_px
+    d = np.roll(a, -1, axis=0) - a
+    t = np.clip(np.einsum("ij,ij->i", point_px - a, d) / np.maximum((d * d).sum(1), 1e-12), 0, 1)
+    return float(np.linalg.norm(a + t[:, None] * d - point_px, axis=1).min())
+
+
+def audit(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarray):
+    """Each grasp measured on the raw boundary (module doc).
 
     Args:
         contacts_px: each grasp's contacts p1, p2, (G, 2, 2) [px].
@@ -66,9 +82,12 @@ def confirmed(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.n
         boundary_px: the boundary samples the contour was fitted to, (N, 2) [px].
 
     Returns:
-        Bool array (G,): True where the grasp stands.
+        (on_boundary, need): bool (G,), both contacts within `MAX_OFFSET_PX` of the raw
+        boundary; float (G,), the friction the raw boundary needs where it contradicts the
+        claim (the larger of the two contacts'), NaN where it does not.
     """
-    keep = np.ones(len(contacts_px), dtype=bool)
+    on = np.ones(len(contacts_px), dtype=bool)
+    need = np.full(len(contacts_px), np.nan)
     boundary = np.asarray(boundary_px, dtype=float)
     for k, (pair, mu) in enumerate(zip(contacts_px, mu_claimed, strict=True)):
         chord = pair[1] - pair[0]
@@ -76,7 +95,41 @@ def confirmed(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.n
         if size <= 0:
             continue
         for contact in pair:
-            need = boundary_need(boundary, contact, chord / size)
-            if need is not None and need[0] - mu > MU_TOLERANCE + SE_FACTOR * need[1]:
-                keep[k] = False
-    return keep
+            on[k] &= boundary_offset(boundary, contact) <= MAX_OFFSET_PX
+            measured = boundary_need(boundary, contact, chord / size)
+            if measured is not None and measured[0] - mu > MU_TOLERANCE + SE_FACTOR * measured[1]:
+                need[k] = np.fmax(need[k], measured[0])
+    return on, need
+
+
+def confirmed_order(grasps, contacts_px: np.ndarray, boundary_px: np.ndarray, mu=None):
+    """The grasps as the raw boundary has them: (grasps, index into the input).
+
+    Within each group of `symgrasp.planner.grasps`' ranking (accessible, bridging,
+    blocked), grasps it confirms keep their order and come first; a grasp whose claim it
+    contradicts gets the friction it measures as ``mu_required`` and follows, by that
+    (dropped when ``mu`` is given and it exceeds it). A grasp with a contact off the
+    boundary is dropped, unless no other grasp is left (then they stand, as found).
+    """
+    on, need = audit(contacts_px, np.array([g.mu_required for g in grasps]), boundary_px)
+    good = [k for k in range(len(grasps)) if on[k] and np.isnan(need[k])]
+    honest = sorted(
+        (k for k in range(len(grasps)) if on[k] and not np.isnan(need[k])),
+        key=lambda k: need[k],
+    )
+    if mu is not None:
+        honest = [k for k in honest if need[k] <= mu]
+
+    def key(k: int) -> tuple[int, int, float]:  # accessibility first, as `grasps` ranks
+        g = grasps[k]
+        group = 0 if g.accessible else 1 if g.bridging else 2
+        return (group, 0, float(k)) if np.isnan(need[k]) else (group, 1, float(need[k]))
+
+    order = sorted(good + honest, key=key)
+    if not order:
+        order = [k for k in range(len(grasps)) if not on[k]]
+    out = [
+        grasps[k] if np.isnan(need[k]) else dataclasses.replace(grasps[k], mu_required=need[k])
+        for k in order
+    ]
+    return tuple(out), np.array(order, dtype=int)

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symgrasp.planner.boundary_confirm import confirmed
+from symgrasp.planner.boundary_confirm import confirmed_order
 from symgrasp.planner.bspline import Contour
 from symgrasp.planner.camera import PinholeCamera
 from symgrasp.planner.errors import PlannerError
@@ -240,13 +240,12 @@ def _silhouettes_or_support(image, depth) -> tuple[list[Silhouette], bool]:
 
 def _plan_one(contour_px, camera, plane_height, gripper, mu, find=find_grasps, boundary_px=None):
     """(grasps, contacts_px, contour_world, contacts_world) for one pixel contour, the
-    grasps from ``find(contour, gripper=, mu=)`` less those the raw ``boundary_px`` (the
-    samples the contour was fitted to, (N, 2), or None) contradicts
-    (`symgrasp.planner.boundary_confirm`); the arrays read-only."""
+    grasps from ``find(contour, gripper=, mu=)`` as the raw ``boundary_px`` (the samples
+    the contour was fitted to, (N, 2), or None) has them
+    (`symgrasp.planner.boundary_confirm.confirmed_order`); the arrays read-only."""
     plan = _plan_arrays(contour_px, camera, plane_height, gripper, mu, find)
     if boundary_px is not None and len(plan[0]):
-        keep = confirmed(plan[1], np.array([g.mu_required for g in plan[0]]), boundary_px)
-        grasps = tuple(g for g, k in zip(plan[0], keep, strict=True) if k)
+        grasps, keep = confirmed_order(plan[0], plan[1], boundary_px, mu)
         plan = (grasps, plan[1][keep], plan[2], None if plan[3] is None else plan[3][keep])
     for arr in plan[1::2]:
         if arr is not None:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symgrasp.planner.boundary_confirm import confirmed
+from symgrasp.planner.boundary_confirm import confirmed_order
 from symgrasp.planner.bspline import Contour
 from symgrasp.planner.depth_image import as_depth
 from symgrasp.planner.errors import PlannerError
@@ -196,9 +196,8 @@ def _plan(outline: _Outline, find, gripper, mu, neighbours, intrinsics, scene, q
         if len(grasps)
         else np.zeros((0, 2, 2))
     )
-    if len(grasps):  # less the grasps the raw boundary contradicts (`boundary_confirm`)
-        keep = confirmed(contacts_px, np.array([g.mu_required for g in grasps]), outline.raw_px)
-        grasps = tuple(g for g, k in zip(grasps, keep, strict=True) if k)
+    if len(grasps):  # as the raw boundary has them (`boundary_confirm`)
+        grasps, keep = confirmed_order(grasps, contacts_px, outline.raw_px, mu)
         contacts, contacts_px = contacts[keep], contacts_px[keep]
     half_band = 0.5 * gripper.jaw_depth if isinstance(gripper, ParallelJawGripper) else 0.0
     metric = metric_fields(

@@ -4,7 +4,15 @@ lines and polygons of known slope."""
 import numpy as np
 import pytest
 
-from symgrasp.planner.boundary_confirm import MU_TOLERANCE, boundary_need, confirmed
+from symgrasp.planner.boundary_confirm import (
+    MAX_OFFSET_PX,
+    MU_TOLERANCE,
+    audit,
+    boundary_need,
+    boundary_offset,
+    confirmed_order,
+)
+from symgrasp.planner.grasps import Grasp
 
 
 def _ring(vertices: np.ndarray, spacing: float, noise: float, seed: int) -> np.ndarray:
@@ -45,14 +53,62 @@ def test_a_trapezoid_contradicts_a_frictionless_claim_and_a_rectangle_does_not()
         ring_r = _ring(rectangle, 1.0, 0.3, seed)
         need, _ = boundary_need(ring_t, pair_t[0, 0], np.array([1.0, 0.0]))
         assert need == pytest.approx(np.tan(np.radians(20.0)), abs=0.06)
-        assert not confirmed(pair_t, np.array([0.0]), ring_t)[0]
-        assert confirmed(pair_t, np.array([np.tan(np.radians(20.0))]), ring_t)[0]
-        assert confirmed(pair_r, np.array([0.0]), ring_r)[0]
+        on, contradicted = audit(pair_t, np.array([0.0]), ring_t)
+        assert on[0] and contradicted[0] == pytest.approx(np.tan(np.radians(20.0)), abs=0.06)
+        assert np.isnan(audit(pair_t, np.array([np.tan(np.radians(20.0))]), ring_t)[1][0])
+        assert np.isnan(audit(pair_r, np.array([0.0]), ring_r)[1][0])
     assert MU_TOLERANCE == 0.1
 
 
-def test_a_contact_where_the_boundary_is_missing_is_not_measured():
-    ring = _ring(np.array([[0.0, 0], [80, 0], [80, 60], [0, 60]]), 1.0, 0.0, 0)
-    far = np.array([[[-30.0, 30.0], [110.0, 30.0]]])  # both contacts 30 px off the boundary
-    assert boundary_need(ring, far[0, 0], np.array([1.0, 0.0])) is None
-    assert confirmed(far, np.array([0.0]), ring)[0]
+def test_a_contact_on_too_few_samples_is_not_measured():
+    """A boundary sampled every 10 px: a contact on a side has under `MIN_SAMPLES`
+    samples within reach, so its slope is not measured and the grasp stands."""
+    ring = _ring(np.array([[0.0, 0], [80, 0], [80, 60], [0, 60]]), 10.0, 0.0, 0)
+    pair = np.array([[[0.0, 35.0], [80.0, 35.0]]])
+    assert boundary_need(ring, pair[0, 0], np.array([1.0, 0.0])) is None
+    on, contradicted = audit(pair, np.array([0.0]), ring)
+    assert on[0] and np.isnan(contradicted[0])
+
+
+def test_a_contact_off_the_boundary_contradicts_and_the_offset_is_a_segment_distance():
+    """The offset is the distance to the nearest segment (not sample): 0.3 px off a side
+    sampled every 10 px midway between two samples; a contact 3 px outside the side of a
+    rectangle contradicts a grasp whose slope is right."""
+    ring = _ring(np.array([[0.0, 0], [80, 0], [80, 60], [0, 60]]), 10.0, 0.0, 0)
+    assert boundary_offset(ring, np.array([45.0, 0.3])) == pytest.approx(0.3)
+    dense = _ring(np.array([[0.0, 0], [80, 0], [80, 60], [0, 60]]), 1.0, 0.0, 0)
+    on = np.array([[[0.0, 30.0], [80.0, 30.0]]])
+    off = np.array([[[-MAX_OFFSET_PX - 1.0, 30.0], [80.0, 30.0]]])
+    assert audit(on, np.array([0.0]), dense)[0][0]
+    assert not audit(off, np.array([0.0]), dense)[0][0]
+
+
+def _grasp(p1, p2, accessible: bool) -> Grasp:
+    p1, p2 = np.asarray(p1, float), np.asarray(p2, float)
+    return Grasp("1", 0.0, 1.0, 0.0, 0.5, p1, p2, float(np.linalg.norm(p2 - p1)), 0.0, 0.0,
+                 True, 0.5, accessible, "" if accessible else "blocked")  # fmt: skip
+
+
+def test_confirmed_order_ranks_confirmed_first_and_claims_what_the_boundary_needs():
+    """On a trapezoid with sides 20 degrees off vertical: an accessible grasp across the
+    slanted sides claiming 0, one across the top and bottom (confirmed, needs 0), a
+    blocked one across the top and bottom, and one 5 px off the boundary. Order: the
+    confirmed accessible, the slanted one claiming tan 20 (it ranks after), the blocked
+    one; the off-boundary one dropped; with mu 0.2 the slanted one is dropped too."""
+    h, top = 60.0, 40.0
+    bottom = top + 2 * h * np.tan(np.radians(20.0))
+    trapezoid = np.array([[-bottom / 2, 0], [bottom / 2, 0], [top / 2, h], [-top / 2, h]])
+    ring = _ring(trapezoid, 1.0, 0.0, 0)
+    mid = (bottom + top) / 4
+    grasps = (
+        _grasp([-mid, h / 2], [mid, h / 2], True),
+        _grasp([0.0, 0.0], [0.0, h], True),
+        _grasp([5.0, 0.0], [5.0, h], False),
+        _grasp([-mid - 5.0, h / 2], [mid, h / 2], True),
+    )
+    contacts = np.array([[g.p1, g.p2] for g in grasps])
+    ordered, index = confirmed_order(grasps, contacts, ring)
+    assert list(index) == [1, 0, 2]
+    assert ordered[1].mu_required == pytest.approx(np.tan(np.radians(20.0)), abs=1e-6)
+    assert ordered[0] is grasps[1] and ordered[2] is grasps[2]
+    assert list(confirmed_order(grasps, contacts, ring, mu=0.2)[1]) == [1, 2]

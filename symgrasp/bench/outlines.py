@@ -3,7 +3,8 @@ and after corners were decided at the noise's scale (issue 19, part 1).
 
 "Before" is the fit of `BASELINE_COMMIT` (`symgrasp.planner.corner_fit`, `spline_fit` and
 `flat_stretch` as they were: a corner wherever one sample turns by 30 degrees), loaded from
-git and patched in for the run (`baseline_fit`); "after" is the working tree. Side by side:
+git and patched in for the run, without the raw-boundary audit that came later
+(`baseline_fit`); "after" is the working tree. Side by side:
 
 - synthetic masks (`symgrasp.bench.noisy_masks.noisy_mask`; seeds 0-999 are the range the
   fit was tuned on, 1000-1999 held out): planned by `plan_image` with 8 x 24 px jaws, each
@@ -58,9 +59,11 @@ DRAWN = ("octagon", "rectangle", "square", "hexagon", "trapezoid", "l_shape", "t
 @contextmanager
 def baseline_fit(commit: str = BASELINE_COMMIT):
     """Plan with the outline fit of ``commit`` while inside: its corner_fit, spline_fit
-    and flat_stretch, compiled from ``git show`` and patched into the planner."""
+    and flat_stretch, compiled from ``git show`` and patched into the planner, and no
+    raw-boundary audit (`symgrasp.planner.boundary_confirm`, which came after)."""
     import symgrasp.planner.bspline as bspline
     import symgrasp.planner.grasps as grasps
+    import symgrasp.planner.pipeline as pipeline
 
     root = Path(__file__).resolve().parents[2]
 
@@ -89,9 +92,12 @@ def baseline_fit(commit: str = BASELINE_COMMIT):
         return moved, np.where(flat, np.arange(len(flat)), -1)
 
     grasps.centre_on_flat_stretches = centre_as_pairs
+    audit = pipeline.confirmed_order
+    pipeline.confirmed_order = lambda found, contacts, *_: (found, np.arange(len(found)))
     try:
         yield
     finally:
+        pipeline.confirmed_order = audit
         bspline.fit_control_points = saved[0]
         for n, function in saved[1].items():
             setattr(grasps, n, function)

@@ -6,8 +6,8 @@ The masks: every fully visible object the RGB-D path finds in the real frames of
 tests/data/real (`symgrasp.planner.rgbd_objects.find_rgbd_objects`; sources and licences
 in that folder's README), drawn white on black at 640 x 480 and planned as an image by
 `plan_image` with 8 x 24 px jaws, as a user with a segmentation mask would. "Before" is the
-fit of `symgrasp.bench.outlines.BASELINE_COMMIT` (one-sample corners), "after" the working
-tree.
+fit of `symgrasp.bench.outlines.BASELINE_COMMIT` (one-sample corners, no raw-boundary
+audit), "after" the working tree.
 
 The check reads only the mask (`check_on_mask`), never the planner: the boundary is the
 mask's pixel chain (`cv2.findContours`, pixel centres, so the true edge lies within half a
