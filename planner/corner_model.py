@@ -123,15 +123,37 @@ class Hypotheses(NamedTuple):
     size: int  # samples in the window
 
 
-def hypotheses(xy: np.ndarray, q: int, m: int = ARM_SAMPLES) -> Hypotheses:
+class Arms(NamedTuple):
+    """The straight-line fit of every window of m + 1 samples of a closed polyline: the
+    arms of every hypothesis (the in-arm of centre c and half gap q is the window that
+    starts at c - q - m, the out-arm the one at c + q), fitted once for every q."""
+
+    windows: np.ndarray  # (N, m + 1, 2): window j holds samples j .. j + m
+    centre: np.ndarray  # (N, 2) their lines' centroids
+    direction: np.ndarray  # (N, 2) unit directions, first sample towards the last
+    residual: np.ndarray  # (N, m + 1) |residuals| across the lines
+    bend: np.ndarray  # (N,) [rad] turn between the lines of their halves (`_bend`)
+
+
+def arms_of(xy: np.ndarray, m: int = ARM_SAMPLES) -> Arms:
+    """`Arms` of a closed polyline (N, 2)."""
+    windows = xy[_windows(len(xy), np.arange(len(xy)), m + 1)]
+    return Arms(windows, *_lines(windows), _bend(windows))
+
+
+def hypotheses(
+    xy: np.ndarray, q: int, m: int = ARM_SAMPLES, arms: Arms | None = None
+) -> Hypotheses:
     """The corner hypothesis of half gap ``q`` centred at every sample of a closed
-    polyline (N, 2) (module doc), N > 2 (m + q)."""
+    polyline (N, 2) (module doc), N > 2 (m + q); ``arms`` its `arms_of` (computed when
+    None)."""
     n = len(xy)
     index = np.arange(n)
-    arm_in = xy[_windows(n, index - q - m, m + 1)]
-    arm_out = xy[_windows(n, index + q, m + 1)]
-    ca, da, ra = _lines(arm_in)
-    cb, db, rb = _lines(arm_out)
+    a = arms_of(xy, m) if arms is None else arms
+    i_in, i_out = (index - q - m) % n, (index + q) % n
+    arm_in, arm_out = a.windows[i_in], a.windows[i_out]
+    ca, da, ra = a.centre[i_in], a.direction[i_in], a.residual[i_in]
+    cb, db, rb = a.centre[i_out], a.direction[i_out], a.residual[i_out]
     det = da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0]
     meets = np.abs(det) > 1e-9
     k = ((cb - ca)[:, 0] * db[:, 1] - (cb - ca)[:, 1] * db[:, 0]) / np.where(meets, det, 1.0)
@@ -147,7 +169,7 @@ def hypotheses(xy: np.ndarray, q: int, m: int = ARM_SAMPLES) -> Hypotheses:
     reach = np.linalg.norm(window - vertex[:, None], axis=2).min(axis=1)
     return Hypotheses(
         vertex, turn, np.sum(arms**2, axis=1), arms.max(axis=1), _quadratic_rss(window),
-        np.where(meets, reach, np.inf), np.maximum(_bend(arm_in), _bend(arm_out)),
+        np.where(meets, reach, np.inf), np.maximum(a.bend[i_in], a.bend[i_out]),
         window.shape[1],
     )  # fmt: skip
 
@@ -208,8 +230,9 @@ def _select(candidates: list[tuple[np.ndarray, Hypotheses]], n: int) -> list[Cor
     return sorted(found, key=lambda corner: corner.centre)
 
 
-def _fits(xy: np.ndarray, m: int) -> list[Hypotheses]:
-    return [hypotheses(xy, q, m) for q in range(MAX_HALF_GAP + 1)]
+def _fits(xy: np.ndarray, m: int, arms: Arms | None = None) -> list[Hypotheses]:
+    arms = arms_of(xy, m) if arms is None else arms
+    return [hypotheses(xy, q, m, arms) for q in range(MAX_HALF_GAP + 1)]
 
 
 def corners_in_noise(
@@ -243,8 +266,11 @@ def straight_corners(
     # straight within the noise: the straight tolerance itself (about 1 px on any
     # silhouette) would take the tight ends of an ellipse's clean outline for corners
     arm_tolerance = noise.noise_reach
+    arms = arms_of(xy, m)
+    if not (arms.residual.max(axis=1) <= arm_tolerance).any():
+        return []  # no straight arm anywhere (a smooth outline): no hypothesis can hold
     candidates = []
-    for q, h in enumerate(_fits(xy, m)):
+    for q, h in enumerate(_fits(xy, m, arms)):
         ok = (np.abs(h.turn) > corner_angle) & (h.arm_max <= arm_tolerance)
         ok &= h.reach <= reach_allowed(h.turn, noise.spacing)
         # on an exact polygon every q explains all: the least rounding is the corner
