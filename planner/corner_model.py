@@ -318,6 +318,7 @@ def longest_arms(
     n = len(xy)
     if not corners:
         return corners
+    spacing = float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
     out = []
     for k, c in enumerate(corners):
         before, after = corners[k - 1], corners[(k + 1) % len(corners)]
@@ -346,12 +347,7 @@ def longest_arms(
         vertex = ca + ((cb - ca)[0] * db[1] - (cb - ca)[1] * db[0]) / det * da
         moved = np.linalg.norm(vertex - c.vertex)
         turn = float(np.arctan2(det, da @ db))
-        if (
-            moved
-            > reach_allowed(
-                np.array([turn]), float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
-            )[0]
-        ):
+        if moved > reach_allowed(np.array([turn]), spacing)[0]:
             out.append(c)
             continue
         out.append(c._replace(vertex=vertex, turn=turn))
