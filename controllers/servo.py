@@ -66,6 +66,7 @@ STEADY_TOL = 0.002  # the strike waits until every tracked centroid of the windo
 # near the filter's line (a push going on, or just ended, is not a constant velocity) [m]
 HOVER = 0.03  # the strike stays this high above the grasp until over it [m]
 MAX_VIEW_ANGLE = np.deg2rad(4.0)  # frames seeing the object more aslant are not used
+BLIND_ANGLE = np.deg2rad(28.0)  # past this the strike's frames see too little to tell a push
 GATE = 0.01  # a registration this far from the prediction is refused [m]
 # While tracking, a frame fitted within SURPRISE_RMS on SURPRISE_POINTS points but farther
 # than GATE from the prediction is a push: the filter starts again from it. During the
@@ -310,17 +311,22 @@ class ClosedLoop:
         rig.step()
 
     def look(self, t: float) -> None:
-        """One wrist frame: find the object, register the outline, update the filter."""
+        """One wrist frame: find the object, register the outline, update the filter. A
+        frame that could not be used (aslant while tracking, past `BLIND_ANGLE` in the
+        strike: where the camera, by the arm's kinematics, would see the prediction) is not
+        rendered."""
+        guess = self._pose(t)
+        centre = np.array([*guess.apply(self.tracker.centroid), self.height])
+        p_tcp, yaw = self.rig.tcp
+        offset = self.rig.ik.kinematics.rotation(yaw) @ self.grasping.wrist.p_tcp_cam
+        ray = centre - (p_tcp + offset)
+        oblique = np.arccos(-ray[2] / np.linalg.norm(ray))  # the camera looks straight down
+        aslant = oblique > MAX_VIEW_ANGLE  # the silhouette of a solid shifts seen aslant
+        if aslant and (not self.descending or oblique > BLIND_ANGLE):
+            return
         image, camera = self.frame()
         t_wall = time.perf_counter()
         self.log.frames += 1
-        guess = self._pose(t)
-        centre = np.array([*guess.apply(self.tracker.centroid), self.height])
-        ray = centre - camera.position
-        oblique = np.arccos(-ray @ camera.R_world_cam[:, 2] / np.linalg.norm(ray))
-        aslant = oblique > MAX_VIEW_ANGLE  # the silhouette of a solid shifts seen aslant
-        if aslant and not self.descending:
-            return
         misfit = False  # aslant: a surprise (see the module)
         try:
             points, inside, start = self._seen(image, camera, guess)

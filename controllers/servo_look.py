@@ -6,7 +6,7 @@ follows the object, so that a belt cannot carry it out of view before the plan.
 
 - survey: the camera travels to the survey views as the open loop's does (the same
   speed-limited joint path, quill raised), but renders a live wrist frame at
-  `symgrasp.controllers.servo.TRACK_RATE` on the way and at each view. The survey ends at the
+  `SURVEY_RATE` on the way and at each view. The survey ends at the
   first region seen again in the next frame at nearly the same place on the table, wholly
   inside it (its centroid within `CONFIRM_DIST` of the last frame's, or that centroid
   inside it), or cut by the border over `CUT_FRAMES` frames in a row (an object moves a
@@ -43,6 +43,7 @@ from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.silhouette import Silhouette, find_silhouettes
 from symgrasp.planner.tracking import ConstantVelocityFilter
 
+SURVEY_RATE = 15.0  # live frames per second of simulated time on the way to the views [Hz]
 CONFIRM_DIST = 0.012  # a region in two successive frames within this on the table [m]
 OUTER_STEP = 0.2  # the views beyond: each survey view moved this far along x, both ways [m]
 BELT_MARGIN = 0.08  # regions this far beyond the survey views' footprints count [m]
@@ -109,7 +110,7 @@ class FollowingLook:
                 rig.step()
                 if rig.data.time < next_frame - 1e-9:
                     continue
-                next_frame = rig.data.time + 1.0 / TRACK_RATE
+                next_frame = rig.data.time + 1.0 / SURVEY_RATE
                 silhouettes, camera = self._frame()
                 regions = [(self.looking.table_xy(camera, s.centroid), s) for s in silhouettes]
                 regions = [(xy, sil) for xy, sil in regions if self._counts(xy, camera)]
