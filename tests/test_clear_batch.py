@@ -77,6 +77,7 @@ def test_summary_counts_tables_picks_and_rates(tmp_path):
     assert load_clear_records(tmp_path / "r.jsonl") == records
 
 
+@pytest.mark.slow  # 8 s: three clear episodes; test_clearing runs the episode itself
 def test_evaluate_task_clear_runs_and_summarises(tmp_path, capsys):
     out = tmp_path / "clear.jsonl"
     args = ["evaluate", "--task", "clear", "--scenes", "1", "--objects", "box", "--out", str(out)]

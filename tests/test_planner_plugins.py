@@ -226,6 +226,7 @@ def _install_entry_point(folder, name: str, target: str) -> None:
     (info / "entry_points.txt").write_text(f"[{plugins.ENTRY_POINT_GROUP}]\n{name} = {target}\n")
 
 
+@pytest.mark.slow  # 9 s; the current-directory plug-in test covers the resolution
 def test_an_installed_distributions_planner_is_a_plain_name_everywhere(
     tmp_path, monkeypatch, capsys
 ):
