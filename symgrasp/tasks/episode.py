@@ -20,8 +20,8 @@ pose, and the planner is given the pose it believes, `symgrasp.sim.calibration`)
 (``visual="random"``: lights, shadows, table and object colours, and a noisy, blurred
 wrist sensor, `symgrasp.sim.visual` and `symgrasp.sim.render.Sensor`).
 
-Failures end the episode as a typed `symgrasp.controllers.failures.Failure`, success false, and
-never an exception: a physics blow-up (a MuJoCo instability warning or a non-finite
+Failures end the episode as a typed `symgrasp.controllers.failures.Failure`, success false,
+and never an exception: a physics blow-up (a MuJoCo instability warning or a non-finite
 acceleration), the object off the table or never at rest before the robot moves, an
 unreachable grasp, no accessible grasp, an object too wide for the jaws; a criterion that
 fails after every phase ran is a failure of its own ("dropped", "not lifted", "slip").
@@ -29,8 +29,7 @@ fails after every phase ran is a failure of its own ("dropped", "not lifted", "s
 A failed episode's record keeps its failure gallery (`symgrasp.tasks.gallery`): the
 inspection view with the planned grasp, downsampled, and one close view of the object
 rendered when the failure happened (at the end of the hold for a failed criterion, else at
-the end of the failed phase). Nothing is rendered for it in a successful episode.
-"""
+the end of the failed phase). Nothing is rendered for it in a successful episode."""
 
 from __future__ import annotations
 
@@ -123,7 +122,6 @@ class GraspEpisode:
         self.probe: GripProbe | None = None  # the pads' 3-D contacts and how they let go
 
     # ------------------------------------------------------------------ composer hooks
-
     def initialize_episode(self) -> None:
         """Build the scene from the configuration and let the object settle.
 
@@ -153,6 +151,9 @@ class GraspEpisode:
         self._warning_counts = data.warning.number
         self._vertices = np.asarray(self.object.vertices)
         self.settle = self.scene.settle(SETTLE_MAX_TIME, no_slip=c.motion is not None)
+        if not self.settle.at_rest and c.motion is None:  # rocks without no-slip: novel3d:1018
+            again = self.scene.settle(SETTLE_MAX_TIME, no_slip=True)
+            self.settle = dataclasses.replace(again, time=self.settle.time + again.time)
 
     def monitor(self) -> None:
         """Raises ControlError on a physics blow-up or the object off the table."""
@@ -301,7 +302,6 @@ class GraspEpisode:
         )
 
     # ------------------------------------------------------------------ success
-
     def check_success(self) -> dict[str, Criterion]:
         """``is_grasped``, ``is_lifted``, ``is_held``, each with its measured value."""
         st = self.sequence.state
