@@ -34,6 +34,8 @@ import dataclasses
 
 import numpy as np
 
+from symgrasp.planner.shapes import polyline_distance
+
 REACH_PX = 6.0  # boundary samples within this of a contact measure its slope [px]
 MU_TOLERANCE = 0.1  # a need this far over the claim (plus the noise) contradicts it
 SE_FACTOR = 2.0  # ... plus this many standard errors of the measured need
@@ -65,14 +67,6 @@ def boundary_need(boundary_px: np.ndarray, contact_px: np.ndarray, closing: np.n
     return cos_t / sin_t, se_angle / sin_t**2
 
 
-def boundary_offset(boundary_px: np.ndarray, point_px: np.ndarray) -> float:
-    """Distance [px] from a point (2,) to the closed polyline ``boundary_px`` (N, 2)."""
-    a = boundary_px
-    d = np.roll(a, -1, axis=0) - a
-    t = np.clip(np.einsum("ij,ij->i", point_px - a, d) / np.maximum((d * d).sum(1), 1e-12), 0, 1)
-    return float(np.linalg.norm(a + t[:, None] * d - point_px, axis=1).min())
-
-
 def audit(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarray):
     """Each grasp measured on the raw boundary (module doc).
 
@@ -95,7 +89,7 @@ def audit(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarr
         if size <= 0:
             continue
         for contact in pair:
-            on[k] &= boundary_offset(boundary, contact) <= MAX_OFFSET_PX
+            on[k] &= polyline_distance(contact[None], boundary)[0] <= MAX_OFFSET_PX
             measured = boundary_need(boundary, contact, chord / size)
             if measured is not None and measured[0] - mu > MU_TOLERANCE + SE_FACTOR * measured[1]:
                 need[k] = np.fmax(need[k], measured[0])

@@ -99,17 +99,6 @@ def _quadratic_rss(p: np.ndarray) -> np.ndarray:
     return np.sum((design @ coef - p) ** 2, axis=(1, 2))
 
 
-def _distance_to_segments(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distances (W, K) of points p (W, K, 2) from segments a -> b (W, 2)."""
-    e = b - a
-    t = (
-        np.einsum("wkd,wd->wk", p - a[:, None], e)
-        / np.maximum(np.sum(e * e, axis=1), 1e-300)[:, None]
-    )
-    foot = a[:, None] + np.clip(t, 0.0, 1.0)[..., None] * e[:, None]
-    return np.linalg.norm(foot - p, axis=2)
-
-
 class Hypotheses(NamedTuple):
     """The corner hypothesis of half gap q at every sample (arrays over the samples)."""
 

@@ -67,6 +67,17 @@ def polygon_centroid(points: np.ndarray) -> np.ndarray:
     return np.array([np.sum((x + xn) * cross), np.sum((y + yn) * cross)]) / (3.0 * np.sum(cross))
 
 
+def polyline_distance(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Distance of each point (N, 2) from the closed polygon (M, 2), shape (N,)."""
+    a = polygon
+    b = np.roll(polygon, -1, axis=0)
+    ab = b - a
+    length2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)  # a repeated sample: its point
+    t = np.einsum("nmk,mk->nm", points[:, None, :] - a[None], ab) / length2
+    foot = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
+    return np.linalg.norm(points[:, None, :] - foot, axis=2).min(axis=1)
+
+
 def point_in_polygon(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Even-odd test: which points lie inside a closed polygon.
 

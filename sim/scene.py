@@ -8,7 +8,7 @@ base at the origin; the table top is the plane z = `TABLE_HEIGHT`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -136,7 +136,10 @@ class Scene:
             no_slip: run MuJoCo's no-slip post-solver at the model's iterations; False:
                 without it (restored after), for objects on a still table: it stops a
                 held object's creep and costs 10 times the rest of a step on an object
-                of many pieces (`symgrasp.controllers.rig.Rig.begin_phase`).
+                of many pieces (`symgrasp.controllers.rig.Rig.begin_phase`). Objects
+                still moving after ``max_time`` without it settle again, with it, for up
+                to ``max_time`` more (a lobed solid, novel3d:1018, rocks on its lobes
+                without it and never comes to rest).
 
         Returns:
             Whether everything came to rest, how long it took, and what fell off.
@@ -157,6 +160,9 @@ class Scene:
                 before = now
         finally:
             self.model.opt.noslip_iterations = iterations
+        if not at_rest and not no_slip:
+            again = self.settle(max_time, no_slip=True)
+            return replace(again, time=float(self.data.time - t0))
         return SettleReport(
             at_rest=at_rest, time=float(self.data.time - t0), off_table=self.off_table()
         )

@@ -9,7 +9,6 @@ from symgrasp.planner.boundary_confirm import (
     MU_TOLERANCE,
     audit,
     boundary_need,
-    boundary_offset,
     confirmed_order,
 )
 from symgrasp.planner.grasps import Grasp
@@ -71,11 +70,13 @@ def test_a_contact_on_too_few_samples_is_not_measured():
 
 
 def test_a_contact_off_the_boundary_contradicts_and_the_offset_is_a_segment_distance():
-    """The offset is the distance to the nearest segment (not sample): 0.3 px off a side
-    sampled every 10 px midway between two samples; a contact 3 px outside the side of a
-    rectangle contradicts a grasp whose slope is right."""
+    """The offset is the distance to the nearest segment (not sample): a contact 0.3 px
+    off a side sampled every 10 px, midway between two samples, stands; one
+    `MAX_OFFSET_PX` + 1 px outside the side of a rectangle drops a grasp whose slope is
+    right."""
     ring = _ring(np.array([[0.0, 0], [80, 0], [80, 60], [0, 60]]), 10.0, 0.0, 0)
-    assert boundary_offset(ring, np.array([45.0, 0.3])) == pytest.approx(0.3)
+    sparse = np.array([[[45.0, 0.3], [45.0, 60.0]]])
+    assert audit(sparse, np.array([0.0]), ring)[0][0]
     dense = _ring(np.array([[0.0, 0], [80, 0], [80, 60], [0, 60]]), 1.0, 0.0, 0)
     on = np.array([[[0.0, 30.0], [80.0, 30.0]]])
     off = np.array([[[-MAX_OFFSET_PX - 1.0, 30.0], [80.0, 30.0]]])

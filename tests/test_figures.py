@@ -8,8 +8,9 @@ import pytest
 from symgrasp.planner import shapes
 from symgrasp.planner.antisymmetry import antisymmetry_set
 from symgrasp.planner.bspline import Contour
+from symgrasp.planner.shapes import polyline_distance
 from symgrasp.planner.symmetry import symmetry_set
-from symgrasp.tasks.affine_views import affine_views, polyline_distance, set_discrepancy
+from symgrasp.tasks.affine_views import affine_views, set_discrepancy
 
 
 def test_an_exact_affine_map_carries_a_onto_a_and_not_s_onto_s():

@@ -1,5 +1,5 @@
-"""An object that rocks without MuJoCo's no-slip solver still settles: the episode settles
-again with it (symgrasp/tasks/episode.py)."""
+"""An object that rocks without MuJoCo's no-slip solver still settles: `Scene.settle`
+settles again with it (sim/scene.py)."""
 
 import pytest
 

@@ -48,7 +48,7 @@ from scipy.spatial import cKDTree
 from symgrasp.planner.antisymmetry import AntiSymmetrySet, antisymmetry_set
 from symgrasp.planner.bspline import Contour
 from symgrasp.planner.camera import PinholeCamera
-from symgrasp.planner.shapes import polygon_centroid
+from symgrasp.planner.shapes import polygon_centroid, polyline_distance
 from symgrasp.planner.silhouette import find_silhouettes
 from symgrasp.planner.spline_fit import SMOOTHING_IMAGE
 from symgrasp.planner.symmetry import SymmetrySet, symmetry_set
@@ -204,16 +204,6 @@ def _view(m, d, renderer: SceneRenderer, name: str, p_world: np.ndarray) -> Rend
             np.linalg.norm(polygon_centroid(silhouette.boundary) - polygon_centroid(outline_px))
         ),
     )
-
-
-def polyline_distance(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """Distance of each point (N, 2) from the closed polygon (M, 2), shape (N,)."""
-    a = polygon
-    b = np.roll(polygon, -1, axis=0)
-    ab = b - a
-    t = np.einsum("nmk,mk->nm", points[:, None, :] - a[None], ab) / np.sum(ab * ab, axis=1)
-    foot = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
-    return np.linalg.norm(points[:, None, :] - foot, axis=2).min(axis=1)
 
 
 def set_discrepancy(

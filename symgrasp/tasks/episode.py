@@ -151,9 +151,6 @@ class GraspEpisode:
         self._warning_counts = data.warning.number
         self._vertices = np.asarray(self.object.vertices)
         self.settle = self.scene.settle(SETTLE_MAX_TIME, no_slip=c.motion is not None)
-        if not self.settle.at_rest and c.motion is None:  # rocks without no-slip: novel3d:1018
-            again = self.scene.settle(SETTLE_MAX_TIME, no_slip=True)
-            self.settle = dataclasses.replace(again, time=self.settle.time + again.time)
 
     def monitor(self) -> None:
         """Raises ControlError on a physics blow-up or the object off the table."""
