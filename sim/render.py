@@ -60,6 +60,12 @@ MAX_GEOMS = 10000  # geoms an MjvScene holds (``mujoco.Renderer``'s default)
 # MjModel arrays that MjrContext uploads or sizes its buffers from
 _ASSET_PREFIXES = ("tex_", "mesh_", "hfield_", "skin_", "flex_")
 _ASSET_ARRAYS = ("geom_type", "geom_size", "geom_dataid")
+# Drawn for the scene camera only: the wrist camera looks down at the table from above it
+# and never sees the floor (the one reflective geom, whose reflection is the whole scene
+# drawn a second time, mirrored) or the sky; without them a wrist image costs about half
+# as much, pixel for pixel the same (tests/test_render.py; docs/RESULTS.md, "Episode
+# speed, fourth round").
+WRIST_UNSEEN = (mujoco.mjtRndFlag.mjRND_REFLECTION, mujoco.mjtRndFlag.mjRND_SKYBOX)
 
 
 @dataclass(frozen=True)
@@ -315,6 +321,9 @@ class SceneRenderer:
             r.disable_depth_rendering()
             r.disable_segmentation_rendering()
         r.update_scene(self.scene.data, camera=camera)
+        drawn = not (isinstance(camera, int) and camera == self.scene.ids.wrist_cam)
+        for flag in WRIST_UNSEEN:
+            r.scene.flags[flag] = drawn
         return r.render()
 
     def wrist_rgb(self, size: tuple[int, int] | None = None) -> np.ndarray:

@@ -280,3 +280,35 @@ def test_the_planners_images_are_rendered_without_msaa_and_films_with_it():
     )
     edges = cv2.dilate(step.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     assert changed.sum() > 100 and not np.any(changed & ~edges)
+
+
+@pytest.mark.slow  # a compile and a fresh renderer (about 5 s at load 7); the fast
+# suite's test_the_planners_images_... compares a wrist image with a fresh renderer's too
+def test_the_wrist_camera_skips_only_what_it_cannot_see():
+    """Under a random look (two shadow-casting lights), from the raised quill over a
+    survey point, the wrist image drawn without the floor's reflection and the sky
+    (`render.WRIST_UNSEEN`) equals a fresh mujoco.Renderer's with them, pixel for pixel;
+    the scene camera, which sees the floor, still draws its reflection."""
+    from symgrasp.controllers.scara import ScaraKinematics
+    from symgrasp.controllers.wrist import Wrist
+    from symgrasp.sim.visual import random_visual
+    from symgrasp.tasks.setup import SURVEY_XY
+
+    scene = build_scene([load_object("box")], mu=0.5, seed=3, visual=random_visual(3))
+    kin = ScaraKinematics.from_model(scene.model)
+    _pose_arm(
+        scene,
+        kin.inverse(
+            Wrist.from_model(scene.model).camera_over(kin, SURVEY_XY[1], 0.0), 0.0, np.zeros(4)
+        ),
+    )
+    renderer = render.SceneRenderer(scene, samples=render.PLANNER_SAMPLES)
+    scene.model.vis.quality.offsamples = render.PLANNER_SAMPLES
+    fresh, _, _ = _fresh_images(scene)
+    np.testing.assert_array_equal(renderer.wrist_rgb(), fresh)
+    with mujoco.Renderer(scene.model, 240, 320) as r:
+        r.update_scene(scene.data, camera=scene.ids.scene_cam)
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        unreflected = r.render()
+    assert np.abs(renderer.scene_rgb((320, 240)).astype(int) - unreflected).max() > 3
+    renderer.close()
