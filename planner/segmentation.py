@@ -12,9 +12,9 @@ from what one image (and, optionally, its depth) offers:
    dilation) whose peak is an inscribed radius of at least ``min_radius_px`` are seeds,
    and so is every piece between the edges of at least ``min_part_px`` that holds no such
    dome (a thin object, a curved and shaded one: without it a neighbour absorbed them).
-2. Regions (the same module). A seeded watershed (`scipy.ndimage.watershed_ift`) floods
-   the region on a landscape that is high at necks (low distance transform of the whole
-   region), on colour edges and on depth steps, so two seeds meet where the outline
+2. Regions (the same module). A seeded watershed (`cv2.watershed`, the landscape in 8
+   bits) floods the region on a landscape that is high at necks (low distance transform
+   of the whole region), on colour edges and on depth steps, so two seeds meet where the outline
    pinches (the paired concavities where two convex bodies touch) or along the edge
    between two objects.
 3. Merging (`symgrasp.planner.segmentation_merge`). Seeds over-segment on purpose (an

@@ -17,7 +17,7 @@ import numpy as np
 
 from symgrasp.planner.segmentation_config import SegmentationConfig
 
-LANDSCAPE_LEVELS = 4000  # quantisation of the watershed landscape (uint16)
+LANDSCAPE_LEVELS = 255  # quantisation of the watershed landscape (cv2.watershed: 8 bits)
 EDGE_WEIGHT = 0.5  # landscape: an edge at the threshold weighs half the deepest neck
 RIM_PX = 2  # width of the mask's rim left out of the watershed flood [px]
 
@@ -128,15 +128,18 @@ def oversegment(
         landscape += 2 * EDGE_WEIGHT * steps
     landscape = np.round(landscape / landscape[mask].max() * (LANDSCAPE_LEVELS - 1))
     landscape[~mask] = LANDSCAPE_LEVELS
-    from scipy import ndimage  # here: `symgrasp plan` on one object loads no scipy
-
     # Flood the mask without its rim (where one seed's flood could run around another
     # object at the level of the table), then give every rim pixel its nearest region.
     inside = cv2.erode(mask.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=RIM_PX)
-    markers = seeds.astype(np.int16)
+    markers = seeds.astype(np.int32)
     markers[~inside.astype(bool)] = count + 1
-    labels = ndimage.watershed_ift(landscape.astype(np.uint16), markers).astype(np.int32)
-    assigned = (labels >= 1) & (labels <= count)
-    _, (iv, iu) = ndimage.distance_transform_edt(~assigned, return_indices=True)
-    labels = np.where(mask, labels[iv, iu], 0)
+    grey = cv2.cvtColor(landscape.astype(np.uint8), cv2.COLOR_GRAY2BGR)
+    labels = cv2.watershed(grey, markers)  # floods ``markers`` in place; -1 on the dams
+    assigned = ((labels >= 1) & (labels <= count)).astype(np.uint8)
+    _, nearest = cv2.distanceTransformWithLabels(
+        1 - assigned, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL
+    )
+    lut = np.zeros(int(nearest.max()) + 1, np.int32)
+    lut[nearest[assigned > 0]] = labels[assigned > 0]
+    labels = np.where(mask, lut[nearest], 0)
     return labels, count, context
