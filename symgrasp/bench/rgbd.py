@@ -5,7 +5,8 @@ Timing (medians of wall and of process CPU time; nothing asserted):
                      plane tilted 20 degrees, 1 mm depth noise), the largest object
                      (target <= 50 ms), every object, and the object finder alone;
     process          `symgrasp plan COLOR --depth DEPTH --intrinsics ...` end to end
-                     (target <= 0.4 s), and without depth on the same colour image;
+                     (target <= 0.4 s), without depth on the same colour image, and
+                     on each real frame's colour photo (bytecode cached, as installed);
     real frames      `plan_rgbd` of each frame in tests/data/real (largest object).
 Accuracy: on the ray-cast frame the plane's normal [deg] and offset [mm], each object's
 mask IoU, the cylinder's width and grasp centre [mm]; on the real frames the plane's RMS
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -100,8 +102,18 @@ def _process(repeats: int) -> None:
         )
         base = [*command, "plan", str(image)]
         rgbd = [*base, "--depth", str(depth_png), "--intrinsics", f"{k.fx},{k.fy},{k.cx},{k.cy}"]
-        for name, argv in (("with --depth", rgbd), ("colour alone", base)):
-            wall, cpu = process_seconds(argv, repeats)
+        runs = [("with --depth", rgbd), ("colour alone", base)]
+        if REAL.is_dir():  # real photos: the segmentation cuts their regions apart
+            runs += [
+                (f"on {name}.color.png", [*command, "plan", str(REAL / f"{name}.color.png")])
+                for name in REAL_FRAMES
+            ]
+        for name, argv in runs:
+            try:
+                wall, cpu = process_seconds(argv, repeats)
+            except subprocess.CalledProcessError as error:  # no object found: it says so
+                print(f"  `symgrasp plan` {name}: exit {error.returncode}")
+                continue
             print(
                 f"  `symgrasp plan` {name}: {wall:.3f} s wall = {wall / 0.4:.2f} x the 0.4 s "
                 f"target; CPU {cpu:.3f} s"

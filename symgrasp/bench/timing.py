@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import resource
 import statistics
 import subprocess
@@ -56,12 +57,19 @@ def interleaved_medians(
 def process_seconds(argv: list[str], repeats: int = 7) -> tuple[float, float]:
     """Median wall time and median CPU time (user + system) of running the command ``argv``
     to its end [s] (output discarded; a failing command raises
-    `subprocess.CalledProcessError`). The CPU time is what a loaded machine inflates less."""
+    `subprocess.CalledProcessError`). The CPU time is what a loaded machine inflates less.
+
+    As a user's process runs: with Python's bytecode cache (``PYTHONDONTWRITEBYTECODE``
+    dropped from the environment, and one untimed run first, which writes the cache as
+    installing a wheel does), so no run compiles the modules from source."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    run = dict(check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    subprocess.run(argv, **run)
     walls, cpus = [], []
     for _ in range(repeats):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        subprocess.run(argv, **run)
         walls.append(time.perf_counter() - t0)
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpus.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
