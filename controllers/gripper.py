@@ -174,6 +174,19 @@ class GripperControl:
         mean = [p / f if f > 0 else None for p, f in zip(points, forces, strict=True)]
         return PadContacts(counts[0], counts[1], forces[0], forces[1], mean[0], mean[1])
 
+    def both_touch(self, data: mujoco.MjData, body: int) -> bool:
+        """Whether both pads touch the subtree rooted at `body`: ``contacts(data,
+        body).both`` without the contact forces (the grip probe asks every control period
+        of the lift and the hold)."""
+        objects = self._subtree_mask(body)
+        ncon = data.ncon
+        g1, g2 = data.contact.geom1[:ncon], data.contact.geom2[:ncon]
+        for pad in self.pad_masks:
+            on_pad1 = pad[g1]
+            if not np.any((on_pad1 | pad[g2]) & objects[np.where(on_pad1, g2, g1)]):
+                return False
+        return True
+
 
 def _geom_mask(model: mujoco.MjModel, geoms) -> np.ndarray:
     """Geom id -> whether it is among `geoms` (ids), shape (ngeom,) bool."""

@@ -193,17 +193,26 @@ def _mjr_context(model: mujoco.MjModel, key: bytes, samples: int) -> mujoco.MjrC
     return context
 
 
-def _mjv_scene(model: mujoco.MjModel, key: bytes) -> mujoco.MjvScene:
-    """The process's ``MjvScene`` (`MAX_GEOMS` geoms) for models whose
-    `render_assets_key` is ``key``, made when not cached (the last `CACHED_CONTEXTS`).
+def scene_buffers_key(model: mujoco.MjModel) -> bytes:
+    """What ``mjv_makeScene`` sizes an ``MjvScene``'s buffers from besides its geom count:
+    the model's skins and flexes (their counts and sizes). Models with the same key draw
+    through one scene."""
+    sizes = ("nskin", "nskinvert", "nskinface", "nflex", "nflexvert", "nflexedge", "nflexelem")
+    return np.array([getattr(model, name) for name in sizes], dtype=np.int64).tobytes()
 
-    ``mjv_makeScene`` sizes its buffers from what the key digests (skins, flexes), and
+
+def _mjv_scene(model: mujoco.MjModel) -> mujoco.MjvScene:
+    """The process's ``MjvScene`` (`MAX_GEOMS` geoms) for models whose
+    `scene_buffers_key` is the model's, made when not cached (the last `CACHED_CONTEXTS`).
+
     ``mjv_updateScene`` rewrites every geom, light and camera of it from the model and
-    data it is given at each render, so the renderers of the episodes on one compiled
-    scene share one: making one and freeing it cost 44 ms at load 10 (0.22 s at load
-    17), about an image (docs/RESULTS.md, "Episode speed"). One renderer draws at a time,
-    and ``mujoco.Renderer.render`` restores the flags it sets for depth and segmentation.
+    data it is given at each render, so every renderer of a process shares one (all of
+    symgrasp's models have neither skins nor flexes): making one cost 44 ms at load 10
+    (0.22 s at load 17), about an image, in the first episode of every compiled scene
+    (docs/RESULTS.md, "Episode speed"). One renderer draws at a time, and
+    ``mujoco.Renderer.render`` restores the flags it sets for depth and segmentation.
     """
+    key = scene_buffers_key(model)
     scene = _CONTEXTS.scenes.get(key)
     if scene is None:
         scene = _CONTEXTS.scenes[key] = mujoco.MjvScene(model=model, maxgeom=MAX_GEOMS)
@@ -230,7 +239,7 @@ class _SharedRenderer(mujoco.Renderer):
         self._model, self._key, self._samples = model, key, samples
         self._width, self._height = width, height
         self._mjr_context = _mjr_context(model, key, samples)  # the GL context first
-        self._scene = _mjv_scene(model, key)
+        self._scene = _mjv_scene(model)
         self._scene_option = mujoco.MjvOption()
         self._rect = mujoco.MjrRect(0, 0, width, height)
         self._depth_rendering = self._segmentation_rendering = False

@@ -77,11 +77,11 @@ def test_close_on_a_box_touches_both_pads_at_the_force_limit():
     model, data = _scene(box_at_tcp=True)
     gripper = GripperControl(model)
     box = model.body("box").id
-    assert not gripper.contacts(data, box).both
+    assert not gripper.contacts(data, box).both and not gripper.both_touch(data, box)
     gripper.close(data)
     _run(model, data, 0.8)
     contacts = gripper.contacts(data, box)
-    assert contacts.both
+    assert contacts.both and gripper.both_touch(data, box)
     # The box is 50 mm across the closing axis (y): the jaws stop on it.
     assert gripper.width(data) == pytest.approx(0.050, abs=1e-3)
     assert gripper.grip_force(data) == pytest.approx(gripper.force_limit, rel=1e-6)
@@ -123,3 +123,4 @@ def test_close_on_nothing_shuts_the_jaws_without_contacts():
     assert gripper.width(data) < 0.005
     contacts = gripper.contacts(data, model.body("box").id)
     assert contacts.left_count == contacts.right_count == 0
+    assert not gripper.both_touch(data, model.body("box").id)

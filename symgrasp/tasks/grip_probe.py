@@ -227,12 +227,12 @@ class GripProbe:
         t0, z0, p0, R0, line = self._start
         p, R = self._relative()
         self._slip = max(self._slip, float(np.linalg.norm(p - p0)))
-        c = self.rig.gripper.contacts(self.rig.data, self.body)
+        both = self.rig.gripper.both_touch(self.rig.data, self.body)
         now = self.rig.data.time
         if phase == "hold" and self._hold_start is None:
             self._hold_start = now
         end = phase == "hold" and now >= self._hold_start + HOLD_TIME - 1.5 * CONTROL_DT
-        if c.both:
+        if both:
             self._lost = None
         elif self._lost is None:
             self._lost = (self._event(phase, t0, z0, p, p0, R @ R0.T, line, lost=True), 0)
