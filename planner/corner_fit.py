@@ -223,7 +223,8 @@ def fit_with_corners(
              zip(corners, np.roll(corners, -1), strict=True)]  # fmt: skip
     straight = np.array([_is_straight(xy[i], noise.tolerance) for i in index])
     # straight sides parallel within the noise made exactly parallel (`parallel_sides`)
-    pieces = [snap_parallel(xy, corners, straight, noise.tolerance)[i] for i in index]
+    snapped = snap_parallel(xy, corners, straight, noise.tolerance)
+    pieces = [snapped[i] for i in index]
     lengths = np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in pieces])
     if not (np.all(np.isfinite(lengths)) and lengths.sum() > 0):
         raise PlannerError("cannot fit the outline: a degenerate piece between corners")

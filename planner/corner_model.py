@@ -17,7 +17,7 @@ corner angle and
 
 - on a noisy outline (`corners_in_noise`): the arms explain the samples within noise
   (rms at most `ARM_SIGMAS` x sigma, sigma the window's typical smooth-fit rms,
-  `window_noise`) and much better than the smooth quadratic (arm residuals under
+  `_window_noise`) and much better than the smooth quadratic (arm residuals under
   `RATIO` of its, which itself exceeds `SMOOTH_SIGMAS` x sigma): a smooth curve, however
   tight, fits one quadratic over the window about as well as two lines, and noise on a
   straight side makes both fit;
@@ -130,19 +130,13 @@ def arms_of(xy: np.ndarray, m: int = ARM_SAMPLES) -> Arms:
     return Arms(windows, *_lines(windows), _bend(windows))
 
 
-def hypotheses(
-    xy: np.ndarray, q: int, m: int = ARM_SAMPLES, arms: Arms | None = None
-) -> Hypotheses:
-    """The corner hypothesis of half gap ``q`` centred at every sample of a closed
-    polyline (N, 2) (module doc), N > 2 (m + q); ``arms`` its `arms_of` (computed when
-    None)."""
-    n = len(xy)
-    index = np.arange(n)
-    a = arms_of(xy, m) if arms is None else arms
-    i_in, i_out = (index - q - m) % n, (index + q) % n
+def _meet(a: Arms, i_in: np.ndarray, i_out: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Where the lines of in-arms ``i_in`` and out-arms ``i_out`` (indices of `Arms`
+    windows, (K,)) meet: vertices (K, 2), signed turns (K,) [rad] (0 where the lines do
+    not meet ahead of the arms, within a sample's slack) and (K,) bool, not parallel."""
     arm_in, arm_out = a.windows[i_in], a.windows[i_out]
-    ca, da, ra = a.centre[i_in], a.direction[i_in], a.residual[i_in]
-    cb, db, rb = a.centre[i_out], a.direction[i_out], a.residual[i_out]
+    ca, da = a.centre[i_in], a.direction[i_in]
+    cb, db = a.centre[i_out], a.direction[i_out]
     det = da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0]
     meets = np.abs(det) > 1e-9
     k = ((cb - ca)[:, 0] * db[:, 1] - (cb - ca)[:, 1] * db[:, 0]) / np.where(meets, det, 1.0)
@@ -153,13 +147,31 @@ def hypotheses(
     ahead = np.sum((vertex - arm_in[:, -1]) * da, axis=1) > -step_in
     ahead &= np.sum((arm_out[:, 0] - vertex) * db, axis=1) > -step_out
     turn = np.where(meets & ahead, np.arctan2(det, np.sum(da * db, axis=1)), 0.0)
+    return vertex, turn, meets
+
+
+def hypotheses(
+    xy: np.ndarray,
+    q: int,
+    m: int = ARM_SAMPLES,
+    arms: Arms | None = None,
+    at: np.ndarray | None = None,
+) -> Hypotheses:
+    """The corner hypothesis of half gap ``q`` centred at every sample of a closed
+    polyline (N, 2) (module doc), N > 2 (m + q), or only at the samples ``at`` (indices,
+    (K,): the arrays are then over them); ``arms`` its `arms_of` (computed when None)."""
+    n = len(xy)
+    index = np.arange(n) if at is None else at
+    a = arms_of(xy, m) if arms is None else arms
+    i_in, i_out = (index - q - m) % n, (index + q) % n
+    vertex, turn, meets = _meet(a, i_in, i_out)
     window = xy[_windows(n, index - q - m, 2 * (m + q) + 1)]
-    arms = np.concatenate([ra, rb], axis=1)
+    arms = np.concatenate([a.residual[i_in], a.residual[i_out]], axis=1)
     reach = np.linalg.norm(window - vertex[:, None], axis=2).min(axis=1)
     return Hypotheses(
         vertex, turn, np.sum(arms**2, axis=1), arms.max(axis=1), _quadratic_rss(window),
         np.where(meets, reach, np.inf), np.maximum(a.bend[i_in], a.bend[i_out]),
-        window.shape[1],
+        2 * (m + q) + 1,
     )  # fmt: skip
 
 
@@ -187,22 +199,22 @@ def reach_allowed(turn: np.ndarray, spacing: float) -> np.ndarray:
     return spacing * np.minimum(REACH_NOISE + ROUNDING * cut, REACH_MAX)
 
 
-def window_noise(xy: np.ndarray, m: int = ARM_SAMPLES) -> float:
+def _window_noise(h0: Hypotheses) -> float:
     """Typical rms residual [units] of the smooth quadratic over the corner windows of
-    2 m + 1 samples: their lower quartile over `QUARTILE_TO_MEDIAN` (the quartile is
-    0.8 to 0.86 of the median on masks of smooth shapes), so that up to about two thirds
-    of the windows may hold a corner (a cross's every side is about one window long)."""
-    h = hypotheses(xy, 0, m)
-    return float(np.quantile(np.sqrt(h.smooth_rss / h.size), 0.25) / QUARTILE_TO_MEDIAN)
+    2 m + 1 samples (``h0`` the hypotheses of half gap 0 at every sample): their lower
+    quartile over `QUARTILE_TO_MEDIAN` (the quartile is 0.8 to 0.86 of the median on masks
+    of smooth shapes), so that up to about two thirds of the windows may hold a corner (a
+    cross's every side is about one window long)."""
+    return float(np.quantile(np.sqrt(h0.smooth_rss / h0.size), 0.25) / QUARTILE_TO_MEDIAN)
 
 
-def _select(candidates: list[tuple[np.ndarray, Hypotheses]], n: int) -> list[Corner]:
-    """Best-first corners from per-q (score, hypotheses) pairs: a corner whose rounding
-    (c - q .. c + q) comes within `MAX_HALF_GAP` + 1 samples of a better one's is the
-    same corner seen off centre."""
+def _select(candidates: list[tuple[np.ndarray, np.ndarray, np.ndarray]], n: int) -> list[Corner]:
+    """Best-first corners from per-q (score, vertex, turn) arrays over the samples ((N,),
+    (N, 2), (N,)): a corner whose rounding (c - q .. c + q) comes within `MAX_HALF_GAP` + 1
+    samples of a better one's is the same corner seen off centre."""
     score = np.zeros(n)
     half_gap = np.zeros(n, dtype=int)
-    for q, (s, _) in enumerate(candidates):
+    for q, (s, _, _) in enumerate(candidates):
         better = s > score
         score, half_gap = np.where(better, s, score), np.where(better, q, half_gap)
     taken = np.zeros(n, dtype=bool)
@@ -214,21 +226,17 @@ def _select(candidates: list[tuple[np.ndarray, Hypotheses]], n: int) -> list[Cor
         if taken[(c + np.arange(-q, q + 1)) % n].any():
             continue
         taken[(c + np.arange(-(q + MAX_HALF_GAP + 1), q + MAX_HALF_GAP + 2)) % n] = True
-        h = candidates[q][1]
-        found.append(Corner(int(c), q, h.vertex[c], float(h.turn[c]), float(score[c])))
+        _, vertex, turn = candidates[q]
+        found.append(Corner(int(c), q, vertex[c], float(turn[c]), float(score[c])))
     return sorted(found, key=lambda corner: corner.centre)
-
-
-def _fits(xy: np.ndarray, m: int, arms: Arms | None = None) -> list[Hypotheses]:
-    arms = arms_of(xy, m) if arms is None else arms
-    return [hypotheses(xy, q, m, arms) for q in range(MAX_HALF_GAP + 1)]
 
 
 def corners_in_noise(
     xy: np.ndarray, noise: NoiseModel, corner_angle: float, m: int = ARM_SAMPLES
 ) -> list[Corner]:
     """The corners of a noisy closed polyline (N, 2) (module doc), N > 2 (m + q) + 2."""
-    fits = _fits(xy, m)
+    arms = arms_of(xy, m)
+    fits = [hypotheses(xy, q, m, arms) for q in range(MAX_HALF_GAP + 1)]
 
     def accept(sigma: float) -> list[Corner]:
         candidates = []
@@ -240,11 +248,12 @@ def corners_in_noise(
             ok &= np.sqrt(h.smooth_rss / h.size) >= SMOOTH_SIGMAS * sigma
             ok &= h.reach <= reach_allowed(h.turn, noise.spacing)
             ok &= h.arm_turn <= ARM_TURN * np.abs(h.turn)
-            candidates.append((np.where(ok, 1.0 - h.arm_rss / h.smooth_rss, 0.0), h))
+            score = np.where(ok, 1.0 - h.arm_rss / h.smooth_rss, 0.0)
+            candidates.append((score, h.vertex, h.turn))
         return _select(candidates, len(xy))
 
-    sigma = window_noise(xy, m)
-    return longest_arms(xy, accept(sigma), lambda arm, r: _straight_in_noise(arm, r, sigma))
+    sigma = _window_noise(fits[0])
+    return longest_arms(xy, accept(sigma), lambda arms, r: _straight_in_noise(arms, r, sigma))
 
 
 def straight_corners(
@@ -256,31 +265,45 @@ def straight_corners(
     # silhouette) would take the tight ends of an ellipse's clean outline for corners
     arm_tolerance = noise.noise_reach
     arms = arms_of(xy, m)
-    if not (arms.residual.max(axis=1) <= arm_tolerance).any():
+    straight = arms.residual.max(axis=1) <= arm_tolerance
+    if not straight.any():
         return []  # no straight arm anywhere (a smooth outline): no hypothesis can hold
+    n = len(xy)
     candidates = []
-    for q, h in enumerate(_fits(xy, m, arms)):
-        ok = (np.abs(h.turn) > corner_angle) & (h.arm_max <= arm_tolerance)
-        ok &= h.reach <= reach_allowed(h.turn, noise.spacing)
-        # on an exact polygon every q explains all: the least rounding is the corner
-        score = 1.0 - h.arm_rss / np.maximum(h.smooth_rss, 1e-300) - 1e-6 * q
-        candidates.append((np.where(ok, np.maximum(score, 1e-12), 0.0), h))
-    corners = _select(candidates, len(xy))
-    return longest_arms(xy, corners, lambda arm, r: r.max() <= arm_tolerance)
+    for q in range(MAX_HALF_GAP + 1):
+        # tested only where both arms are straight (the hypothesis's arm_max within the
+        # tolerance) and turn by more than the corner angle
+        i_in, i_out = (np.arange(n) - q - m) % n, (np.arange(n) + q) % n
+        at = np.flatnonzero(straight[i_in] & straight[i_out])
+        at = at[np.abs(_meet(arms, i_in[at], i_out[at])[1]) > corner_angle]
+        score, vertex, turn = np.zeros(n), np.zeros((n, 2)), np.zeros(n)
+        if len(at):
+            h = hypotheses(xy, q, m, arms, at)
+            ok = (np.abs(h.turn) > corner_angle) & (h.arm_max <= arm_tolerance)
+            ok &= h.reach <= reach_allowed(h.turn, noise.spacing)
+            # on an exact polygon every q explains all: the least rounding is the corner
+            s = 1.0 - h.arm_rss / np.maximum(h.smooth_rss, 1e-300) - 1e-6 * q
+            score[at], vertex[at], turn[at] = np.where(ok, np.maximum(s, 1e-12), 0.0), h.vertex, h.turn
+        candidates.append((score, vertex, turn))
+    corners = _select(candidates, n)
+    return longest_arms(xy, corners, lambda arms, r: r.max(axis=1) <= arm_tolerance)
 
 
-def _straight_in_noise(arm: np.ndarray, residual: np.ndarray, sigma: float) -> bool:
-    """Whether a noisy arm (K, 2) is straight: its line's rms residual at most
-    `ARM_SIGMAS` x sigma, and a parabola across the line explains no more than
-    `CURVE_SIGMAS` squared x sigma squared of its residual sum (the arm of an arc bends)."""
-    if np.sqrt(np.mean(residual**2)) > ARM_SIGMAS * sigma:
-        return False
-    centre, direction, _ = _lines(arm[None])
-    x = (arm - centre[0]) @ direction[0]
-    y = (arm - centre[0]) @ np.array([-direction[0, 1], direction[0, 0]])
-    design = np.stack([np.ones_like(x), x, x * x], axis=1)
-    fitted = design @ np.linalg.lstsq(design, y, rcond=None)[0]
-    return bool(np.sum(y**2) - np.sum((y - fitted) ** 2) <= (CURVE_SIGMAS * sigma) ** 2)
+def _straight_in_noise(arms: np.ndarray, residual: np.ndarray, sigma: float) -> np.ndarray:
+    """(G,) bool: whether noisy arms (G, K, 2) with |residuals| (G, K) about their lines
+    are straight: the line's rms residual at most `ARM_SIGMAS` x sigma, and a parabola
+    across the line explains no more than `CURVE_SIGMAS` squared x sigma squared of its
+    residual sum (the arm of an arc bends)."""
+    out = np.sqrt(np.mean(residual**2, axis=1)) <= ARM_SIGMAS * sigma
+    for g in np.flatnonzero(out):
+        arm = arms[g]
+        centre, direction, _ = _lines(arm[None])
+        x = (arm - centre[0]) @ direction[0]
+        y = (arm - centre[0]) @ np.array([-direction[0, 1], direction[0, 0]])
+        design = np.stack([np.ones_like(x), x, x * x], axis=1)
+        fitted = design @ np.linalg.lstsq(design, y, rcond=None)[0]
+        out[g] = np.sum(y**2) - np.sum((y - fitted) ** 2) <= (CURVE_SIGMAS * sigma) ** 2
+    return out
 
 
 def _arm_lengths(m: int, longest: int) -> list[int]:
@@ -299,31 +322,42 @@ def longest_arms(
     """The corners with their vertices where their longest straight arms meet.
 
     Each arm grows from m samples by steps of half as many again, as long as it stays
-    short of the neighbouring corner's rounding and ``straight(|residuals|)`` holds for its
-    line: along a polygon's side the whole side, so the vertex is not at the mercy of the
-    noise on m samples. A vertex where the longer lines do not meet ahead of the arms is
-    left as it was.
+    short of the neighbouring corner's rounding and ``straight(arms (G, K, 2), |residuals|
+    (G, K)) -> (G,) bool`` holds for its line: along a polygon's side the whole side, so
+    the vertex is not at the mercy of the noise on m samples. A vertex where the longer
+    lines do not meet ahead of the arms is left as it was. (Every length of every arm is
+    fitted at once, those of one length together.)
     """
     n = len(xy)
     if not corners:
         return corners
     spacing = float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
-    out = []
+    trials = []  # (corner, side, step, first sample, length) of every arm length tried
     for k, c in enumerate(corners):
         before, after = corners[k - 1], corners[(k + 1) % len(corners)]
         room_in = (c.centre - c.half_gap - (before.centre + before.half_gap)) % n or n
         room_out = (after.centre - after.half_gap - (c.centre + c.half_gap)) % n or n
+        offset = c.half_gap + ARM_SKIP
+        for side, room in enumerate((room_in, room_out)):
+            for step, length in enumerate(_arm_lengths(m, room - 2 * ARM_SKIP - 1)):
+                start = c.centre - offset - length if side == 0 else c.centre + offset
+                trials.append((k, side, step, start, length))
+    line = {}  # (corner, side, step) -> (centroid, direction) of a straight arm, else None
+    for length in sorted({t[4] for t in trials}):
+        group = [t for t in trials if t[4] == length]
+        start = np.array([t[3] for t in group])
+        arms = xy[(start[:, None] + np.arange(length + 1)) % n]
+        centre, direction, residual = _lines(arms)
+        ok = straight(arms, residual)
+        for g, t in enumerate(group):
+            line[t[:3]] = (centre[g], direction[g]) if ok[g] else None
+    out = []
+    for k, c in enumerate(corners):
         lines = []
-        for room, sign in ((room_in, -1), (room_out, 1)):
-            best, longest = None, room - 2 * ARM_SKIP - 1
-            for length in _arm_lengths(m, longest):
-                offset = c.half_gap + ARM_SKIP
-                start = c.centre - offset - length if sign < 0 else c.centre + offset
-                arm = xy[(start + np.arange(length + 1)) % n][None]
-                centre, direction, residual = _lines(arm)
-                if not straight(arm[0], residual[0]):
-                    break
-                best = (centre[0], direction[0])
+        for side in (0, 1):
+            best, step = None, 0
+            while line.get((k, side, step)) is not None:  # grown while straight
+                best, step = line[(k, side, step)], step + 1
             lines.append(best)
         if lines[0] is None or lines[1] is None:
             out.append(c)
