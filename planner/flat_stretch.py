@@ -64,24 +64,29 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
     across = np.column_stack([-chord[:, 1], chord[:, 0]]) / width[:, None]
     n = FLAT_SAMPLES
     flat = np.abs(normal @ across.T).T <= FLAT_SIN  # (K, N)
-    # each contact's run, as indices rolled to start at the contact's sample: (K, 2, N)
     start = np.round(u * n / contour.n_spans).astype(int) % n
-    rolled_index = (start[..., None] + np.arange(n)) % n
-    rolled = flat[np.arange(len(u))[:, None, None], rolled_index]
+    # candidates by the old closing line (both contacts flat, their runs long enough),
+    # looked at only where both contacts are flat; decided below along the sides' mean normal
+    candidates = np.flatnonzero(np.take_along_axis(flat, start, axis=1).all(axis=1))
+    # each contact's run, as indices rolled to start at the contact's sample: (K', 2, N)
+    rolled_index = (start[candidates, :, None] + np.arange(n)) % n
+    rolled = flat[candidates[:, None, None], rolled_index]
     whole = rolled.all(axis=2)
-    forward = np.where(whole, n, rolled.argmin(axis=2))
-    backward = np.where(whole, 0, rolled[..., ::-1].argmin(axis=2))
+    forward = np.zeros_like(start)
+    backward = np.zeros_like(start)
+    forward[candidates] = np.where(whole, n, rolled.argmin(axis=2))
+    backward[candidates] = np.where(whole, 0, rolled[..., ::-1].argmin(axis=2))
     position = np.arange(n)
-    in_run = (position < forward[..., None]) | (position >= n - backward[..., None])
-    eta = np.einsum("knd,kd->kn", outline[None] - p1[:, None], across)
-    eta = eta[np.arange(len(u))[:, None, None], rolled_index]
+    in_run = (position < forward[candidates, :, None])
+    in_run |= position >= n - backward[candidates, :, None]
+    eta = np.einsum("knd,kd->kn", outline[None] - p1[candidates, None], across[candidates])
+    eta = eta[np.arange(len(candidates))[:, None, None], rolled_index]
     extent = np.where(in_run, eta, -np.inf).max(axis=2) - np.where(in_run, eta, np.inf).min(axis=2)
-    # candidates by the old closing line; decided below along the sides' mean normal
-    candidates = rolled[..., 0].all(axis=1) & (extent.min(axis=1) >= 0.9 * FLAT_STRETCH * width)
+    candidates = candidates[extent.min(axis=1) >= 0.9 * FLAT_STRETCH * width[candidates]]
     moved = u.copy()
     stretches: list[tuple[np.ndarray, np.ndarray]] = []  # the runs of each stretch pair
     found = []  # (distance moved, index, runs, centred parameters) of each centred grasp
-    for k in np.flatnonzero(candidates):
+    for k in candidates:
         runs = [
             (start[k, f] - backward[k, f] + np.arange(backward[k, f] + forward[k, f])) % n
             for f in (0, 1)
@@ -175,11 +180,11 @@ def straight_side_pairs(contour: Contour) -> np.ndarray:
         runs = [np.r_[runs[-1], runs[0]], *runs[1:-1]]  # a side across u = 0
     sides = [(float(r[0]), float(r[-1] + 1)) for r in runs]
     ends = [contour.position(np.array(side)) for side in sides]
-    found = []
+    tangents = [(e[1] - e[0]) / np.linalg.norm(e[1] - e[0]) for e in ends]
+    found = []  # (side, direction, x): on both sides of a pair, where position . t_i = x
     for i in range(len(sides)):
         for j in range(i + 1, len(sides)):
-            t_i = (ends[i][1] - ends[i][0]) / np.linalg.norm(ends[i][1] - ends[i][0])
-            t_j = (ends[j][1] - ends[j][0]) / np.linalg.norm(ends[j][1] - ends[j][0])
+            t_i, t_j = tangents[i], tangents[j]
             n_i = np.array([-t_i[1], t_i[0]])
             if t_i @ t_j > -1 + 1e-12 or (ends[j][0] - ends[i][0]) @ n_i <= 0:
                 continue
@@ -187,18 +192,24 @@ def straight_side_pairs(contour: Contour) -> np.ndarray:
             low, high = max(a[0], b[0]), min(a[1], b[1])
             if high <= low:
                 continue
-            middle = 0.5 * (low + high)
-            found.append([_at(contour, sides[k], t_i, middle) for k in (i, j)])
-    return np.array(found).reshape(-1, 2) % contour.n_spans
+            found += [(sides[k], t_i, 0.5 * (low + high)) for k in (i, j)]
+    if not found:
+        return np.zeros((0, 2))
+    side, direction, x = (np.array(column) for column in zip(*found, strict=True))
+    return _at(contour, side, direction, x).reshape(-1, 2) % contour.n_spans
 
 
-def _at(contour: Contour, side: tuple[float, float], direction: np.ndarray, x: float) -> float:
-    """Parameter on a straight side where position . direction = x (monotonic there)."""
-    u = np.linspace(side[0], side[1], 257)
-    along = contour.position(u) @ direction
-    order = np.argsort(along)
-    v = float(np.interp(x, along[order], u[order]))
+def _at(contour: Contour, sides: np.ndarray, direction: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Parameters (K,) on straight sides (K, 2: u of their ends) where position .
+    direction (K, 2) = x (K,) (monotonic there): interpolated between 257 samples, then
+    four Newton steps, all sides at once."""
+    u = np.array([np.linspace(a, b, 257) for a, b in sides])
+    along = (contour.position(u) @ direction[:, :, None])[..., 0]  # (K, 257)
+    v = np.empty(len(sides))
+    for k in range(len(sides)):
+        order = np.argsort(along[k])
+        v[k] = np.interp(x[k], along[k][order], u[k][order])
     for _ in range(4):
-        slope = float(contour.derivative(np.array(v)) @ direction)
-        v -= (float(contour.position(np.array(v)) @ direction) - x) / slope
+        slope = (contour.derivative(v)[:, None] @ direction[:, :, None])[:, 0, 0]
+        v -= ((contour.position(v)[:, None] @ direction[:, :, None])[:, 0, 0] - x) / slope
     return v
