@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -278,7 +279,12 @@ class Contour:
                 L <= M <= 3 L; u_end <= span index + 1.
             signs: curvature sign on each sub-span (+1, -1, or 0 for a straight span),
                 array of shape (M,) of int.
+            (Read-only arrays, computed once per contour.)
         """
+        return self._subspans
+
+    @cached_property
+    def _subspans(self) -> tuple[np.ndarray, np.ndarray]:
         n = self.n_spans
         edges = np.sort(np.c_[np.zeros(n), self._inflection_roots(), np.ones(n)], axis=1)
         edges = np.arange(n)[:, None] + edges  # (L, 4), NaN last
@@ -294,4 +300,7 @@ class Contour:
         size = np.linalg.norm(self._coefficients[owner, 1:], axis=2).sum(axis=1)
         scale = np.linalg.norm(d1, axis=1) * size
         signs = np.where(np.abs(cross) <= 1e-12 * np.maximum(scale, 1e-300), 0, np.sign(cross))
-        return intervals, signs.astype(int)
+        signs = signs.astype(int)
+        intervals.setflags(write=False)
+        signs.setflags(write=False)
+        return intervals, signs

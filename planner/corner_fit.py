@@ -121,7 +121,8 @@ def _model_corners(corners: list[Corner], n: int) -> list[tuple[int, int, np.nda
 
 def _near(runs, corner, n: int) -> list:
     """The ``runs`` whose samples overlap the ``corner``'s, widened by `MAX_HALF_GAP` + 1."""
-    return [r for r in runs if not _apart([r], [corner], n, MAX_HALF_GAP + 1)]
+    apart = _apart(runs, [corner], n, MAX_HALF_GAP + 1)
+    return [r for r in runs if not any(r is a for a in apart)]
 
 
 def _apart(extra, kept, n: int, margin: int) -> list:
@@ -131,11 +132,7 @@ def _apart(extra, kept, n: int, margin: int) -> list:
     for i, j, _ in kept:
         length = (j - i) % n
         taken[(i + np.arange(-margin, length + margin + 1)) % n] = True
-    out = []
-    for i, j, point in extra:
-        if not taken[(i + np.arange((j - i) % n + 1)) % n].any():
-            out.append((i, j, point))
-    return out
+    return [r for r in extra if not taken[(r[0] + np.arange((r[1] - r[0]) % n + 1)) % n].any()]
 
 
 def corner_samples(xy: np.ndarray, corner_angle: float) -> tuple[np.ndarray, np.ndarray]:

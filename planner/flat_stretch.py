@@ -94,7 +94,7 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
         # close along the sides' mean normal, not the ripple's normal at the old contacts
         closing = normal[runs[0]].mean(axis=0) - normal[runs[1]].mean(axis=0)
         closing_norm = float(np.linalg.norm(closing))
-        if np.intersect1d(runs[0], runs[1]).size or closing_norm < 1e-6:
+        if _common(runs[0], runs[1]) or closing_norm < 1e-6:
             continue  # one stretch holds both contacts, or the sides are not opposed
         side = (outline - p1[k]) @ np.array([-closing[1], closing[0]]) / closing_norm
         lows = [side[r].min() for r in runs]
@@ -118,13 +118,20 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
     return moved, stretch
 
 
+def _common(a: np.ndarray, b: np.ndarray) -> int:
+    """How many samples two runs (distinct indices into the `FLAT_SAMPLES` samples) share."""
+    in_a = np.zeros(FLAT_SAMPLES, dtype=bool)
+    in_a[a] = True
+    return int(np.count_nonzero(in_a[b]))
+
+
 def _same_stretches(runs, other) -> bool:
     """Whether two grasps' pairs of flat runs (sample indices) are the same two stretches:
     each run shares over half of the shorter one's samples with its counterpart, in
     either finger order."""
 
     def shared(a: np.ndarray, b: np.ndarray) -> bool:
-        return np.intersect1d(a, b).size > 0.5 * min(a.size, b.size)
+        return _common(a, b) > 0.5 * min(a.size, b.size)
 
     a, b = other
     return (shared(runs[0], a) and shared(runs[1], b)) or (

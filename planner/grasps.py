@@ -247,14 +247,15 @@ def _build(
     order = np.flatnonzero(keep)
     value = np.where(kinds[order] == "1", -stability[order], friction[order])
     order = order[np.lexsort((g.distance[order], value, kinds[order] != "1"))]
-    chosen: list[int] = []
-    radius = SUPPRESSION_RADIUS * contour.length
-    for i in order:  # compare both finger orders: s wraps, so s1 < s2 is not canonical
-        gap = periodic_gap(s[chosen][:, None, :], np.stack([s[i], s[i, ::-1]]), contour.length)
-        gap = gap.max(axis=2).min(axis=1)
-        if not np.any(gap < radius):
-            chosen.append(i)
-    chosen = np.array(chosen, dtype=int)
+    # near[a, b]: grasp order[b] lies within the radius of order[a], in either finger
+    # order (s wraps, so s1 < s2 is not canonical); each is kept unless near a kept one
+    both = np.stack([s[order], s[order, ::-1]], axis=1)  # (K, 2 orders, 2)
+    gap = periodic_gap(s[order][:, None, None, :], both[None], contour.length)
+    near = gap.max(axis=3).min(axis=2) < SUPPRESSION_RADIUS * contour.length
+    kept = np.zeros(len(order), dtype=bool)
+    for b in range(len(order)):
+        kept[b] = not near[kept, b].any()
+    chosen = order[kept]
     # thin fingers (2s) close along the chord; jaws along the common normal, towards p2
     closing = np.where(
         (kinds[chosen] == "2s")[:, None],
