@@ -283,7 +283,8 @@ def straight_corners(
             ok &= h.reach <= reach_allowed(h.turn, noise.spacing)
             # on an exact polygon every q explains all: the least rounding is the corner
             s = 1.0 - h.arm_rss / np.maximum(h.smooth_rss, 1e-300) - 1e-6 * q
-            score[at], vertex[at], turn[at] = np.where(ok, np.maximum(s, 1e-12), 0.0), h.vertex, h.turn
+            score[at] = np.where(ok, np.maximum(s, 1e-12), 0.0)
+            vertex[at], turn[at] = h.vertex, h.turn
         candidates.append((score, vertex, turn))
     corners = _select(candidates, n)
     return longest_arms(xy, corners, lambda arms, r: r.max(axis=1) <= arm_tolerance)

@@ -77,7 +77,7 @@ def centre_on_flat_stretches(contour: Contour, u: np.ndarray) -> tuple[np.ndarra
     forward[candidates] = np.where(whole, n, rolled.argmin(axis=2))
     backward[candidates] = np.where(whole, 0, rolled[..., ::-1].argmin(axis=2))
     position = np.arange(n)
-    in_run = (position < forward[candidates, :, None])
+    in_run = position < forward[candidates, :, None]
     in_run |= position >= n - backward[candidates, :, None]
     eta = np.einsum("knd,kd->kn", outline[None] - p1[candidates, None], across[candidates])
     eta = eta[np.arange(len(candidates))[:, None, None], rolled_index]

@@ -43,10 +43,30 @@ def run(quick: bool) -> None:
     print(f"planar planning, {POINTS}-point outlines, medians of {repeats} [ms]")
     print(f"(1-minute load average {load:.1f} on {os.cpu_count()} CPUs: times scale with it)")
     print(f"{'outline':20s}" + "".join(f"{c:>10s}" for c in COLUMNS) + f"{'grasps':>8s}")
+    cpu = {}  # plan A's CPU median per outline [s]
     for name in names:
         times, count = _measure(_outline(name), repeats)
+        cpu[name] = times[COLUMNS.index("(cpu)")]
         print(f"{name:20s}" + "".join(f"{1e3 * t:10.2f}" for t in times) + f"{count:8d}")
     print("targets: plan A <= 5 ms (parallel jaws, A only), plan A+S <= 50 ms")
+    _polygon_summary(cpu)
+
+
+def _polygon_summary(cpu: dict[str, float]) -> None:
+    """Plan A's CPU medians on the polygons (this run's), with their vertices among the
+    samples and evenly sampled, side by side: the ratio of the two (target <= 2), and of
+    each to the egg's."""
+    rows = [name for name in POLYGONS if f"{name}:vertices" in cpu and name in cpu]
+    if not rows or "egg" not in cpu:
+        return
+    print("polygons, plan A CPU medians [ms] (target: vertices <= 5, evenly <= 2 x vertices)")
+    header = ("vertices", "evenly", "even/vert", "vert/egg", "even/egg")
+    print(f"{'polygon':12s}" + "".join(f"{h:>10s}" for h in header))
+    for name in rows:
+        vertices, evenly = cpu[f"{name}:vertices"], cpu[name]
+        values = (1e3 * vertices, 1e3 * evenly, evenly / vertices)
+        values += (vertices / cpu["egg"], evenly / cpu["egg"])
+        print(f"{name:12s}" + "".join(f"{v:10.2f}" for v in values))
 
 
 def _outline(name: str) -> np.ndarray:
