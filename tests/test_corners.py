@@ -162,3 +162,20 @@ def test_cookie_cutter_with_corners():
         for g in type1
     ]
     assert sum(at_corner) == 10
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.004])
+def test_corner_hypotheses_at_chosen_samples_are_those_at_every_sample(noise):
+    """`hypotheses(at=...)` (what `straight_corners` tests at only) gives exactly the
+    values of the hypotheses at every sample, picked at those samples."""
+    from symgrasp.planner.corner_model import MAX_HALF_GAP, arms_of, hypotheses
+
+    xy = _sampled(shapes.l_shape(), 40)
+    xy = xy + np.random.default_rng(3).normal(scale=noise, size=xy.shape)
+    at = np.random.default_rng(4).choice(len(xy), 37, replace=False)
+    arms = arms_of(xy)
+    for q in range(MAX_HALF_GAP + 1):
+        every, some = hypotheses(xy, q, arms=arms), hypotheses(xy, q, arms=arms, at=at)
+        for name in every._fields[:-1]:
+            np.testing.assert_array_equal(getattr(some, name), getattr(every, name)[at])
+        assert some.size == every.size
