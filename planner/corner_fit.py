@@ -164,7 +164,7 @@ def corner_samples(xy: np.ndarray, corner_angle: float) -> tuple[np.ndarray, np.
             # for bit as before, where the lines' intersection differs by round-off)
             same = [
                 c for c in straight
-                if any(np.linalg.norm(r[2] - c[2]) <= noise.tolerance for r in _near(found, c, n))
+                if _near([r for r in found if np.linalg.norm(r[2] - c[2]) <= noise.tolerance], c, n)
             ]  # fmt: skip
             straight = [c for c in straight if not any(c is k for k in same)]
             found = straight + _apart(found, straight, n, MAX_HALF_GAP + 1)
