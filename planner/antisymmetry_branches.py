@@ -50,9 +50,13 @@ def chain_arcs(ends: np.ndarray, n_spans: int) -> list[tuple[list[int], bool]]:
     partner[pair_second[distinct]] = pair_first[distinct]
     rest = np.flatnonzero(partner < 0)
     if len(rest) > 1:
-        # few ends: all pairs on the torus [0, L)^2 (scipy.spatial costs 0.25 s to import)
-        gap = periodic_gap(ends[rest][:, None, :], ends[rest][None, :, :], n_spans)
-        distance = np.hypot(gap[..., 0], gap[..., 1])
+        # few ends: all pairs on the torus [0, L)^2 (scipy.spatial costs 0.25 s to import),
+        # their distance computed where the first coordinates are within the tolerance
+        first = periodic_gap(ends[rest][:, None, 0], ends[rest][None, :, 0], n_spans)
+        i, j = np.nonzero(first <= _JOIN_TOLERANCE)
+        distance = np.full(first.shape, np.inf)
+        second = periodic_gap(ends[rest][i, 1], ends[rest][j, 1], n_spans)
+        distance[i, j] = np.hypot(first[i, j], second)
         np.fill_diagonal(distance, np.inf)
         nearest = distance.argmin(axis=1)
         near = distance[np.arange(len(rest)), nearest] <= _JOIN_TOLERANCE
