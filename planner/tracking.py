@@ -28,6 +28,10 @@ from scipy.spatial import cKDTree
 from symgrasp.planner.errors import PlannerError
 
 ICP_ITERATIONS = 20
+# an ICP step smaller than this has converged (1 um, 1 urad: a few steps from a predicted
+# pose, where 1e-10 took 10 to 12)
+CONVERGED_M = 1e-6  # [m]
+CONVERGED_RAD = 1e-6  # [rad]
 REFERENCE_POINTS = 240  # reference outline resampled to at most this many points
 MIN_SEEN_POINTS = 12  # fewer seen points than this cannot be registered
 
@@ -125,7 +129,7 @@ class OutlineTracker:
             (d_theta, dx, dy), *_ = np.linalg.lstsq(A, b, rcond=None)
             turn = Pose2D(float(d_theta), np.zeros(2))
             theta, t = theta + float(d_theta), turn.apply(t - c) + c + np.array([dx, dy])
-            if abs(d_theta) < 1e-10 and np.hypot(dx, dy) < 1e-10:
+            if abs(d_theta) < CONVERGED_RAD and np.hypot(dx, dy) < CONVERGED_M:
                 break
         pose = Pose2D(theta, t)
         back = (seen - t) @ pose.R
@@ -147,6 +151,7 @@ class ConstantVelocityFilter:
         self.window = float(window)
         self.dim = dim
         self._samples: deque[tuple[float, np.ndarray]] = deque()
+        self._fit: tuple[float, np.ndarray, np.ndarray] | None = None  # `estimate`, until changed
 
     def __len__(self) -> int:
         return len(self._samples)
@@ -154,6 +159,7 @@ class ConstantVelocityFilter:
     def update(self, t: float, x: np.ndarray) -> None:
         """Add a measurement ``x`` (dim,) at time ``t`` [s]; drop those older than the window."""
         self._samples.append((float(t), np.asarray(x, dtype=float).copy()))
+        self._fit = None
         while self._samples and self._samples[0][0] < t - self.window - 1e-9:
             self._samples.popleft()
 
@@ -169,6 +175,8 @@ class ConstantVelocityFilter:
         Raises:
             PlannerError: no measurement yet.
         """
+        if self._fit is not None:
+            return self._fit
         if not self._samples:
             raise PlannerError("no measurement to predict from")
         times = np.array([s[0] for s in self._samples])
@@ -178,7 +186,10 @@ class ConstantVelocityFilter:
         dt = times - t_ref
         spread = float(dt @ dt)
         velocity = np.zeros(self.dim) if spread <= 0 else dt @ (values - mean) / spread
-        return t_ref, mean, velocity
+        mean.setflags(write=False)
+        velocity.setflags(write=False)
+        self._fit = (t_ref, mean, velocity)  # kept until the next update or reset
+        return self._fit
 
     def predict(self, t: float) -> np.ndarray:
         """The signal predicted at time ``t`` [s], shape (dim,)."""

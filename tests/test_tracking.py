@@ -36,6 +36,23 @@ def test_filter_residual_of_a_push_is_its_departure_from_a_line():
     assert expected > 1e-3 and f.residual()[0] == pytest.approx(expected, rel=1e-9)
 
 
+def test_filter_queried_between_updates_fits_what_it_holds():
+    """Queried after every update (its fit kept until the next), the filter predicts what
+    a new filter given the same measurements does."""
+    rng = np.random.default_rng(3)
+    f, seen = ConstantVelocityFilter(window=0.2, dim=2), []
+    for t in np.arange(15) / 30.0:
+        x = rng.normal(size=2)
+        f.update(t, x)
+        seen.append((t, x))
+        fresh = ConstantVelocityFilter(window=0.2, dim=2)
+        for ts, xs in seen:
+            fresh.update(ts, xs)
+        np.testing.assert_array_equal(f.predict(t + 0.1), fresh.predict(t + 0.1))
+    f.reset(1.0, np.ones(2))
+    np.testing.assert_array_equal(f.velocity(), np.zeros(2))
+
+
 def test_filter_averages_noise_and_restarts():
     rng = np.random.default_rng(0)
     f = ConstantVelocityFilter(window=1.0, dim=1)
