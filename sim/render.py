@@ -66,6 +66,11 @@ _ASSET_ARRAYS = ("geom_type", "geom_size", "geom_dataid")
 # as much, pixel for pixel the same (tests/test_render.py; docs/RESULTS.md, "Episode
 # speed, fourth round").
 WRIST_UNSEEN = (mujoco.mjtRndFlag.mjRND_REFLECTION, mujoco.mjtRndFlag.mjRND_SKYBOX)
+# The floor's geom group (it alone, ``assets/adept1/scene.xml``), not drawn for the wrist
+# camera either: its plane is a grid of lit quads, which cost four fifths of what was left
+# of a 320 x 240 wrist image on Mesa's software rasteriser (docs/RESULTS.md, "Moving
+# objects", session 4).
+FLOOR_GROUP = 1
 
 
 @dataclass(frozen=True)
@@ -300,6 +305,9 @@ class SceneRenderer:
         self._noise = None if sensor is None else sensor.generator()
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self._assets = scene.assets_key or render_assets_key(scene.model)
+        # the visualisation options of the wrist camera (False) and of the others (True)
+        self._options = {True: mujoco.MjvOption(), False: mujoco.MjvOption()}
+        self._options[False].geomgroup[FLOOR_GROUP] = 0
         # geom id -> object index (-1 for the robot, the table, the floor)
         self._geom_object = np.full(scene.model.ngeom, -1, dtype=np.int32)
         for k, geoms in enumerate(scene.ids.object_geoms):
@@ -329,8 +337,8 @@ class SceneRenderer:
         else:
             r.disable_depth_rendering()
             r.disable_segmentation_rendering()
-        r.update_scene(self.scene.data, camera=camera)
         drawn = not (isinstance(camera, int) and camera == self.scene.ids.wrist_cam)
+        r.update_scene(self.scene.data, camera=camera, scene_option=self._options[drawn])
         for flag in WRIST_UNSEEN:
             r.scene.flags[flag] = drawn
         return r.render()

@@ -288,13 +288,19 @@ def test_the_wrist_camera_skips_only_what_it_cannot_see():
     """Under a random look (two shadow-casting lights), from the raised quill over a
     survey point, the wrist image drawn without the floor's reflection and the sky
     (`render.WRIST_UNSEEN`) equals a fresh mujoco.Renderer's with them, pixel for pixel;
-    the scene camera, which sees the floor, still draws its reflection."""
+    the scene camera, which sees the floor, still draws its reflection. The floor is
+    alone in `render.FLOOR_GROUP`, not drawn for the wrist camera."""
     from symgrasp.controllers.scara import ScaraKinematics
     from symgrasp.controllers.wrist import Wrist
     from symgrasp.sim.visual import random_visual
     from symgrasp.tasks.setup import SURVEY_XY
 
     scene = build_scene([load_object("box")], mu=0.5, seed=3, visual=random_visual(3))
+    m = scene.model
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(m.ngeom)]
+    assert [n for n, g in zip(names, m.geom_group, strict=True) if g == render.FLOOR_GROUP] == [
+        "floor"
+    ]
     kin = ScaraKinematics.from_model(scene.model)
     _pose_arm(
         scene,

@@ -30,7 +30,9 @@
         castshadow="false"/>
     <light name="fill" pos="-0.5 0.8 2.0" dir="0.4 -0.3 -1" diffuse="0.3 0.3 0.3"
         castshadow="false"/>
-    <geom name="floor" size="0 0 0.05" type="plane" material="groundplane"/>
+    <!-- group 1: the floor alone, not drawn for the wrist camera, which never sees it
+         (symgrasp.sim.render.FLOOR_GROUP) -->
+    <geom name="floor" size="0 0 0.05" type="plane" material="groundplane" group="1"/>
 
     <!-- Work table: top face at z = 0.5 m, spanning x 0.175..0.975 m, y -0.6..0.6 m.
          condim 6 with rolling friction 1 mm (a soft table mat): without rolling
