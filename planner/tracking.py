@@ -28,10 +28,6 @@ from scipy.spatial import cKDTree
 from symgrasp.planner.errors import PlannerError
 
 ICP_ITERATIONS = 20
-# an ICP step smaller than this has converged (1 um, 1 urad: a few steps from a predicted
-# pose, where 1e-10 took 10 to 12)
-CONVERGED_M = 1e-6  # [m]
-CONVERGED_RAD = 1e-6  # [rad]
 REFERENCE_POINTS = 240  # reference outline resampled to at most this many points
 MIN_SEEN_POINTS = 12  # fewer seen points than this cannot be registered
 
@@ -129,7 +125,7 @@ class OutlineTracker:
             (d_theta, dx, dy), *_ = np.linalg.lstsq(A, b, rcond=None)
             turn = Pose2D(float(d_theta), np.zeros(2))
             theta, t = theta + float(d_theta), turn.apply(t - c) + c + np.array([dx, dy])
-            if abs(d_theta) < CONVERGED_RAD and np.hypot(dx, dy) < CONVERGED_M:
+            if abs(d_theta) < 1e-10 and np.hypot(dx, dy) < 1e-10:
                 break
         pose = Pose2D(theta, t)
         back = (seen - t) @ pose.R
