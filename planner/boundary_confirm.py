@@ -21,7 +21,9 @@ A contact with fewer than `MIN_SAMPLES` samples in reach (a boundary run the sen
 missed) cannot be measured and does not count against the grasp. A contact further than
 `MAX_OFFSET_PX` from the raw boundary (the distance to its nearest segment) is dropped:
 the fit left the boundary there (a notch smoothed over, a corner cut), so the contact is
-not where the jaws would touch.
+not where the jaws would touch. So is one further than `ON_BOUNDARY_PX`, unless no
+accessible grasp would be left (then the accessible grasps within `MAX_OFFSET_PX` stay):
+on a small or ragged mask a grasp a pixel or two off is better than none.
 
 Tuned on the synthetic masks of `symgrasp.bench.noisy_masks` (seeds 0-59 of the tuning
 range 0-999) and the real masks of `symgrasp.bench.real_masks`; the held-out figures are
@@ -40,7 +42,8 @@ REACH_PX = 6.0  # boundary samples within this of a contact measure its slope [p
 MU_TOLERANCE = 0.1  # a need this far over the claim (plus the noise) contradicts it
 SE_FACTOR = 2.0  # ... plus this many standard errors of the measured need
 MIN_SAMPLES = 4  # fewer samples in reach: the contact is not measured
-MAX_OFFSET_PX = 2.0  # a contact further than this from the raw boundary contradicts [px]
+MAX_OFFSET_PX = 2.0  # a contact further than this from the raw boundary: dropped [px]
+ON_BOUNDARY_PX = 1.0  # ... further than this: dropped while an accessible grasp is left [px]
 
 
 def boundary_need(boundary_px: np.ndarray, contact_px: np.ndarray, closing: np.ndarray):
@@ -76,11 +79,11 @@ def audit(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarr
         boundary_px: the boundary samples the contour was fitted to, (N, 2) [px].
 
     Returns:
-        (on_boundary, need): bool (G,), both contacts within `MAX_OFFSET_PX` of the raw
-        boundary; float (G,), the friction the raw boundary needs where it contradicts the
-        claim (the larger of the two contacts'), NaN where it does not.
+        (offset, need): float (G,), the larger of the two contacts' distances to the raw
+        boundary [px]; float (G,), the friction the raw boundary needs where it
+        contradicts the claim (the larger of the two contacts'), NaN where it does not.
     """
-    on = np.ones(len(contacts_px), dtype=bool)
+    offset = np.zeros(len(contacts_px))
     need = np.full(len(contacts_px), np.nan)
     boundary = np.asarray(boundary_px, dtype=float)
     for k, (pair, mu) in enumerate(zip(contacts_px, mu_claimed, strict=True)):
@@ -89,11 +92,11 @@ def audit(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarr
         if size <= 0:
             continue
         for contact in pair:
-            on[k] &= polyline_distance(contact[None], boundary)[0] <= MAX_OFFSET_PX
+            offset[k] = max(offset[k], polyline_distance(contact[None], boundary)[0])
             measured = boundary_need(boundary, contact, chord / size)
             if measured is not None and measured[0] - mu > MU_TOLERANCE + SE_FACTOR * measured[1]:
                 need[k] = np.fmax(need[k], measured[0])
-    return on, need
+    return offset, need
 
 
 def confirmed_order(grasps, contacts_px: np.ndarray, boundary_px: np.ndarray, mu=None):
@@ -102,10 +105,16 @@ def confirmed_order(grasps, contacts_px: np.ndarray, boundary_px: np.ndarray, mu
     Within each group of `symgrasp.planner.grasps`' ranking (accessible, bridging,
     blocked), grasps it confirms keep their order and come first; a grasp whose claim it
     contradicts gets the friction it measures as ``mu_required`` and follows, by that
-    (dropped when ``mu`` is given and it exceeds it). A grasp with a contact off the
-    boundary is dropped, unless no other grasp is left (then they stand, as found).
+    (dropped when ``mu`` is given and it exceeds it). A grasp with a contact further than
+    `ON_BOUNDARY_PX` off the boundary is dropped, unless no accessible grasp within it is
+    left (then the accessible ones within `MAX_OFFSET_PX` stay); one further than that is
+    dropped unless no other grasp is left (then they stand, as found).
     """
-    on, need = audit(contacts_px, np.array([g.mu_required for g in grasps]), boundary_px)
+    offset, need = audit(contacts_px, np.array([g.mu_required for g in grasps]), boundary_px)
+    accessible = np.array([g.accessible for g in grasps], dtype=bool)
+    on = offset <= ON_BOUNDARY_PX
+    if not (on & accessible).any():
+        on |= accessible & (offset <= MAX_OFFSET_PX)
     good = [k for k in range(len(grasps)) if on[k] and np.isnan(need[k])]
     honest = sorted(
         (k for k in range(len(grasps)) if on[k] and not np.isnan(need[k])),

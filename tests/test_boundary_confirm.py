@@ -7,6 +7,7 @@ import pytest
 from symgrasp.planner.boundary_confirm import (
     MAX_OFFSET_PX,
     MU_TOLERANCE,
+    ON_BOUNDARY_PX,
     audit,
     boundary_need,
     confirmed_order,
@@ -52,8 +53,9 @@ def test_a_trapezoid_contradicts_a_frictionless_claim_and_a_rectangle_does_not()
         ring_r = _ring(rectangle, 1.0, 0.3, seed)
         need, _ = boundary_need(ring_t, pair_t[0, 0], np.array([1.0, 0.0]))
         assert need == pytest.approx(np.tan(np.radians(20.0)), abs=0.06)
-        on, contradicted = audit(pair_t, np.array([0.0]), ring_t)
-        assert on[0] and contradicted[0] == pytest.approx(np.tan(np.radians(20.0)), abs=0.06)
+        offset, contradicted = audit(pair_t, np.array([0.0]), ring_t)
+        assert offset[0] < ON_BOUNDARY_PX
+        assert contradicted[0] == pytest.approx(np.tan(np.radians(20.0)), abs=0.06)
         assert np.isnan(audit(pair_t, np.array([np.tan(np.radians(20.0))]), ring_t)[1][0])
         assert np.isnan(audit(pair_r, np.array([0.0]), ring_r)[1][0])
     assert MU_TOLERANCE == 0.1
@@ -65,8 +67,8 @@ def test_a_contact_on_too_few_samples_is_not_measured():
     ring = _ring(np.array([[0.0, 0], [80, 0], [80, 60], [0, 60]]), 10.0, 0.0, 0)
     pair = np.array([[[0.0, 35.0], [80.0, 35.0]]])
     assert boundary_need(ring, pair[0, 0], np.array([1.0, 0.0])) is None
-    on, contradicted = audit(pair, np.array([0.0]), ring)
-    assert on[0] and np.isnan(contradicted[0])
+    offset, contradicted = audit(pair, np.array([0.0]), ring)
+    assert offset[0] == pytest.approx(0.0, abs=1e-9) and np.isnan(contradicted[0])
 
 
 def test_a_contact_off_the_boundary_contradicts_and_the_offset_is_a_segment_distance():
@@ -76,12 +78,12 @@ def test_a_contact_off_the_boundary_contradicts_and_the_offset_is_a_segment_dist
     right."""
     ring = _ring(np.array([[0.0, 0], [80, 0], [80, 60], [0, 60]]), 10.0, 0.0, 0)
     sparse = np.array([[[45.0, 0.3], [45.0, 60.0]]])
-    assert audit(sparse, np.array([0.0]), ring)[0][0]
+    assert audit(sparse, np.array([0.0]), ring)[0][0] == pytest.approx(0.3)
     dense = _ring(np.array([[0.0, 0], [80, 0], [80, 60], [0, 60]]), 1.0, 0.0, 0)
     on = np.array([[[0.0, 30.0], [80.0, 30.0]]])
     off = np.array([[[-MAX_OFFSET_PX - 1.0, 30.0], [80.0, 30.0]]])
-    assert audit(on, np.array([0.0]), dense)[0][0]
-    assert not audit(off, np.array([0.0]), dense)[0][0]
+    assert audit(on, np.array([0.0]), dense)[0][0] == pytest.approx(0.0, abs=1e-9)
+    assert audit(off, np.array([0.0]), dense)[0][0] == pytest.approx(MAX_OFFSET_PX + 1.0)
 
 
 def _grasp(p1, p2, accessible: bool) -> Grasp:
@@ -93,9 +95,11 @@ def _grasp(p1, p2, accessible: bool) -> Grasp:
 def test_confirmed_order_ranks_confirmed_first_and_claims_what_the_boundary_needs():
     """On a trapezoid with sides 20 degrees off vertical: an accessible grasp across the
     slanted sides claiming 0, one across the top and bottom (confirmed, needs 0), a
-    blocked one across the top and bottom, and one 5 px off the boundary. Order: the
-    confirmed accessible, the slanted one claiming tan 20 (it ranks after), the blocked
-    one; the off-boundary one dropped; with mu 0.2 the slanted one is dropped too."""
+    blocked one across the top and bottom, one 5 px off the boundary and one 1.5 px off
+    it. Order: the confirmed accessible, the slanted one claiming tan 20 (it ranks after),
+    the blocked one; the two off the boundary dropped; with mu 0.2 the slanted one is
+    dropped too. Without the two accessible grasps on the boundary, the one 1.5 px off
+    stays (a grasp a pixel or two off is better than none), the one 5 px off does not."""
     h, top = 60.0, 40.0
     bottom = top + 2 * h * np.tan(np.radians(20.0))
     trapezoid = np.array([[-bottom / 2, 0], [bottom / 2, 0], [top / 2, h], [-top / 2, h]])
@@ -106,10 +110,14 @@ def test_confirmed_order_ranks_confirmed_first_and_claims_what_the_boundary_need
         _grasp([0.0, 0.0], [0.0, h], True),
         _grasp([5.0, 0.0], [5.0, h], False),
         _grasp([-mid - 5.0, h / 2], [mid, h / 2], True),
+        _grasp([10.0, -1.5], [10.0, h], True),
     )
     contacts = np.array([[g.p1, g.p2] for g in grasps])
     ordered, index = confirmed_order(grasps, contacts, ring)
+    assert ON_BOUNDARY_PX < 1.5 < MAX_OFFSET_PX
     assert list(index) == [1, 0, 2]
     assert ordered[1].mu_required == pytest.approx(np.tan(np.radians(20.0)), abs=1e-6)
     assert ordered[0] is grasps[1] and ordered[2] is grasps[2]
     assert list(confirmed_order(grasps, contacts, ring, mu=0.2)[1]) == [1, 2]
+    rest = [2, 3, 4]
+    assert list(confirmed_order([grasps[k] for k in rest], contacts[rest], ring)[1]) == [2, 0]

@@ -112,6 +112,7 @@ class MaskScores(NamedTuple):
     every_grasp: float  # every accessible grasp passes the check (and there is one)
     top1: float  # the first accessible grasp passes
     top3: float  # the first three accessible grasps pass
+    no_grasp: float  # no accessible grasp at all
     grasps: float  # mean number of grasps
     seconds: float  # mean planning time [s]
 
@@ -121,7 +122,7 @@ def mask_scores(seeds, sizes_px: tuple[float, float] = SIZES_PX) -> MaskScores:
     planner as it is patched now."""
     from symgrasp.planner.pipeline import plan_image
 
-    every = top1 = top3 = 0
+    every = top1 = top3 = none = 0
     counts, seconds = [], []
     for seed in seeds:
         mask = noisy_mask(seed, sizes_px=sizes_px)
@@ -138,11 +139,12 @@ def mask_scores(seeds, sizes_px: tuple[float, float] = SIZES_PX) -> MaskScores:
             for g in grasps
             if g.accessible
         ]
+        none += not passed
         every += bool(passed) and all(passed)
         top1 += bool(passed) and passed[0]
         top3 += bool(passed) and all(passed[:3])
     n = len(counts)
-    return MaskScores(n, every / n, top1 / n, top3 / n, float(np.mean(counts)),
+    return MaskScores(n, every / n, top1 / n, top3 / n, none / n, float(np.mean(counts)),
                       float(np.mean(seconds)))  # fmt: skip
 
 
@@ -221,10 +223,10 @@ def run(quick: bool) -> None:
     for (name, b), a in zip(before.items(), after.values(), strict=True):
         print(f"-- {name}")
         if isinstance(b, MaskScores):
-            print(f"   {'':8} every grasp  top 1  top 3  grasps  s/plan   (of {b.masks})")
+            print(f"   {'':8} every grasp  top 1  top 3  none  grasps  s/plan   (of {b.masks})")
             for label, s in (("before", b), ("after", a)):
                 print(f"   {label:8} {s.every_grasp:11.3f} {s.top1:6.3f} {s.top3:6.3f} "
-                      f"{s.grasps:7.1f} {s.seconds:7.3f}")  # fmt: skip
+                      f"{s.no_grasp:5.2f} {s.grasps:7.1f} {s.seconds:7.3f}")  # fmt: skip
         elif name == "drawn polygons":
             for label, s in (("before", b), ("after", a)):
                 print(f"   {label:8} one grasp per facing pair {s[0]:.3f}, {s[1]:.1f} grasps")
