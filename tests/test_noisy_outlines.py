@@ -74,7 +74,8 @@ def test_a_drawn_polygon_gets_one_grasp_per_pair_of_facing_sides(name, seed):
     straight, with the silhouette's samples along it within 1 px of its line, facing sides
     exactly antiparallel, and the plan has exactly one type 1 grasp across each pair of
     facing sides (the issue: 25 for the octagon, 8 for a rectangle), and nothing else but
-    the diagonals through opposite corners."""
+    the diagonals through opposite corners (which the raw-boundary audit may drop: a fitted
+    corner lies over 1 px outside the drawing's rounded one)."""
     image, vertices = polygon_drawing(name, seed)
     (obj,) = plan_image(image).objects
     sides = _straight_sides(obj.contour)
@@ -92,7 +93,8 @@ def test_a_drawn_polygon_gets_one_grasp_per_pair_of_facing_sides(name, seed):
         ]  # fmt: skip
         assert min(gap) < 1.5
     assert all(g.mu_required < 1e-9 for g in across)
-    assert len(obj.grasps) == len(expected) + len(vertices) // 2 * (len(vertices) % 2 == 0)
+    diagonals = len(vertices) // 2 * (len(vertices) % 2 == 0)
+    assert len(expected) <= len(obj.grasps) <= len(expected) + diagonals
 
 
 @pytest.mark.parametrize(("shape", "seed"), [("octagon", 1), ("l_shape", 3), ("d_shape", 2)])
