@@ -64,8 +64,9 @@ def pair_features(labels: np.ndarray, context: PixelMaps) -> PairFeatures:
     """Features of every pair of neighbouring regions of ``labels`` (int (h, w), 0 outside)."""
     n = int(labels.max()) + 1
     area = np.bincount(labels.ravel(), minlength=n)
-    radius = np.zeros(n)
-    np.maximum.at(radius, labels.ravel(), context.dist.ravel())
+    radius = np.zeros(n)  # the largest inscribed radius of each region (0 outside: unused)
+    inside = labels > 0
+    np.maximum.at(radius, labels[inside], context.dist[inside])
     quiet = context.quiet & (labels > 0)
     weights = np.bincount(labels[quiet], minlength=n).astype(float)
     colour = np.stack(
