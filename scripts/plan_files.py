@@ -1,7 +1,7 @@
 """The files of `symgrasp plan`: the photo it reads and the pictures it writes.
 
 The photo must be a regular file (a FIFO is refused unopened) of at most ``max_pixels``
-pixels (from its header where Pillow reads it, so a huge file is not decoded first),
+pixels (from its header where we or Pillow read it, so a huge file is not decoded first),
 decoded by OpenCV as RGB. A picture's path is checked before planning (`png_path`) and the
 picture written atomically (`write_png`, `symgrasp.sim.atomic`). Never imports mujoco.
 """
@@ -41,7 +41,15 @@ def read_image(path: Path, max_pixels: int = MAX_PIXELS) -> np.ndarray:
 
 
 def _header_size(path: Path) -> tuple[int, int] | None:
-    """(width, height) from the image's header (Pillow reads only that), or None."""
+    """(width, height) from the image's header, or None (OpenCV decides): PNG and JPEG read
+    here (importing Pillow costs a `symgrasp plan` process 40 to 80 ms), other formats by
+    Pillow, which reads only the header."""
+    with open(path, "rb") as file:
+        head = file.read(24)
+        if head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR":
+            return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+        if head[:2] == b"\xff\xd8":
+            return _jpeg_size(file)
     try:
         from PIL import Image
     except ImportError:
@@ -51,6 +59,32 @@ def _header_size(path: Path) -> tuple[int, int] | None:
             return image.size
     except Exception:  # not a format Pillow knows, or a bomb it refuses: OpenCV decides
         return None
+
+
+_JPEG_FRAMES = {0xC0, 0xC1, 0xC2, 0xC3, 0xC5, 0xC6, 0xC7, 0xC9, 0xCA, 0xCB, 0xCD, 0xCE, 0xCF}
+
+
+def _jpeg_size(file) -> tuple[int, int] | None:
+    """(width, height) of the JPEG's first frame header (SOFn), walking its segments."""
+    file.seek(2)
+    while True:
+        byte = file.read(1)
+        while byte == b"\xff":  # fill bytes before a marker
+            byte = file.read(1)
+        if not byte:
+            return None
+        marker = byte[0]
+        if marker == 0x01 or 0xD0 <= marker <= 0xD8:  # markers without a length
+            continue
+        length = file.read(2)
+        if len(length) < 2 or marker == 0xDA:  # the scan starts: no frame header before it
+            return None
+        if marker in _JPEG_FRAMES:
+            frame = file.read(5)  # precision, height, width
+            if len(frame) < 5:
+                return None
+            return int.from_bytes(frame[3:5], "big"), int.from_bytes(frame[1:3], "big")
+        file.seek(int.from_bytes(length, "big") - 2, 1)
 
 
 def _check_pixels(path: Path, width: int, height: int, max_pixels: int) -> None:
