@@ -83,16 +83,17 @@ def audit(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarr
         boundary [px]; float (G,), the friction the raw boundary needs where it
         contradicts the claim (the larger of the two contacts'), NaN where it does not.
     """
-    offset = np.zeros(len(contacts_px))
-    need = np.full(len(contacts_px), np.nan)
+    contacts = np.asarray(contacts_px, dtype=float).reshape(-1, 2, 2)
+    need = np.full(len(contacts), np.nan)
     boundary = np.asarray(boundary_px, dtype=float)
-    for k, (pair, mu) in enumerate(zip(contacts_px, mu_claimed, strict=True)):
+    offset = polyline_distance(contacts.reshape(-1, 2), boundary).reshape(-1, 2).max(axis=1)
+    for k, (pair, mu) in enumerate(zip(contacts, mu_claimed, strict=True)):
         chord = pair[1] - pair[0]
         size = float(np.linalg.norm(chord))
         if size <= 0:
+            offset[k] = 0.0
             continue
         for contact in pair:
-            offset[k] = max(offset[k], polyline_distance(contact[None], boundary)[0])
             measured = boundary_need(boundary, contact, chord / size)
             if measured is not None and measured[0] - mu > MU_TOLERANCE + SE_FACTOR * measured[1]:
                 need[k] = np.fmax(need[k], measured[0])
