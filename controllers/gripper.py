@@ -157,16 +157,11 @@ class GripperControl:
         model = self.model
         objects = self._subtree_mask(body)
         sides = self.jaw_masks if whole_jaws else self.pad_masks
-        ncon = data.ncon
-        g1, g2, pos = data.contact.geom1[:ncon], data.contact.geom2[:ncon], data.contact.pos
+        pos = data.contact.pos
         counts, forces, points = [0, 0], [0.0, 0.0], [np.zeros(3), np.zeros(3)]
         wrench = np.zeros(6)
         for side, jaw in enumerate(sides):
-            # a contact of the jaw with the object: its other geom (geom2 when geom1 is
-            # the jaw's) is the object's; in contact order
-            on_jaw1 = jaw[g1]
-            other = np.where(on_jaw1, g2, g1)
-            for i in np.flatnonzero((on_jaw1 | jaw[g2]) & objects[other]):
+            for i in _touching(data, jaw, objects):
                 mujoco.mj_contactForce(model, data, int(i), wrench)
                 counts[side] += 1
                 forces[side] += float(wrench[0])
@@ -179,13 +174,17 @@ class GripperControl:
         body).both`` without the contact forces (the grip probe asks every control period
         of the lift and the hold)."""
         objects = self._subtree_mask(body)
-        ncon = data.ncon
-        g1, g2 = data.contact.geom1[:ncon], data.contact.geom2[:ncon]
-        for pad in self.pad_masks:
-            on_pad1 = pad[g1]
-            if not np.any((on_pad1 | pad[g2]) & objects[np.where(on_pad1, g2, g1)]):
-                return False
-        return True
+        return all(_touching(data, pad, objects).size for pad in self.pad_masks)
+
+
+def _touching(data: mujoco.MjData, jaw: np.ndarray, objects: np.ndarray) -> np.ndarray:
+    """Indices of the contacts between a jaw's geoms and the object's (geom id -> bool
+    masks, (ngeom,)), in contact order: a contact whose one geom is the jaw's and whose
+    other (geom2 when geom1 is the jaw's) is the object's."""
+    ncon = data.ncon
+    g1, g2 = data.contact.geom1[:ncon], data.contact.geom2[:ncon]
+    on_jaw1 = jaw[g1]
+    return np.flatnonzero((on_jaw1 | jaw[g2]) & objects[np.where(on_jaw1, g2, g1)])
 
 
 def _geom_mask(model: mujoco.MjModel, geoms) -> np.ndarray:

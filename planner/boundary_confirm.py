@@ -26,8 +26,9 @@ accessible grasp would be left (then the accessible grasps within `MAX_OFFSET_PX
 on a small or ragged mask a grasp a pixel or two off is better than none.
 
 Tuned on the synthetic masks of `symgrasp.bench.noisy_masks` (seeds 0-59 of the tuning
-range 0-999) and the real masks of `symgrasp.bench.real_masks`; the held-out figures are
-in docs/RESULTS.md. Pixels throughout.
+range 0-999; `ON_BOUNDARY_PX` on seeds 0-49) and the real masks of
+`symgrasp.bench.real_masks`; the held-out figures (seeds 1000-1099) are in
+docs/RESULTS.md. Pixels throughout.
 """
 
 from __future__ import annotations
@@ -116,20 +117,18 @@ def confirmed_order(grasps, contacts_px: np.ndarray, boundary_px: np.ndarray, mu
     on = offset <= ON_BOUNDARY_PX
     if not (on & accessible).any():
         on |= accessible & (offset <= MAX_OFFSET_PX)
-    good = [k for k in range(len(grasps)) if on[k] and np.isnan(need[k])]
-    honest = sorted(
-        (k for k in range(len(grasps)) if on[k] and not np.isnan(need[k])),
-        key=lambda k: need[k],
-    )
-    if mu is not None:
-        honest = [k for k in honest if need[k] <= mu]
+    kept = [
+        k
+        for k in range(len(grasps))
+        if on[k] and (np.isnan(need[k]) or mu is None or need[k] <= mu)
+    ]
 
     def key(k: int) -> tuple[int, int, float]:  # accessibility first, as `grasps` ranks
         g = grasps[k]
         group = 0 if g.accessible else 1 if g.bridging else 2
         return (group, 0, float(k)) if np.isnan(need[k]) else (group, 1, float(need[k]))
 
-    order = sorted(good + honest, key=key)
+    order = sorted(kept, key=key)
     if not order:
         order = [k for k in range(len(grasps)) if not on[k]]
     out = [

@@ -67,7 +67,7 @@ def pair_features(labels: np.ndarray, context: PixelMaps) -> PairFeatures:
     radius = np.zeros(n)  # the largest inscribed radius of each region (0 outside: unused)
     inside = labels > 0
     np.maximum.at(radius, labels[inside], context.dist[inside])
-    quiet = context.quiet & (labels > 0)
+    quiet = context.quiet & inside
     weights = np.bincount(labels[quiet], minlength=n).astype(float)
     colour = np.stack(
         [
