@@ -206,6 +206,30 @@ def _rank_key(g: Grasp) -> tuple[int, int, float, float]:
     return (*group, 1, g.mu_required, g.width)
 
 
+def _suppressed(s: np.ndarray, radius: float, length: float) -> np.ndarray:
+    """Which grasps survive, best first: each is kept unless both its contacts lie within
+    ``radius`` of a kept better one's, in either finger order (s wraps, so s1 < s2 is not
+    canonical).
+
+    Args:
+        s: the grasps' arc lengths (K, 2), best first [units of length].
+        radius: suppression radius [units of length].
+        length: the perimeter.
+
+    Returns:
+        kept, (K,) bool.
+    """
+    alive = np.ones(len(s), dtype=bool)
+    for a in range(len(s)):
+        if not alive[a]:
+            continue
+        rest = np.arange(a + 1, len(s))[alive[a + 1 :]]
+        same = periodic_gap(s[rest], s[a], length).max(axis=1)
+        swapped = periodic_gap(s[rest], s[a, ::-1], length).max(axis=1)
+        alive[rest[np.minimum(same, swapped) < radius]] = False
+    return alive
+
+
 def _build(
     contour: Contour,
     found: list[tuple[str, np.ndarray]],
@@ -247,15 +271,7 @@ def _build(
     order = np.flatnonzero(keep)
     value = np.where(kinds[order] == "1", -stability[order], friction[order])
     order = order[np.lexsort((g.distance[order], value, kinds[order] != "1"))]
-    # near[a, b]: grasp order[b] lies within the radius of order[a], in either finger
-    # order (s wraps, so s1 < s2 is not canonical); each is kept unless near a kept one
-    both = np.stack([s[order], s[order, ::-1]], axis=1)  # (K, 2 orders, 2)
-    gap = periodic_gap(s[order][:, None, None, :], both[None], contour.length)
-    near = gap.max(axis=3).min(axis=2) < SUPPRESSION_RADIUS * contour.length
-    kept = np.zeros(len(order), dtype=bool)
-    for b in range(len(order)):
-        kept[b] = not near[kept, b].any()
-    chosen = order[kept]
+    chosen = order[_suppressed(s[order], SUPPRESSION_RADIUS * contour.length, contour.length)]
     # thin fingers (2s) close along the chord; jaws along the common normal, towards p2
     closing = np.where(
         (kinds[chosen] == "2s")[:, None],

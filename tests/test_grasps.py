@@ -147,3 +147,29 @@ def test_grasps_across_the_notch_of_a_u_are_expansive():
     for g in notch:
         assert not g.compressive and not g.accessible and g.reason.startswith("expansive")
     assert all(g.compressive for g in grasps if g.accessible)
+
+
+def test_suppression_keeps_what_the_greedy_pass_over_all_pairs_keeps():
+    """`_suppressed` against the definition written out over every pair: a grasp is kept
+    unless both contacts lie within the radius of a kept better one's, in either order,
+    the arc lengths wrapping at the perimeter."""
+    from symgrasp.planner.grasps import _suppressed
+
+    rng = np.random.default_rng(3)
+    length, radius = 10.0, 0.4
+    for _ in range(20):
+        s = rng.uniform(0.0, length, size=(rng.integers(1, 60), 2))
+        s[rng.random(len(s)) < 0.3] = s[0] + rng.normal(0.0, 0.2, 2)  # clusters, some wrapped
+        s %= length
+
+        def gap(a, b):
+            d = np.abs(a - b) % length
+            return np.minimum(d, length - d).max()
+
+        kept = []
+        for b in range(len(s)):
+            kept.append(
+                not any(min(gap(s[a], s[b]), gap(s[a], s[b, ::-1])) < radius
+                        for a in range(b) if kept[a])  # fmt: skip
+            )
+        assert _suppressed(s, radius, length).tolist() == kept
