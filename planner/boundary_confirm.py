@@ -16,7 +16,10 @@ more than `MU_TOLERANCE` plus `SE_FACTOR` standard errors of the measured slope 
 line's angle has standard error rms(across) / (rms(along) sqrt(n - 2)) [rad]; its
 tangent's, that over cos^2 of the angle): noise does not contradict a true claim, a side
 the fit misread does. The grasp then claims what the boundary needs and ranks after every
-confirmed one (`confirmed_order`).
+confirmed one (`confirmed_order`). A confirmed claim is precise when the measured need's
+standard error is at most `PRECISE_SE` at both contacts; an imprecise one (the samples
+in reach turn a corner, round a tip or follow a ragged run, so the slope the claim rests
+on is not measured) ranks after the precise ones and before the contradicted.
 A contact with fewer than `MIN_SAMPLES` samples in reach (a boundary run the sensor
 missed) cannot be measured and does not count against the grasp. A contact further than
 `MAX_OFFSET_PX` from the raw boundary (the distance to its nearest segment) is dropped:
@@ -26,7 +29,7 @@ accessible grasp would be left (then the accessible grasps within `MAX_OFFSET_PX
 on a small or ragged mask a grasp a pixel or two off is better than none.
 
 Tuned on the synthetic masks of `symgrasp.bench.noisy_masks` (seeds 0-59 of the tuning
-range 0-999; `ON_BOUNDARY_PX` on seeds 0-49) and the real masks of
+range 0-999; `ON_BOUNDARY_PX` on seeds 0-49, `PRECISE_SE` on 0-149) and the real masks of
 `symgrasp.bench.real_masks`; the held-out figures (seeds 1000-1099) are in
 docs/RESULTS.md. Pixels throughout.
 """
@@ -45,6 +48,7 @@ SE_FACTOR = 2.0  # ... plus this many standard errors of the measured need
 MIN_SAMPLES = 4  # fewer samples in reach: the contact is not measured
 MAX_OFFSET_PX = 2.0  # a contact further than this from the raw boundary: dropped [px]
 ON_BOUNDARY_PX = 1.0  # ... further than this: dropped while an accessible grasp is left [px]
+PRECISE_SE = 0.15  # a confirmed claim measured to within this standard error ranks first
 
 
 def boundary_need(boundary_px: np.ndarray, contact_px: np.ndarray, closing: np.ndarray):
@@ -80,12 +84,15 @@ def audit(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarr
         boundary_px: the boundary samples the contour was fitted to, (N, 2) [px].
 
     Returns:
-        (offset, need): float (G,), the larger of the two contacts' distances to the raw
-        boundary [px]; float (G,), the friction the raw boundary needs where it
-        contradicts the claim (the larger of the two contacts'), NaN where it does not.
+        (offset, need, se): float (G,), the larger of the two contacts' distances to the
+        raw boundary [px]; float (G,), the friction the raw boundary needs where it
+        contradicts the claim (the larger of the two contacts'), NaN where it does not;
+        float (G,), the larger of the two contacts' standard errors of the measured need
+        (0 for a contact not measured).
     """
     contacts = np.asarray(contacts_px, dtype=float).reshape(-1, 2, 2)
     need = np.full(len(contacts), np.nan)
+    se = np.zeros(len(contacts))
     boundary = np.asarray(boundary_px, dtype=float)
     offset = polyline_distance(contacts.reshape(-1, 2), boundary).reshape(-1, 2).max(axis=1)
     for k, (pair, mu) in enumerate(zip(contacts, mu_claimed, strict=True)):
@@ -96,23 +103,27 @@ def audit(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarr
             continue
         for contact in pair:
             measured = boundary_need(boundary, contact, chord / size)
-            if measured is not None and measured[0] - mu > MU_TOLERANCE + SE_FACTOR * measured[1]:
+            if measured is None:
+                continue
+            se[k] = max(se[k], measured[1])
+            if measured[0] - mu > MU_TOLERANCE + SE_FACTOR * measured[1]:
                 need[k] = np.fmax(need[k], measured[0])
-    return offset, need
+    return offset, need, se
 
 
 def confirmed_order(grasps, contacts_px: np.ndarray, boundary_px: np.ndarray, mu=None):
     """The grasps as the raw boundary has them: (grasps, index into the input).
 
     Within each group of `symgrasp.planner.grasps`' ranking (accessible, bridging,
-    blocked), grasps it confirms keep their order and come first; a grasp whose claim it
+    blocked), grasps it confirms precisely keep their order and come first, then those it
+    confirms imprecisely (module doc), in their order; a grasp whose claim it
     contradicts gets the friction it measures as ``mu_required`` and follows, by that
     (dropped when ``mu`` is given and it exceeds it). A grasp with a contact further than
     `ON_BOUNDARY_PX` off the boundary is dropped, unless no accessible grasp within it is
     left (then the accessible ones within `MAX_OFFSET_PX` stay); one further than that is
     dropped unless no other grasp is left (then they stand, as found).
     """
-    offset, need = audit(contacts_px, np.array([g.mu_required for g in grasps]), boundary_px)
+    offset, need, se = audit(contacts_px, np.array([g.mu_required for g in grasps]), boundary_px)
     accessible = np.array([g.accessible for g in grasps], dtype=bool)
     on = offset <= ON_BOUNDARY_PX
     if not (on & accessible).any():
@@ -126,7 +137,9 @@ def confirmed_order(grasps, contacts_px: np.ndarray, boundary_px: np.ndarray, mu
     def key(k: int) -> tuple[int, int, float]:  # accessibility first, as `grasps` ranks
         g = grasps[k]
         group = 0 if g.accessible else 1 if g.bridging else 2
-        return (group, 0, float(k)) if np.isnan(need[k]) else (group, 1, float(need[k]))
+        if not np.isnan(need[k]):
+            return (group, 2, float(need[k]))
+        return (group, 0 if se[k] <= PRECISE_SE else 1, float(k))
 
     order = sorted(kept, key=key)
     if not order:

@@ -1,6 +1,8 @@
 """Grasps confirmed by the raw boundary (`symgrasp.planner.boundary_confirm`), against
 lines and polygons of known slope."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -8,6 +10,7 @@ from symgrasp.planner.boundary_confirm import (
     MAX_OFFSET_PX,
     MU_TOLERANCE,
     ON_BOUNDARY_PX,
+    PRECISE_SE,
     audit,
     boundary_need,
     confirmed_order,
@@ -53,7 +56,7 @@ def test_a_trapezoid_contradicts_a_frictionless_claim_and_a_rectangle_does_not()
         ring_r = _ring(rectangle, 1.0, 0.3, seed)
         need, _ = boundary_need(ring_t, pair_t[0, 0], np.array([1.0, 0.0]))
         assert need == pytest.approx(np.tan(np.radians(20.0)), abs=0.06)
-        offset, contradicted = audit(pair_t, np.array([0.0]), ring_t)
+        offset, contradicted, _ = audit(pair_t, np.array([0.0]), ring_t)
         assert offset[0] < ON_BOUNDARY_PX
         assert contradicted[0] == pytest.approx(np.tan(np.radians(20.0)), abs=0.06)
         assert np.isnan(audit(pair_t, np.array([np.tan(np.radians(20.0))]), ring_t)[1][0])
@@ -67,7 +70,7 @@ def test_a_contact_on_too_few_samples_is_not_measured():
     ring = _ring(np.array([[0.0, 0], [80, 0], [80, 60], [0, 60]]), 10.0, 0.0, 0)
     pair = np.array([[[0.0, 35.0], [80.0, 35.0]]])
     assert boundary_need(ring, pair[0, 0], np.array([1.0, 0.0])) is None
-    offset, contradicted = audit(pair, np.array([0.0]), ring)
+    offset, contradicted, _ = audit(pair, np.array([0.0]), ring)
     assert offset[0] == pytest.approx(0.0, abs=1e-9) and np.isnan(contradicted[0])
 
 
@@ -121,3 +124,25 @@ def test_confirmed_order_ranks_confirmed_first_and_claims_what_the_boundary_need
     assert list(confirmed_order(grasps, contacts, ring, mu=0.2)[1]) == [1, 2]
     rest = [2, 3, 4]
     assert list(confirmed_order([grasps[k] for k in rest], contacts[rest], ring)[1]) == [2, 0]
+
+
+def test_a_claim_on_straight_sides_ranks_before_one_whose_slope_is_measured_imprecisely():
+    """On a rectangle sampled every 1 px without noise, two accessible grasps: the first
+    1 px above the bottom corners, claiming what the boundary there measures (0.54: the
+    samples within reach turn the corner, so the line's slope has a standard error of
+    0.18, over `PRECISE_SE`: neither confirmed precisely nor contradicted), the second
+    across the middles of the sides claiming 0 (standard error 0). The second ranks
+    first; both claims are kept."""
+    h = 60.0
+    ring = _ring(np.array([[-40.0, 0], [40.0, 0], [40.0, h], [-40.0, h]]), 1.0, 0.0, 0)
+    grasps = (
+        dataclasses.replace(_grasp([-40.0, 1.0], [40.0, 1.0], True), mu_required=0.54),
+        _grasp([-40.0, h / 2], [40.0, h / 2], True),
+    )
+    contacts = np.array([[g.p1, g.p2] for g in grasps])
+    offset, contradicted, se = audit(contacts, np.array([0.54, 0.0]), ring)
+    assert np.isnan(contradicted).all() and offset.max() < ON_BOUNDARY_PX
+    assert se[0] == pytest.approx(0.18, abs=0.01) and se[1] == pytest.approx(0.0, abs=1e-9)
+    assert se[0] > PRECISE_SE
+    ordered, index = confirmed_order(grasps, contacts, ring)
+    assert list(index) == [1, 0] and ordered[1].mu_required == 0.54
