@@ -40,6 +40,7 @@ import dataclasses
 
 import numpy as np
 
+from symgrasp.planner.lines import tls_lines
 from symgrasp.planner.shapes import polyline_distance
 
 REACH_PX = 6.0  # boundary samples within this of a contact measure its slope [px]
@@ -66,9 +67,10 @@ def boundary_need(boundary_px: np.ndarray, contact_px: np.ndarray, closing: np.n
     near = boundary_px[np.linalg.norm(boundary_px - contact_px, axis=1) <= REACH_PX]
     if len(near) < MIN_SAMPLES:
         return None
-    _, spread, axes = np.linalg.svd(near - near.mean(axis=0), full_matrices=False)
-    along, across = spread / np.sqrt(len(near))
-    tangent = axes[0]
+    centre, direction, residual = tls_lines(near[None])
+    tangent = direction[0]
+    along = float(np.sqrt(np.mean(((near - centre) @ tangent) ** 2)))
+    across = float(np.sqrt(np.mean(residual**2)))
     cos_t = abs(float(tangent @ closing))  # = |sin a|
     sin_t = max(np.sqrt(max(1.0 - cos_t**2, 0.0)), 1e-9)  # = |cos a|
     se_angle = across / (max(along, 1e-12) * np.sqrt(max(len(near) - 2, 1)))

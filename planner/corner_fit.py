@@ -46,6 +46,7 @@ from symgrasp.planner.corner_model import (
     straight_corners,
 )
 from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.lines import tls_lines
 from symgrasp.planner.parallel_sides import snap_parallel
 from symgrasp.planner.spline_basis import BSPLINE_BASIS, second_difference
 
@@ -271,8 +272,7 @@ def _arm_tangent(points: np.ndarray) -> np.ndarray:
     arm = points[1 : ARM_SAMPLES + 2]
     if len(arm) < 3:
         return end_tangent(points)
-    centred = arm - arm.mean(axis=0)
-    direction = np.linalg.svd(centred, full_matrices=False)[2][0]
+    direction = tls_lines(arm[None])[1][0]
     if direction @ (arm[-1] - points[0]) < 0:
         direction = -direction
     return direction

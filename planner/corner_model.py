@@ -37,6 +37,7 @@ from typing import NamedTuple
 import numpy as np
 
 from symgrasp.planner.boundary_noise import NoiseModel
+from symgrasp.planner.lines import tls_lines
 
 ARM_SAMPLES = 8  # samples in each arm of a corner hypothesis
 MAX_HALF_GAP = 3  # largest half gap q [samples]: the rounding a corner may have
@@ -72,19 +73,6 @@ class Corner(NamedTuple):
 
 def _windows(n: int, start: np.ndarray, length: int) -> np.ndarray:
     return (start[:, None] + np.arange(length)[None, :]) % n
-
-
-def _lines(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Total-least-squares lines of windows p (W, K, 2): centroids (W, 2), unit
-    directions (W, 2) from the first sample towards the last, |residuals| (W, K)."""
-    centre = p.mean(axis=1)
-    q = p - centre[:, None]
-    sxx, syy = np.sum(q[..., 0] ** 2, axis=1), np.sum(q[..., 1] ** 2, axis=1)
-    sxy = np.sum(q[..., 0] * q[..., 1], axis=1)
-    theta = 0.5 * np.arctan2(2 * sxy, sxx - syy)
-    d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
-    d[np.sum(d * (p[:, -1] - p[:, 0]), axis=1) < 0] *= -1
-    return centre, d, np.abs(q[..., 0] * d[:, None, 1] - q[..., 1] * d[:, None, 0])
 
 
 def _quadratic_rss(p: np.ndarray) -> np.ndarray:
@@ -127,7 +115,7 @@ class Arms(NamedTuple):
 def arms_of(xy: np.ndarray, m: int = ARM_SAMPLES) -> Arms:
     """`Arms` of a closed polyline (N, 2)."""
     windows = xy[_windows(len(xy), np.arange(len(xy)), m + 1)]
-    return Arms(windows, *_lines(windows), _bend(windows))
+    return Arms(windows, *tls_lines(windows), _bend(windows))
 
 
 def _meet(a: Arms, i_in: np.ndarray, i_out: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -178,8 +166,8 @@ def hypotheses(
 def _bend(arms: np.ndarray) -> np.ndarray:
     """|Turn| [rad] between the lines of the first and the second half of arms (W, K, 2)."""
     half = (arms.shape[1] + 1) // 2
-    _, first, _ = _lines(arms[:, :half])
-    _, second, _ = _lines(arms[:, -half:])
+    _, first, _ = tls_lines(arms[:, :half])
+    _, second, _ = tls_lines(arms[:, -half:])
     cross = first[:, 0] * second[:, 1] - first[:, 1] * second[:, 0]
     return np.abs(np.arctan2(cross, np.sum(first * second, axis=1)))
 
@@ -298,7 +286,7 @@ def _straight_in_noise(arms: np.ndarray, residual: np.ndarray, sigma: float) -> 
     out = np.sqrt(np.mean(residual**2, axis=1)) <= ARM_SIGMAS * sigma
     for g in np.flatnonzero(out):
         arm = arms[g]
-        centre, direction, _ = _lines(arm[None])
+        centre, direction, _ = tls_lines(arm[None])
         x = (arm - centre[0]) @ direction[0]
         y = (arm - centre[0]) @ np.array([-direction[0, 1], direction[0, 0]])
         design = np.stack([np.ones_like(x), x, x * x], axis=1)
@@ -348,7 +336,7 @@ def longest_arms(
         group = [t for t in trials if t[4] == length]
         start = np.array([t[3] for t in group])
         arms = xy[(start[:, None] + np.arange(length + 1)) % n]
-        centre, direction, residual = _lines(arms)
+        centre, direction, residual = tls_lines(arms)
         ok = straight(arms, residual)
         for g, t in enumerate(group):
             line[t[:3]] = (centre[g], direction[g]) if ok[g] else None
