@@ -199,6 +199,9 @@ def end_tangent(points: np.ndarray) -> np.ndarray:
     t = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(head, axis=0), axis=1))]
     if not (np.all(np.isfinite(head)) and t[-1] > 0):
         raise PlannerError("cannot fit the outline: a degenerate piece between corners")
+    if np.count_nonzero(np.diff(t) > 1e-9 * t[-1]) < 2:  # repeated samples: the chord
+        chord = head[-1] - head[0]
+        return chord / np.linalg.norm(chord)
     slope = np.polyfit(t, head, 2)[1]  # derivative at t = 0
     return slope / np.linalg.norm(slope)
 
