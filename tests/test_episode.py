@@ -232,3 +232,25 @@ def test_mass_and_grip_force_reach_the_simulation_and_the_record():
     assert record.success, record.failure_reason  # 2 mu F = 12 N > m g = 2.9 N
     with pytest.raises(SymgraspError, match="mass"):
         EpisodeConfig(object="box", mass=-1.0)
+
+
+def test_a_release_that_goes_wrong_after_the_hold_does_not_fail_the_grasp(monkeypatch):
+    """The box held through the hold, then the arm does not settle while putting it down:
+    the episode succeeds (every criterion measured at the hold is met) and the release's
+    failure stays in its phase's log; a failure before the hold still fails it."""
+    from symgrasp.controllers.errors import ControlError
+    from symgrasp.controllers.grasping import Grasping
+
+    def release(self):
+        raise ControlError("tracking error 7 mm after the release", FailureKind.ARM_NOT_SETTLED)
+
+    monkeypatch.setattr(Grasping, "release", release)
+    record = run_episode(BOX)
+    assert record.success and record.failure is None
+    assert all(c.ok for c in record.criteria.values())
+    last = record.phases[-1]
+    assert last["name"] == "release" and not last["ok"]
+    assert last["kind"] == FailureKind.ARM_NOT_SETTLED.value
+    monkeypatch.setattr(Grasping, "lift", release)
+    record = run_episode(BOX)
+    assert not record.success and record.failure.kind is FailureKind.ARM_NOT_SETTLED

@@ -168,8 +168,6 @@ def test_suppression_keeps_what_the_greedy_pass_over_all_pairs_keeps():
 
         kept = []
         for b in range(len(s)):
-            kept.append(
-                not any(min(gap(s[a], s[b]), gap(s[a], s[b, ::-1])) < radius
-                        for a in range(b) if kept[a])  # fmt: skip
-            )
+            near = [min(gap(s[a], s[b]), gap(s[a], s[b, ::-1])) < radius for a in range(b)]
+            kept.append(not any(n and k for n, k in zip(near, kept, strict=True)))
         assert _suppressed(s, radius, length).tolist() == kept

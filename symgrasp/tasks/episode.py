@@ -318,14 +318,17 @@ class GraspEpisode:
     def failure(self, criteria: dict[str, Criterion]) -> Failure | None:
         """The episode's failure: the first phase's, or the first failed criterion.
 
-        When every phase up to the hold ran (only the release may have failed, e.g. the arm
-        not settling over an object it dropped), a failed criterion is the cause to report.
+        When every phase up to the hold ran (only the release may have failed), a failed
+        criterion is the cause to report; with every criterion met there is none (the grasp
+        held: a release that went wrong after it stays in ``phases``).
         """
         st = self.sequence.state
         failure = st.failure
         failed = [p.name for p in st.phases if not p.ok]
         held_through = st.hold_contacts is not None and failed in ([], ["release"])
-        if all(c.ok for c in criteria.values()) or not (failure is None or held_through):
+        if all(c.ok for c in criteria.values()):
+            return None if held_through else failure
+        if not (failure is None or held_through):
             return failure
         grasped, lifted = criteria["is_grasped"], criteria["is_lifted"]
         if not grasped.ok:
