@@ -42,6 +42,7 @@ import numpy as np
 
 from symgrasp.planner.lines import tls_lines
 from symgrasp.planner.shapes import polyline_distance
+from symgrasp.planner.x_sweep import x_candidates
 
 REACH_PX = 6.0  # boundary samples within this of a contact measure its slope [px]
 MU_TOLERANCE = 0.1  # a need this far over the claim (plus the noise) contradicts it
@@ -52,29 +53,39 @@ ON_BOUNDARY_PX = 1.0  # ... further than this: dropped while an accessible grasp
 PRECISE_SE = 0.15  # a confirmed claim measured to within this standard error ranks first
 
 
-def boundary_need(boundary_px: np.ndarray, contact_px: np.ndarray, closing: np.ndarray):
-    """(need, standard error) of the friction the raw boundary needs at a contact, or None.
+def boundary_needs(boundary_px: np.ndarray, contacts_px: np.ndarray, closing: np.ndarray):
+    """(need, standard error) of the friction the raw boundary needs at each contact.
 
     Args:
         boundary_px: the silhouette's boundary samples, (N, 2) [px].
-        contact_px: the contact, (2,) [px].
-        closing: the unit closing line p1 -> p2, (2,).
+        contacts_px: the contacts, (M, 2) [px].
+        closing: each contact's unit closing line p1 -> p2, (M, 2).
 
     Returns:
-        (|tan a|, its standard error), a the angle between the boundary's normal and the
-        closing line; None when fewer than `MIN_SAMPLES` samples lie within `REACH_PX`.
+        (|tan a|, its standard error), each (M,), a the angle between the boundary's
+        normal and the closing line; NaN where fewer than `MIN_SAMPLES` samples lie
+        within `REACH_PX` of the contact.
     """
-    near = boundary_px[np.linalg.norm(boundary_px - contact_px, axis=1) <= REACH_PX]
-    if len(near) < MIN_SAMPLES:
-        return None
-    centre, direction, residual = tls_lines(near[None])
-    tangent = direction[0]
-    along = float(np.sqrt(np.mean(((near - centre) @ tangent) ** 2)))
-    across = float(np.sqrt(np.mean(residual**2)))
-    cos_t = abs(float(tangent @ closing))  # = |sin a|
-    sin_t = max(np.sqrt(max(1.0 - cos_t**2, 0.0)), 1e-9)  # = |cos a|
-    se_angle = across / (max(along, 1e-12) * np.sqrt(max(len(near) - 2, 1)))
-    return cos_t / sin_t, se_angle / sin_t**2
+    boundary = np.asarray(boundary_px, dtype=float)
+    contacts = np.asarray(contacts_px, dtype=float).reshape(-1, 2)
+    need, se = np.full(len(contacts), np.nan), np.full(len(contacts), np.nan)
+    index, near = x_candidates(boundary[:, 0], boundary[:, 0], contacts[:, 0], REACH_PX)
+    points = boundary[index]  # (M, K, 2): the samples within REACH_PX in x, then in the plane
+    near &= np.linalg.norm(points - contacts[:, None], axis=2) <= REACH_PX
+    n = near.sum(axis=1)
+    rows = np.flatnonzero(n >= MIN_SAMPLES)
+    if not len(rows):
+        return need, se
+    points, near, n = points[rows], near[rows], n[rows]
+    centre, tangent, residual = tls_lines(points, near)
+    along_of = ((points - centre[:, None]) @ tangent[..., None])[..., 0]
+    along = np.sqrt(np.sum(np.where(near, along_of, 0.0) ** 2, axis=1) / n)
+    across = np.sqrt(np.sum(residual**2, axis=1) / n)
+    cos_t = np.abs(np.sum(tangent * np.asarray(closing, dtype=float)[rows], axis=1))  # |sin a|
+    sin_t = np.maximum(np.sqrt(np.maximum(1.0 - cos_t**2, 0.0)), 1e-9)  # = |cos a|
+    se_angle = across / (np.maximum(along, 1e-12) * np.sqrt(np.maximum(n - 2, 1)))
+    need[rows], se[rows] = cos_t / sin_t, se_angle / sin_t**2
+    return need, se
 
 
 def audit(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarray):
@@ -93,23 +104,24 @@ def audit(contacts_px: np.ndarray, mu_claimed: np.ndarray, boundary_px: np.ndarr
         (0 for a contact not measured).
     """
     contacts = np.asarray(contacts_px, dtype=float).reshape(-1, 2, 2)
-    need = np.full(len(contacts), np.nan)
-    se = np.zeros(len(contacts))
     boundary = np.asarray(boundary_px, dtype=float)
-    offset = polyline_distance(contacts.reshape(-1, 2), boundary).reshape(-1, 2).max(axis=1)
-    for k, (pair, mu) in enumerate(zip(contacts, mu_claimed, strict=True)):
-        chord = pair[1] - pair[0]
-        size = float(np.linalg.norm(chord))
-        if size <= 0:
-            offset[k] = 0.0
-            continue
-        for contact in pair:
-            measured = boundary_need(boundary, contact, chord / size)
-            if measured is None:
-                continue
-            se[k] = max(se[k], measured[1])
-            if measured[0] - mu > MU_TOLERANCE + SE_FACTOR * measured[1]:
-                need[k] = np.fmax(need[k], measured[0])
+    offset = polyline_distance(contacts.reshape(-1, 2), boundary, REACH_PX).reshape(-1, 2)
+    offset = offset.max(axis=1)
+    chord = contacts[:, 1] - contacts[:, 0]
+    size = np.linalg.norm(chord, axis=1)
+    offset[size <= 0] = 0.0
+    closing = chord / np.where(size > 0, size, 1.0)[:, None]
+    measured, error = (
+        a.reshape(-1, 2)
+        for a in boundary_needs(boundary, contacts.reshape(-1, 2), np.repeat(closing, 2, axis=0))
+    )
+    measured[size <= 0] = np.nan
+    contradicts = (
+        measured - np.asarray(mu_claimed, dtype=float)[:, None] > MU_TOLERANCE + SE_FACTOR * error
+    )
+    need = np.where(contradicts, measured, -np.inf).max(axis=1)
+    need[~contradicts.any(axis=1)] = np.nan
+    se = np.where(np.isnan(measured), 0.0, error).max(axis=1)
     return offset, need, se
 
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from symgrasp.planner.errors import PlannerError
+from symgrasp.planner.x_sweep import x_candidates
 
 
 @dataclass(frozen=True)
@@ -67,15 +68,41 @@ def polygon_centroid(points: np.ndarray) -> np.ndarray:
     return np.array([np.sum((x + xn) * cross), np.sum((y + yn) * cross)]) / (3.0 * np.sum(cross))
 
 
-def polyline_distance(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """Distance of each point (N, 2) from the closed polygon (M, 2), shape (N,)."""
+def polyline_distance(
+    points: np.ndarray, polygon: np.ndarray, reach: float | None = None
+) -> np.ndarray:
+    """Distance of each point (N, 2) from the closed polygon (M, 2), shape (N,).
+
+    With ``reach`` [units], the sides are first searched within reach of each point only
+    (`symgrasp.planner.x_sweep`): the same distances, faster when the points are near the
+    polygon; a point further than ``reach`` from every side is measured against all.
+    """
     a = polygon
-    b = np.roll(polygon, -1, axis=0)
-    ab = b - a
+    ab = np.roll(polygon, -1, axis=0) - a
     length2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)  # a repeated sample: its point
-    t = np.einsum("nmk,mk->nm", points[:, None, :] - a[None], ab) / length2
-    foot = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
-    return np.linalg.norm(points[:, None, :] - foot, axis=2).min(axis=1)
+    if reach is None:
+        return _side_distance(points[:, None, :], a[None], ab[None], length2[None]).min(axis=1)
+    b = a + ab
+    index, mask = x_candidates(
+        np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0]), points[:, 0], reach
+    )
+    near = _side_distance(points[:, None, :], a[index], ab[index], length2[index])
+    out = np.where(mask, near, np.inf).min(axis=1)
+    far = out > reach
+    if far.any():
+        out[far] = polyline_distance(points[far], polygon)
+    return out
+
+
+def _side_distance(p: np.ndarray, a: np.ndarray, ab: np.ndarray, length2: np.ndarray) -> np.ndarray:
+    """Distance of points p from sides a -> a + ab (of squared lengths length2), broadcast
+    together: p (N, 1, 2) or (N, K, 2), the sides (N or 1, K, 2) and (N or 1, K)."""
+    t = (
+        np.einsum("nmk,nmk->nm", p - a, np.broadcast_to(ab, np.broadcast_shapes(p.shape, ab.shape)))
+        / length2
+    )
+    foot = a + np.clip(t, 0.0, 1.0)[..., None] * ab
+    return np.linalg.norm(p - foot, axis=2)
 
 
 def point_in_polygon(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:

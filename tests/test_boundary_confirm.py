@@ -12,7 +12,7 @@ from symgrasp.planner.boundary_confirm import (
     ON_BOUNDARY_PX,
     PRECISE_SE,
     audit,
-    boundary_need,
+    boundary_needs,
     confirmed_order,
 )
 from symgrasp.planner.grasps import Grasp
@@ -37,7 +37,7 @@ def test_need_on_a_sampled_line_is_its_slope(slope_deg):
     b = np.radians(slope_deg)
     t = np.linspace(-10, 10, 21)[:, None]
     line = t * np.array([np.sin(b), np.cos(b)])  # the side; the closing line is x
-    need, se = boundary_need(line, np.zeros(2), np.array([1.0, 0.0]))
+    (need,), (se,) = boundary_needs(line, np.zeros((1, 2)), np.array([[1.0, 0.0]]))
     assert need == pytest.approx(np.tan(b), abs=1e-9) and se == pytest.approx(0.0, abs=1e-9)
 
 
@@ -54,7 +54,7 @@ def test_a_trapezoid_contradicts_a_frictionless_claim_and_a_rectangle_does_not()
     for seed in range(5):
         ring_t = _ring(trapezoid, 1.0, 0.3, seed)
         ring_r = _ring(rectangle, 1.0, 0.3, seed)
-        need, _ = boundary_need(ring_t, pair_t[0, 0], np.array([1.0, 0.0]))
+        (need,), _ = boundary_needs(ring_t, pair_t[0, :1], np.array([[1.0, 0.0]]))
         assert need == pytest.approx(np.tan(np.radians(20.0)), abs=0.06)
         offset, contradicted, _ = audit(pair_t, np.array([0.0]), ring_t)
         assert offset[0] < ON_BOUNDARY_PX
@@ -69,7 +69,7 @@ def test_a_contact_on_too_few_samples_is_not_measured():
     samples within reach, so its slope is not measured and the grasp stands."""
     ring = _ring(np.array([[0.0, 0], [80, 0], [80, 60], [0, 60]]), 10.0, 0.0, 0)
     pair = np.array([[[0.0, 35.0], [80.0, 35.0]]])
-    assert boundary_need(ring, pair[0, 0], np.array([1.0, 0.0])) is None
+    assert np.isnan(boundary_needs(ring, pair[0, :1], np.array([[1.0, 0.0]]))).all()
     offset, contradicted, _ = audit(pair, np.array([0.0]), ring)
     assert offset[0] == pytest.approx(0.0, abs=1e-9) and np.isnan(contradicted[0])
 

@@ -37,3 +37,19 @@ def test_lines_of_scattered_points_agree_with_the_svd():
         assert abs(direction[k] @ vt[0]) == pytest.approx(1.0, abs=1e-9)
         assert residual[k] == pytest.approx(np.abs(q @ vt[1]), abs=1e-9)
         assert direction[k] @ (p[k, -1] - p[k, 0]) >= 0
+
+
+def test_a_masked_set_is_the_line_of_the_points_it_keeps():
+    """With a mask, each set's line is the unmasked line of the points the mask keeps
+    (centroid, direction first kept to last kept, residuals), 0 across for the others."""
+    rng = np.random.default_rng(2)
+    p = rng.normal(size=(30, 15, 2)) * [4.0, 0.5]
+    mask = rng.random((30, 15)) < 0.5
+    mask[:, [3, 9]] = True
+    centre, direction, residual = tls_lines(p, mask)
+    for k in range(len(p)):
+        c, d, r = tls_lines(p[k][mask[k]][None])
+        assert centre[k] == pytest.approx(c[0], abs=1e-12)
+        assert direction[k] == pytest.approx(d[0], abs=1e-12)
+        assert residual[k][mask[k]] == pytest.approx(r[0], abs=1e-12)
+        assert np.all(residual[k][~mask[k]] == 0.0)
