@@ -14,7 +14,9 @@
 - descend: the same servo while the setpoint goes down at the approach speed; it ends
   when the jaws straddle the tracked contacts (the grasp centre within the clearance
   along the closing axis and `STRADDLE_ACROSS` across it, the yaw within `YAW_TOL`) at
-  the grasp height.
+  the grasp height. A tcp no nearer the grasp for `BLOCKED_TIME` is held by something
+  (the object pushed while the strike was blind: the jaws land on it or press on it): the
+  camera goes back over the object to track it again, as after a surprise.
 - close: the squeeze of `Grasping.close` with the servo still following the prediction.
 
 The wrist camera renders at `TRACK_RATE` of simulated time (the caller's small image);
@@ -22,9 +24,10 @@ each frame finds the silhouettes, takes the one nearest the predicted outline, d
 points on the image border, drops the rest on the plane of the extremal contour and
 registers the planned outline onto them (`symgrasp.planner.tracking.OutlineTracker`: the
 same contact pair, moved). A constant-velocity filter over `FILTER_WINDOW` predicts the
-pose. Failures: no tracked frame for `LOST_TIME` before the jaws go down (LOST_OBJECT),
+pose. Failures: no tracked frame for `LOST_TIME` before the jaws go down, the camera
+over the prediction (LOST_OBJECT),
 a tracked speed over `MAX_TRACK_SPEED` for `TOO_FAST_TIME` (TOO_FAST), a target out of
-reach (UNREACHABLE), the jaws held up at the grasp height (BLOCKED).
+reach (UNREACHABLE), the jaws held after `MAX_RETRACKS` trackings again (BLOCKED).
 """
 
 from __future__ import annotations
@@ -78,7 +81,10 @@ SURPRISE_POINTS = 40
 SURPRISE_JUMP = 0.015  # [m]
 SURPRISE_FRAMES = 3
 MAX_RETRACKS = 2
-BLOCKED_TIME = 0.4  # the jaws at the grasp height's setpoint this long but short: blocked [s]
+# The tcp no nearer the grasp by STALL_STEP for BLOCKED_TIME in the strike: the jaws are held
+# by something; they go back to track again (at most MAX_RETRACKS times), then blocked.
+BLOCKED_TIME = 0.4  # [s]
+STALL_STEP = 0.001  # [m]
 
 # A camera: () -> the small live RGB image (H, W, 3) uint8 and its camera model.
 Frame = Callable[[], tuple[np.ndarray, PinholeCamera]]
@@ -167,7 +173,7 @@ class ClosedLoop:
         st, rig = self.state, self.rig
         self.descending = True
         z = rig.tcp[0][2]
-        at_height = None
+        best, since = np.inf, rig.data.time  # the tcp's nearest to the grasp yet [m], when [s]
         while True:
             if self.surprise:  # track again (the phase's time limit extended by it)
                 self.log.retracks += 1
@@ -175,23 +181,34 @@ class ClosedLoop:
                 self.track()
                 rig.deadline += rig.data.time - t0
                 self.descending, z = True, rig.tcp[0][2]
+                best, since = np.inf, rig.data.time
             floor = st.grasp_z
-            if np.hypot(*self._tcp_error()[0]) > APPROACH_TOL:
+            e_xy = float(np.hypot(*self._tcp_error()[0]))
+            if e_xy > APPROACH_TOL:
                 floor += HOVER
             z = max(floor, z - APPROACH_SPEED * CONTROL_DT)
             self.servo_step(z)
-            if z > st.grasp_z:
-                continue
-            at_height = rig.data.time if at_height is None else at_height
             short = rig.tcp[0][2] - z
-            if short < Z_TOL and self.straddles():
+            if z <= st.grasp_z and short < Z_TOL and self.straddles():
                 break
-            if rig.data.time - at_height > BLOCKED_TIME and short >= Z_TOL:
-                raise ControlError(
-                    f"the jaws stopped {short * 1e3:.0f} mm above the grasp height",
-                    FailureKind.BLOCKED,
-                    short=short,
-                )
+            gap = float(np.hypot(e_xy, rig.tcp[0][2] - st.grasp_z))
+            if gap < best - STALL_STEP:
+                best, since = gap, rig.data.time
+            if rig.data.time - since <= BLOCKED_TIME:
+                continue
+            # no nearer for a while: the jaws landed on something or press on it (the object
+            # is not where it was predicted: a push while the strike was blind)
+            if self.log.retracks < MAX_RETRACKS:
+                self.surprise, self.last_tracked = True, rig.data.time
+                continue
+            raise ControlError(
+                f"the jaws stopped {short * 1e3:.0f} mm above the grasp height"
+                if short >= Z_TOL
+                else f"the jaws held {e_xy * 1e3:.0f} mm off the grasp",
+                FailureKind.BLOCKED,
+                short=short,
+                off=e_xy,
+            )
         log = self.log
         log.close_time = float(rig.data.time - self.t_plan)
         grasp = self._predicted(rig.data.time)
@@ -322,7 +339,10 @@ class ClosedLoop:
         ray = centre - (p_tcp + offset)
         oblique = np.arccos(-ray[2] / np.linalg.norm(ray))  # the camera looks straight down
         aslant = oblique > MAX_VIEW_ANGLE  # the silhouette of a solid shifts seen aslant
-        if aslant and (not self.descending or oblique > BLIND_ANGLE):
+        if aslant and not self.descending:  # the camera not over the prediction yet: the
+            self.last_tracked = t  # object is not looked for (not lost) until it is
+            return
+        if oblique > BLIND_ANGLE:
             return
         image, camera = self.frame()
         t_wall = time.perf_counter()

@@ -61,3 +61,16 @@ def test_following_inspection_measures_the_belt():
     for t, xy in sightings_at(episode.dynamics.closed.prior, st.parallax.height, 0.5):
         fit.update(t, xy)
     assert len(fit) >= 4 and np.allclose(fit.velocity(), [0.06, -0.03], atol=0.012)
+
+
+@pytest.mark.slow
+def test_jaws_held_by_a_push_while_blind_track_again():
+    """A push while the strike is blind (l_shape, tuning seed, pushed 29 mm 1.0 s after the
+    plan): the jaws land on the moved object; before, the episode failed as blocked 10 mm
+    above the grasp height. Held there, the camera goes back to track it again, and the
+    grasp succeeds."""
+    config = EpisodeConfig(object="l_shape", seed=2083679832, motion="random", loop="closed")
+    record = run_episode(config).to_dict()
+    assert record["motion"]["kind"] == "push" and record["motion"]["delay"] > 0.9
+    assert record["success"], record["failure_reason"]
+    assert record["tracking"]["retracks"] >= 1
