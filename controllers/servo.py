@@ -7,41 +7,42 @@
   path (`symgrasp.controllers.looking.Looking.depth_heights`), since parallax needs an
   object that keeps still.
   The plan (unchanged) is made on that contour, whose instant is the tracking's origin.
-- pre_grasp: the jaws open; every control period mink servoes the tcp (`ArmIK.servo`,
-  the setpoint's speed limited to `SERVO_SPEED` beyond the object's own) to the tracked
-  grasp at the raised height, predicted `LEAD` ahead (the servos' lag); it ends when the
-  tcp is within `APPROACH_TOL` and `YAW_TOL` of it.
-- descend: the same servo while the setpoint goes down at the approach speed; it ends
-  when the jaws straddle the tracked contacts (the grasp centre within the clearance
-  along the closing axis and `STRADDLE_ACROSS` across it, the yaw within `YAW_TOL`) at
-  the grasp height. A tcp no nearer the grasp for `BLOCKED_TIME` is held by something
-  (the object pushed while the strike was blind: the jaws land on it or press on it): the
-  camera goes back over the object to track it again, as after a surprise.
-- close: the squeeze of `Grasping.close` with the servo still following the prediction.
+- pre_grasp (track): the jaws open; every control period mink servoes the tcp
+  (`ArmIK.servo`, the setpoint's speed limited to `SERVO_SPEED` beyond the object's own)
+  to put the camera over the tracked outline at the raised height, predicted `LEAD`
+  ahead (the servos' lag), for `MIN_TRACK` and until the motion is steady and the camera
+  over it; at once when the tracked grasp leaves the arm's reach within `HURRY_TIME`.
+- descend (strike): the same servo onto the tracked grasp while the setpoint goes down
+  at `STRIKE_SPEED`, then at the approach speed from the open loop's fast-approach
+  height (in a hurry at `STRIKE_SPEED` all the way); it ends when the jaws straddle the
+  tracked contacts (the grasp centre within the clearance along the closing axis and
+  `STRADDLE_ACROSS` across it, the yaw within `YAW_TOL`) at the grasp height. A tcp no
+  nearer the grasp for `BLOCKED_TIME` is held by something (the object pushed while the
+  strike was blind: the jaws land on it or press on it): the camera goes back over the
+  object to track it again, as after a surprise.
+- close: the squeeze of `Grasping.close` with the servo still following the prediction;
+  jaws closed without both pads on the object open, track again and strike again.
 
-The wrist camera renders at `TRACK_RATE` of simulated time (the caller's small image);
-each frame finds the silhouettes, takes the one nearest the predicted outline, drops its
-points on the image border, drops the rest on the plane of the extremal contour and
-registers the planned outline onto them (`symgrasp.planner.tracking.OutlineTracker`: the
-same contact pair, moved). A constant-velocity filter over `FILTER_WINDOW` predicts the
-pose. Failures: no tracked frame for `LOST_TIME` before the jaws go down, the camera
-over the prediction (LOST_OBJECT),
-a tracked speed over `MAX_TRACK_SPEED` for `TOO_FAST_TIME` (TOO_FAST), a target out of
-reach (UNREACHABLE), the jaws held after `MAX_RETRACKS` trackings again (BLOCKED).
+The wrist camera renders at `TRACK_RATE` of simulated time (the caller's small image),
+each frame measured by `symgrasp.controllers.servo_frames.LiveFrames`. A constant-velocity
+filter over `FILTER_WINDOW` predicts the pose. Failures: no tracked frame for `LOST_TIME`
+before the jaws go down, the camera over the prediction (LOST_OBJECT), a tracked speed
+over `MAX_TRACK_SPEED` for `TOO_FAST_TIME` (TOO_FAST), a target out of reach
+(UNREACHABLE), the jaws held after `MAX_RETRACKS` trackings again (BLOCKED).
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 
 import numpy as np
 
 from symgrasp.controllers.errors import ControlError
 from symgrasp.controllers.failures import FailureKind
-from symgrasp.controllers.grasping import APPROACH_SPEED, TABLE_CLEARANCE
+from symgrasp.controllers.grasping import APPROACH_SPEED, FAST_APPROACH_MARGIN, TABLE_CLEARANCE
 from symgrasp.controllers.rig import CONTROL_DT
-from symgrasp.controllers.servo_geometry import Sightings, far_side, moved_grasp, sightings_at
+from symgrasp.controllers.servo_frames import MAX_RETRACKS, LiveFrames
+from symgrasp.controllers.servo_geometry import Sightings, leaving_time, moved_grasp, sightings_at
 from symgrasp.controllers.state import WorldGrasp
 from symgrasp.controllers.tracking_log import TrackingLog
 from symgrasp.planner.camera import PinholeCamera
@@ -54,6 +55,10 @@ TRACK_RATE = 30.0  # wrist frames per second of simulated time while approaching
 FILTER_WINDOW = 0.3  # constant-velocity fit over this much of the past [s]
 LEAD = 0.05  # the servo aims this far ahead of now (the position servos' lag) [s]
 SERVO_SPEED = 0.35  # the setpoint's speed beyond the object's own [m/s]
+# The strike goes down at STRIKE_SPEED to the open loop's fast-approach height (the pad
+# bottoms `FAST_APPROACH_MARGIN` above the pad tops at the grasp), then at the approach
+# speed: a shorter blind end of the strike, and a belt carries the object less far.
+STRIKE_SPEED = SERVO_SPEED  # [m/s]
 APPROACH_TOL = 0.004  # tcp to tracked grasp before descending [m]
 YAW_TOL = 0.03  # [rad]
 STRADDLE_ACROSS = 0.002  # grasp centre off the jaws' closing line, at most [m]
@@ -61,26 +66,17 @@ Z_TOL = 0.0015  # tcp within this of the grasp height [m]
 MAX_TRACK_SPEED = 0.2  # fastest object the loop follows [m/s]
 TOO_FAST_TIME = 0.5  # faster than that for this long (not a push's moment): too fast [s]
 LOST_TIME = 0.5  # longest time without a tracked frame before the descent [s]
-MAX_RMS = 0.0025  # largest registration residual of an accepted frame [m]
-BORDER_PX = 2.0  # outline points this near the image border are the border's [px]
 MIN_TRACK = 0.6  # shortest tracking with the camera over the object [s]
+# The strike starts without MIN_TRACK and the camera over the object when the predicted
+# grasp leaves the reach (REACH_MARGIN short of it) sooner than HURRY_TIME (a fast belt).
+# In a hurry the whole strike goes at STRIKE_SPEED, and a target out of reach while the
+# jaws are down keeps the setpoint (then the tcp no nearer the grasp: held, `BLOCKED_TIME`).
+HURRY_TIME = 2.0  # [s]
+REACH_MARGIN = 0.01  # [m]
 MIN_FRAMES = 8  # frames in the filter's window before the strike
 STEADY_TOL = 0.002  # the strike waits until every tracked centroid of the window lies this
 # near the filter's line (a push going on, or just ended, is not a constant velocity) [m]
 HOVER = 0.03  # the strike stays this high above the grasp until over it [m]
-MAX_VIEW_ANGLE = np.deg2rad(4.0)  # frames seeing the object more aslant are not used
-BLIND_ANGLE = np.deg2rad(28.0)  # past this the strike's frames see too little to tell a push
-GATE = 0.01  # a registration this far from the prediction is refused [m]
-# While tracking, a frame fitted within SURPRISE_RMS on SURPRISE_POINTS points but farther
-# than GATE from the prediction is a push: the filter starts again from it. During the
-# strike (aslant views, their outlines shifted by up to 10 mm on a 4 cm tall ellipse)
-# SURPRISE_FRAMES frames in a row fitted farther than SURPRISE_JUMP are one: the camera
-# goes back over the object to track it again (at most MAX_RETRACKS times).
-SURPRISE_RMS = 0.002  # [m]
-SURPRISE_POINTS = 40
-SURPRISE_JUMP = 0.015  # [m]
-SURPRISE_FRAMES = 3
-MAX_RETRACKS = 2
 # The tcp no nearer the grasp by STALL_STEP for BLOCKED_TIME in the strike: the jaws are held
 # by something; they go back to track again (at most MAX_RETRACKS times), then blocked.
 BLOCKED_TIME = 0.4  # [s]
@@ -95,7 +91,7 @@ DepthView = Callable[[], tuple[np.ndarray, np.ndarray, PinholeCamera]]
 Truth = Callable[[np.ndarray], np.ndarray]
 
 
-class ClosedLoop:
+class ClosedLoop(LiveFrames):
     """The closed-loop phases on a grasp sequence (`phases`: name -> method).
 
     Args:
@@ -158,11 +154,14 @@ class ClosedLoop:
         t0 = self.rig.data.time
         while True:
             self.servo_step(self.grasping.top_z, camera_over=True)
-            if self.rig.data.time - t0 < MIN_TRACK or len(self.filter) < MIN_FRAMES:
+            if len(self.filter) < MIN_FRAMES:
+                continue
+            if self.rig.data.time - t0 < MIN_TRACK and self._leaving() >= HURRY_TIME:
                 continue
             e_xy, e_yaw = self._tcp_error(camera_over=True)
             steady = bool(np.all(self.filter.residual()[1:] < STEADY_TOL))
-            if self.slow and steady and np.hypot(*e_xy) < APPROACH_TOL and abs(e_yaw) < YAW_TOL:
+            over = np.hypot(*e_xy) < APPROACH_TOL and abs(e_yaw) < YAW_TOL
+            if self.slow and steady and (over or self._leaving() < HURRY_TIME):
                 return
 
     def descend(self) -> None:
@@ -173,6 +172,8 @@ class ClosedLoop:
         st, rig = self.state, self.rig
         self.descending = True
         z = rig.tcp[0][2]
+        # the pad bottoms FAST_APPROACH_MARGIN above the pad tops at the grasp (the open loop's)
+        z_fast = st.grasp_z + self.setup.pad_height + FAST_APPROACH_MARGIN
         best, since = np.inf, rig.data.time  # the tcp's nearest to the grasp yet [m], when [s]
         while True:
             if self.surprise:  # track again (the phase's time limit extended by it)
@@ -186,8 +187,10 @@ class ClosedLoop:
             e_xy = float(np.hypot(*self._tcp_error()[0]))
             if e_xy > APPROACH_TOL:
                 floor += HOVER
-            z = max(floor, z - APPROACH_SPEED * CONTROL_DT)
-            self.servo_step(z)
+            hurry = self._leaving() < HURRY_TIME
+            rate = STRIKE_SPEED if z > z_fast or hurry else APPROACH_SPEED
+            z = max(floor, z - rate * CONTROL_DT)
+            self.servo_step(z, hold_unreachable=hurry)
             short = rig.tcp[0][2] - z
             if z <= st.grasp_z and short < Z_TOL and self.straddles():
                 break
@@ -219,10 +222,27 @@ class ClosedLoop:
 
     def close(self) -> None:
         """The squeeze, the servo on the prediction; no frames (from the grasp height the
-        camera sees the object too aslant to measure, and no surprise can be acted on)."""
-        z = self.state.grasp_z
-        self.next_frame = np.inf
-        self.grasping.close(step=lambda: self.servo_step(z))
+        camera sees the object too aslant to measure, and no surprise can be acted on).
+        Jaws that close without both pads on the object (a push during the close, or
+        while the strike was blind) open and go back to track it again, then strike and
+        close once more (the phase's time limit extended by it; at most `MAX_RETRACKS`
+        trackings again in all)."""
+        rig, z = self.rig, self.state.grasp_z
+        while True:
+            self.next_frame = np.inf
+            try:
+                self.grasping.close(step=lambda: self.servo_step(z, hold_unreachable=True))
+                return
+            except ControlError as err:
+                missed = err.failure is not None and err.failure.kind is FailureKind.MISSED
+                if not missed or self.log.retracks >= MAX_RETRACKS:
+                    raise
+            t0 = rig.data.time
+            rig.gripper.open_to(rig.data, self.grasping.open_width())
+            self.next_frame = t0
+            self.surprise, self.last_tracked = True, t0
+            self.descend()
+            rig.deadline += rig.data.time - t0
 
     # ------------------------------------------------------------------ the loop
 
@@ -291,8 +311,20 @@ class ClosedLoop:
             abs(along) < 0.8 * clearance and abs(across) < STRADDLE_ACROSS and abs(e_yaw) < YAW_TOL
         )
 
-    def servo_step(self, z: float, camera_over: bool = False) -> None:
-        """One control period: a frame when due, the prediction, one IK step, physics."""
+    def _leaving(self) -> float:
+        """How long until the predicted grasp centre is `REACH_MARGIN` short of the arm's
+        outer reach [s] (`leaving_time`)."""
+        kin = self.rig.ik.kinematics
+        centre = self._predicted(self.rig.data.time).centre[:2] - kin.p_world_shoulder
+        radius = kin.wrist_reach[1] - REACH_MARGIN
+        return leaving_time(centre, np.asarray(self.filter.velocity()[1:]), radius)
+
+    def servo_step(
+        self, z: float, camera_over: bool = False, hold_unreachable: bool = False
+    ) -> None:
+        """One control period: a frame when due, the prediction, one IK step, physics.
+        With ``hold_unreachable`` (the close: the pads hold the object) a prediction out
+        of reach keeps the last setpoint instead of failing."""
         rig, t = self.rig, self.rig.data.time
         if t >= self.next_frame - 1e-9:
             self.look(t)
@@ -319,98 +351,13 @@ class ClosedLoop:
         try:
             rig.ik.kinematics.inverse(target, yaw, rig.q_command, z_min=z_min - 1e-6)
         except ControlError as err:
-            raise ControlError(str(err), FailureKind.UNREACHABLE) from None
+            if not hold_unreachable:
+                raise ControlError(str(err), FailureKind.UNREACHABLE) from None
+            target, yaw = self.setpoint, self.yaw_setpoint
+        self.yaw_setpoint = yaw
         step = self.setpoint - target
         limit = (SERVO_SPEED + speed) * CONTROL_DT
         norm = float(np.linalg.norm(step))
         self.setpoint = target + (step * (1 - limit / norm) if norm > limit else 0.0)
         rig.command(rig.ik.servo(self.setpoint, yaw))
         rig.step()
-
-    def look(self, t: float) -> None:
-        """One wrist frame: find the object, register the outline, update the filter. A
-        frame that could not be used (aslant while tracking, past `BLIND_ANGLE` in the
-        strike: where the camera, by the arm's kinematics, would see the prediction) is not
-        rendered."""
-        guess = self._pose(t)
-        centre = np.array([*guess.apply(self.tracker.centroid), self.height])
-        p_tcp, yaw = self.rig.tcp
-        offset = self.rig.ik.kinematics.rotation(yaw) @ self.grasping.wrist.p_tcp_cam
-        ray = centre - (p_tcp + offset)
-        oblique = np.arccos(-ray[2] / np.linalg.norm(ray))  # the camera looks straight down
-        aslant = oblique > MAX_VIEW_ANGLE  # the silhouette of a solid shifts seen aslant
-        if aslant and not self.descending:  # the camera not over the prediction yet: the
-            self.last_tracked = t  # object is not looked for (not lost) until it is
-            return
-        if oblique > BLIND_ANGLE:
-            return
-        image, camera = self.frame()
-        t_wall = time.perf_counter()
-        self.log.frames += 1
-        misfit = False  # aslant: a surprise (see the module)
-        try:
-            points, inside, start = self._seen(image, camera, guess)
-            result = self.tracker.track(points[inside], start)
-            jump = float(np.linalg.norm(result.pose.apply(self.tracker.centroid) - centre[:2]))
-            if aslant and jump > SURPRISE_JUMP and result.n_points >= SURPRISE_POINTS:
-                # unless the far side, true seen aslant, stayed where predicted
-                misfit = not self._far_side_stayed(points, inside, camera, guess, centre[:2])
-        except PlannerError:
-            result = None
-        self.log.frame_ms.append((time.perf_counter() - t_wall) * 1e3)
-        if result is None:
-            return
-        measured = np.array([result.pose.theta, *result.pose.apply(self.tracker.centroid)])
-        if aslant:  # during the strike only a surprise counts: misfits in a row
-            self.misfits = self.misfits + 1 if misfit else 0
-            if self.misfits >= SURPRISE_FRAMES and self.log.retracks < MAX_RETRACKS:
-                self.surprise, self.last_tracked = True, t
-            return
-        if result.rms > MAX_RMS:
-            return
-        if jump > GATE:  # far from the prediction, well fitted: the object was pushed
-            if result.n_points >= SURPRISE_POINTS and result.rms < SURPRISE_RMS:
-                self.filter.reset(t, measured)
-                self.last_tracked = t
-            return
-        self.filter.update(t, measured)
-        self.last_tracked = t
-        self.log.tracked += 1
-        self.log.last_rms_mm = result.rms * 1e3
-        self.live = (image, camera)
-        self.state.view_image = image  # the live view (videos, gallery) with its camera
-        self.state.view = (self.state.view[0], camera)
-
-    def _seen(self, image: np.ndarray, camera: PinholeCamera, guess: Pose2D):
-        """The frame's silhouette nearest the guess on the extremal contour's plane: its
-        outline points (N, 2) [m], which of them are off the image border (N,) bool, and
-        the registration's start (the guess moved onto a whole silhouette's centroid, for
-        a push)."""
-        silhouettes = find_silhouettes(image, self.looking.silhouette_config)
-        centre = guess.apply(self.tracker.centroid)
-        target = camera.project(np.array([[*centre, self.height]]))[0]
-        sil = min(silhouettes, key=lambda s: float(np.linalg.norm(s.centroid - target)))
-        uv = sil.boundary
-        w, h = sil.image_size
-        inside = (
-            (uv[:, 0] > BORDER_PX)
-            & (uv[:, 0] < w - BORDER_PX)
-            & (uv[:, 1] > BORDER_PX)
-            & (uv[:, 1] < h - BORDER_PX)
-        )
-        points = camera.intersect_plane(uv, self.height)[:, :2]
-        if not sil.touches_border:  # a whole view: start from its centroid (a push)
-            seen = camera.intersect_plane(sil.centroid[None], self.height)[0, :2]
-            guess = Pose2D(guess.theta, guess.t + seen - guess.apply(self.tracker.centroid))
-        return points, inside, guess
-
-    def _far_side_stayed(self, points, inside, camera, guess: Pose2D, centre) -> bool:
-        """Whether the outline's far side from the camera (`far_side`: a solid's top edge,
-        where seen aslant its near side is its bottom edge) registers within
-        `SURPRISE_JUMP` / 2 of the prediction on at least `SURPRISE_POINTS` / 2 points."""
-        far = inside & far_side(points, camera.position[:2])
-        if far.sum() < SURPRISE_POINTS // 2:
-            return False
-        result = self.tracker.track(points[far], guess)
-        jump = np.linalg.norm(result.pose.apply(self.tracker.centroid) - centre)
-        return bool(jump < 0.5 * SURPRISE_JUMP)

@@ -1,6 +1,7 @@
 """The closed loop's geometry on the table plane (`symgrasp.controllers.servo`): a grasp
 moved by a tracked rigid motion, the far side of an outline from the camera, sightings of
-a centroid moved from the table to the contour's height."""
+a centroid moved from the table to the contour's height, when a moving point leaves a
+circle."""
 
 from __future__ import annotations
 
@@ -51,3 +52,14 @@ def moved_grasp(grasp: WorldGrasp, pose: Pose2D) -> WorldGrasp:
         closing=float(grasp.closing + pose.theta),
         axis_xy=axis,
     )
+
+
+def leaving_time(p: np.ndarray, v: np.ndarray, radius: float) -> float:
+    """When a point at ``p`` (2,) [m] moving at ``v`` (2,) [m/s] leaves the circle of
+    ``radius`` [m] about the origin [s] (0 outside it, inf when still)."""
+    a, b, c = float(v @ v), float(p @ v), float(p @ p - radius * radius)
+    if c >= 0.0:
+        return 0.0
+    if a <= 0.0:
+        return np.inf
+    return float((-b + np.sqrt(b * b - a * c)) / a)

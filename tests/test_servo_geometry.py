@@ -2,11 +2,13 @@
 far side of an outline from the camera's nadir (a circle: exactly the points where the outward
 radius points away from the nadir, in either winding), and sightings moved from the table
 to a raised plane (a point at a known height seen from a moving camera: its table rays
-land where they land, moved back they are the point)."""
+land where they land, moved back they are the point), and when a moving point leaves a
+circle (the arm's reach)."""
 
 import numpy as np
+import pytest
 
-from symgrasp.controllers.servo_geometry import far_side, sightings_at
+from symgrasp.controllers.servo_geometry import far_side, leaving_time, sightings_at
 
 
 def test_far_side_of_a_circle_is_where_the_radius_points_away():
@@ -30,3 +32,12 @@ def test_sightings_moved_to_their_height_are_the_point():
         sightings.append((0.1 * k, camera, on_table[:2]))
     for _, xy in sightings_at(sightings, height, table_z):
         np.testing.assert_allclose(xy, point, atol=1e-12)
+
+
+def test_leaving_time_of_a_circle():
+    """Straight at the rim, across it (a chord: 0.3^2 + x^2 = 0.5^2, x = 0.4), outside, still."""
+    assert leaving_time(np.array([0.3, 0.0]), np.array([0.1, 0.0]), 0.5) == pytest.approx(2.0)
+    assert leaving_time(np.array([0.0, 0.3]), np.array([0.1, 0.0]), 0.5) == pytest.approx(4.0)
+    assert leaving_time(np.array([0.0, 0.3]), np.array([-0.1, 0.0]), 0.5) == pytest.approx(4.0)
+    assert leaving_time(np.array([0.6, 0.0]), np.array([-0.1, 0.0]), 0.5) == 0.0
+    assert leaving_time(np.array([0.3, 0.0]), np.zeros(2), 0.5) == np.inf
