@@ -1,10 +1,14 @@
 """Benchmark section `episode`: wall time of headless episodes (no video), where it goes.
 
 In this process, after one warm-up episode (imports, GL context: a warm worker): the
-symmetry planner on a few objects and seeds, the median episode wall and CPU time (target
-in a warm worker: at most 0.3 s) with the median wall and simulated time of each phase and
-the scene build and settle time outside the phases; then a profile of a few more warm
-episodes (`PROFILED`: the inclusive time of the functions the time goes to, per episode);
+symmetry planner on a few objects and seeds, each object's seeds run after one episode of
+it at `WARM_SEED` (`_first_of`: its scene compiled and its render context made, as an
+evaluation's worker runs an object's trials one after another), the median episode wall
+and CPU time of these warm episodes (target at most 0.25 s) with the median wall and
+simulated time of each phase and the scene build and settle time outside the phases, and
+the median of the first episodes apart; the same episodes' breakdown beside the floor;
+two workers against one (`throughput`); then a profile of a few more warm episodes
+(`PROFILED`: the inclusive time of the functions the time goes to, per episode);
 then the hard suite (``symgrasp evaluate --suite hard`` on `HARD_OBJECTS` at 0.3 kg)
 beside the default suite on the same objects, both in one warm worker (its first episode
 dropped); then the cold load time of a mesh file (`symgrasp.sim.objects.load_object`: rest poses,
@@ -54,8 +58,10 @@ def run(quick: bool) -> None:
     objects = OBJECTS[:2] if quick else OBJECTS
     seeds = range(1 if quick else 2)
     run_episode(EpisodeConfig(object=OBJECTS[0], seed=WARM_SEED))  # warm: imports, GL context
-    records, cpus = [], []
+    records, cpus, firsts = [], [], []
     for name in objects:
+        if name != OBJECTS[0]:
+            firsts.append(_first_of(name))
         for seed in seeds:
             c0 = time.process_time()
             records.append(run_episode(EpisodeConfig(object=name, seed=seed)))
@@ -63,10 +69,15 @@ def run(quick: bool) -> None:
     walls = [r.wall_time for r in records]
     successes = sum(r.success for r in records)
     print(
-        f"episode wall time, warm process: median {statistics.median(walls):.2f} s over "
-        f"{len(records)} episodes ({', '.join(objects)}; {successes} succeeded), "
+        f"episode wall time, warm process and scene: median {statistics.median(walls):.2f} s "
+        f"over {len(records)} episodes ({', '.join(objects)}; {successes} succeeded), "
         f"min {min(walls):.2f} s, max {max(walls):.2f} s; CPU time median "
-        f"{statistics.median(cpus):.2f} s (target <= 0.3 s)"
+        f"{statistics.median(cpus):.2f} s (target <= 0.25 s)"
+    )
+    print(
+        f"  the first episode of an object (its scene compiled, its render context made; "
+        f"not in the median above): median {statistics.median(firsts):.2f} s over "
+        f"{len(firsts)} ({', '.join(objects[1:])})"
     )
     outside = [r.wall_time - sum(p["wall_s"] for p in r.phases) for r in records]
     print(f"  {'build + settle':<14} wall {statistics.median(outside):6.3f} s")
@@ -85,16 +96,28 @@ def run(quick: bool) -> None:
     mesh_loads(quick)
 
 
+def _first_of(name: str) -> float:
+    """Wall time [s] of an episode of `name` at `WARM_SEED`, run before the object's timed
+    episodes as an evaluation's worker runs an object's trials one after another (the
+    scene cache keeps the last `symgrasp.sim.scene_cache.CACHED_SCENES`): its scene
+    compiled, its render context made unless cached."""
+    return run_episode(EpisodeConfig(object=name, seed=WARM_SEED)).wall_time
+
+
 def breakdown(objects: tuple[str, ...], seeds: range) -> None:
     """Prints each phase's median wall time beside its floor: its simulated time at the
     physics' own real-time factor (the settled scene stepped alone, `_physics_rtf`),
     plus its wrist images at the cost of one image alone, plus the planner's own time
     (`plan`); and what the episode's own stepping (the control loop's physics with the
-    arm moving and the pads in contact, monitors included) took in that phase."""
+    arm moving and the pads in contact, monitors included) took in that phase. Each
+    object's first episode (`_first_of`) runs before its seeds and is not counted."""
     counts: list[dict[str, list[float]]] = []
     records = []
     with _counting(counts):
         for name in objects:
+            counts.append({})
+            _first_of(name)
+            counts.pop()
             for seed in seeds:
                 counts.append({})
                 records.append(run_episode(EpisodeConfig(object=name, seed=seed)))
@@ -241,12 +264,15 @@ def throughput(quick: bool, rounds: int = 3) -> None:
 def profile(objects: tuple[str, ...]) -> None:
     """Prints where the wall time of warm episodes goes (`PROFILED`, per episode)."""
     profiler = cProfile.Profile()
-    t0 = time.perf_counter()
-    profiler.enable()
+    elapsed = 0.0
     for name in objects:
+        _first_of(name)
+        t0 = time.perf_counter()
+        profiler.enable()
         run_episode(EpisodeConfig(object=name, seed=1))
-    profiler.disable()
-    per_episode = (time.perf_counter() - t0) / len(objects)
+        profiler.disable()
+        elapsed += time.perf_counter() - t0
+    per_episode = elapsed / len(objects)
     stats = pstats.Stats(profiler).stats  # (file, line, function) -> (.., .., .., cumulative, ..)
     print(f"  profile of {len(objects)} warm episodes: {per_episode:.2f} s each (profiled)")
     for (suffix, function), label in PROFILED.items():
