@@ -59,7 +59,9 @@ VIDEO_SAMPLES = 4  # multisampling of films
 MAX_GEOMS = 10000  # geoms an MjvScene holds (``mujoco.Renderer``'s default)
 # MjModel arrays that MjrContext uploads or sizes its buffers from
 _ASSET_PREFIXES = ("tex_", "mesh_", "hfield_", "skin_", "flex_")
-_ASSET_ARRAYS = ("geom_type", "geom_size", "geom_dataid")
+_ASSET_ARRAYS = ("geom_type", "geom_size", "geom_dataid", "light_castshadow")
+# (light_castshadow: with no light casting one, a context has no shadow map, which is
+# never drawn then: the same pixels, made in 28 instead of 71 ms; docs/RESULTS.md)
 # Drawn for the scene camera only: the wrist camera looks down at the table from above it
 # and never sees the floor (the one reflective geom, whose reflection is the whole scene
 # drawn a second time, mirrored) or the sky; without them a wrist image costs about half
@@ -135,7 +137,8 @@ def _gl_help() -> str:
 
 def render_assets_key(model: mujoco.MjModel) -> bytes:
     """A digest of what ``mujoco.MjrContext(model)`` reads: textures, meshes, height
-    fields, skins, flexes, the geoms' types and sizes (planes are uploaded by size), the
+    fields, skins, flexes, the geoms' types and sizes (planes are uploaded by size),
+    whether any light casts a shadow (`_mjr_context` makes no shadow map otherwise), the
     visual settings (``model.vis``: off-screen buffer, shadow map, quality) and the
     model's extent and centre (shadow and fog distances). Two models with the same key
     render identically through one context. 16 bytes."""
@@ -173,7 +176,8 @@ _CONTEXTS = _Contexts()
 def _mjr_context(model: mujoco.MjModel, key: bytes, samples: int) -> mujoco.MjrContext:
     """The MjrContext for a model whose `render_assets_key` is ``key``, its off-screen
     buffer multisampled ``samples`` times, with the process's GL context current; made
-    (and the least recently used one freed) when not cached."""
+    (and the least recently used one freed) when not cached, without a shadow map when
+    none of the model's lights casts a shadow."""
     if _CONTEXTS.pid != os.getpid():  # first use, or a forked child: the parent's are not ours
         _CONTEXTS.gl = mujoco.GLContext(*SCENE_RESOLUTION)  # the size is unused under EGL
         _CONTEXTS.mjr = OrderedDict()
@@ -184,11 +188,14 @@ def _mjr_context(model: mujoco.MjModel, key: bytes, samples: int) -> mujoco.MjrC
     context = _CONTEXTS.mjr.get(cached)
     if context is None:
         quality = model.vis.quality
-        own, quality.offsamples = quality.offsamples, samples  # what MjrContext reads
+        own = quality.offsamples, quality.shadowsize
+        # what MjrContext reads; no shadow map when no light casts a shadow (`_ASSET_ARRAYS`)
+        quality.offsamples = samples
+        quality.shadowsize = quality.shadowsize if model.light_castshadow.any() else 0
         try:
             context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
         finally:
-            quality.offsamples = own
+            quality.offsamples, quality.shadowsize = own
         context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
         _CONTEXTS.mjr[cached] = context
         while len(_CONTEXTS.mjr) > CACHED_CONTEXTS:

@@ -225,7 +225,8 @@ def _fresh_images(scene):
 def test_shared_contexts_render_what_a_fresh_renderer_does(monkeypatch):
     """Three scenes with different assets rendered in turn, twice, through the process's one
     GL context with room for two MjrContexts (so contexts are evicted and remade): every
-    image equals a fresh mujoco.Renderer's pixel for pixel; a scene of the same object
+    image equals a fresh mujoco.Renderer's pixel for pixel (the shared contexts have no
+    shadow map: no light casts a shadow); a scene of the same object
     with another pose seed reuses its context (the same key, no new MjrContext)."""
     monkeypatch.setattr(render, "_CONTEXTS", render._Contexts())
     monkeypatch.setattr(render, "CACHED_CONTEXTS", 2)
@@ -248,6 +249,7 @@ def test_shared_contexts_render_what_a_fresh_renderer_does(monkeypatch):
         renderer.close()
         assert len(render._CONTEXTS.mjr) <= render.CACHED_CONTEXTS
     cached = dict(render._CONTEXTS.mjr)
+    assert [c.shadowSize for c in cached.values()] == [0, 0]  # no light casts a shadow
     again = build_scene([load_object("apple")], mu=0.5, seed=4)
     assert render.render_assets_key(again.model) == keys[2]
     render.SceneRenderer(again).wrist_rgb()
@@ -287,7 +289,8 @@ def test_the_planners_images_are_rendered_without_msaa_and_films_with_it():
 def test_the_wrist_camera_skips_only_what_it_cannot_see():
     """Under a random look (two shadow-casting lights), from the raised quill over a
     survey point, the wrist image drawn without the floor's reflection and the sky
-    (`render.WRIST_UNSEEN`) equals a fresh mujoco.Renderer's with them, pixel for pixel;
+    (`render.WRIST_UNSEEN`) equals a fresh mujoco.Renderer's with them, pixel for pixel
+    (its context keeps the look's shadow map);
     the scene camera, which sees the floor, still draws its reflection. The floor is
     alone in `render.FLOOR_GROUP`, not drawn for the wrist camera."""
     from symgrasp.controllers.scara import ScaraKinematics
@@ -312,6 +315,8 @@ def test_the_wrist_camera_skips_only_what_it_cannot_see():
     scene.model.vis.quality.offsamples = render.PLANNER_SAMPLES
     fresh, _, _ = _fresh_images(scene)
     np.testing.assert_array_equal(renderer.wrist_rgb(), fresh)
+    context = renderer._renderers[fresh.shape[1::-1]]._mjr_context
+    assert context.shadowSize == scene.model.vis.quality.shadowsize > 0
     with mujoco.Renderer(scene.model, 240, 320) as r:
         r.update_scene(scene.data, camera=scene.ids.scene_cam)
         r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
