@@ -82,6 +82,20 @@ class CompiledScene:
     drop_bin: DropBin | None
 
 
+_PARSED: list[mjcf.RootElement] = []  # this process's scene.xml, parsed once
+
+
+def _parsed_scene() -> mjcf.RootElement:
+    """``assets/adept1/scene.xml`` as parsed, for the scenes that change nothing of it but
+    the objects attached for one compile (and detached after) and the arena size, which
+    every compile sets: parsing it took 45 of a compile's 70 ms before the MuJoCo compiler
+    (load 4; docs/RESULTS.md, "Episode speed", session 5), and the MJCF it then writes is
+    a fresh parse's, character for character (tests/test_scene_cache.py)."""
+    if not _PARSED:
+        _PARSED.append(mjcf.from_path(str(robot.SCENE_PATH)))
+    return _PARSED[0]
+
+
 def compile_scene(
     objects: Sequence[SimObject],
     visual: VisualSpec | None = None,
@@ -102,26 +116,33 @@ def compile_scene(
     """
     if gripper not in robot.GRIPPERS:
         raise SimError(f"gripper must be one of {', '.join(robot.GRIPPERS)}, got {gripper!r}")
-    root = mjcf.from_path(str(robot.SCENE_PATH))
+    plain = visual is None and drop_bin is None and gripper == "jaws"
+    root = _parsed_scene() if plain else mjcf.from_path(str(robot.SCENE_PATH))
     torsion = PAD_TORSION_PER_MU
     if gripper == "fingers":
         torsion = robot.fit_fingers(root, finger_radius)
     names = _unique_names(objects)
     children = []
-    for obj, name in zip(objects, names, strict=True):
-        child = copy.copy(obj.mjcf_model)
-        child.model = name
-        root.attach(child).add("freejoint")
-        children.append(child)
-    if visual is not None:
-        visual.apply(root, children)
-    if drop_bin is not None:
-        drop_bin.add_to(root, TABLE_HEIGHT)
-    # Several decomposed meshes resting against each other make thousands of contact
-    # constraints: MuJoCo's default arena overflowed at six objects (mjWARN_CNSTRFULL).
-    root.size.memory = f"{ARENA_MB_PER_OBJECT * max(1, len(objects)) + ARENA_MB_BASE}M"
     try:
-        model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+        for obj, name in zip(objects, names, strict=True):
+            child = copy.copy(obj.mjcf_model)
+            child.model = name
+            root.attach(child).add("freejoint")
+            children.append(child)
+        if visual is not None:
+            visual.apply(root, children)
+        if drop_bin is not None:
+            drop_bin.add_to(root, TABLE_HEIGHT)
+        # Several decomposed meshes resting against each other make thousands of contact
+        # constraints: MuJoCo's default arena overflowed at six objects (mjWARN_CNSTRFULL).
+        root.size.memory = f"{ARENA_MB_PER_OBJECT * max(1, len(objects)) + ARENA_MB_BASE}M"
+        xml, assets = root.to_xml_string(), root.get_assets()
+    finally:
+        if plain:  # the parsed scene as it was, for the next compile
+            for child in children:
+                child.detach()
+    try:
+        model = mujoco.MjModel.from_xml_string(xml, assets)
     except ValueError as err:
         raise SimError(f"the scene does not compile: {err}") from None
     bodies = [name_to_id(model, "body", f"{name}/") for name in names]

@@ -3,9 +3,11 @@ the per-episode settings written from the compiled values, compiles counted."""
 
 import json
 
+import mujoco
 import numpy as np
 import pytest
 
+from symgrasp.sim import compose
 from symgrasp.sim.compose import PAD_ROLLING, PAD_TORSION_PER_MU, compile_scene, scene_on
 from symgrasp.sim.objects import load_object
 from symgrasp.sim.scene_cache import SCENES, SceneCache, episode_scene, scene_key
@@ -84,3 +86,22 @@ def test_the_cache_compiles_once_per_object_look_and_gripper():
     # the object a cached scene was compiled with, for the next episode's use
     assert cache.sim_object(scene_key("box")) is box
     assert cache.sim_object(scene_key("box", gripper="fingers")) is None  # evicted
+
+
+def _model_bytes(model) -> bytes:
+    buffer = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
+    mujoco.mj_saveModel(model, None, buffer)
+    return buffer.tobytes()
+
+
+def test_the_parsed_scene_compiles_what_a_fresh_parse_does(monkeypatch):
+    """Compiles on the process's parsed scene.xml, one after another (objects attached,
+    then detached), give the models of compiles on a fresh parse, byte for byte: one
+    object after another and two together."""
+    box, smile = load_object("box"), load_object("smile")
+    reused = [_model_bytes(compile_scene(objs).model) for objs in ([box], [smile], [smile, box])]
+    fresh = []
+    for objs in ([box], [smile], [smile, box]):
+        monkeypatch.setattr(compose, "_PARSED", [])
+        fresh.append(_model_bytes(compile_scene(objs).model))
+    assert reused == fresh
