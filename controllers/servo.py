@@ -81,6 +81,7 @@ HOVER = 0.03  # the strike stays this high above the grasp until over it [m]
 # by something; they go back to track again (at most MAX_RETRACKS times), then blocked.
 BLOCKED_TIME = 0.4  # [s]
 STALL_STEP = 0.001  # [m]
+RESTRIKE_TIME = 3.0  # the close's time limit is extended by this for a strike again [s]
 
 # A camera: () -> the small live RGB image (H, W, 3) uint8 and its camera model.
 Frame = Callable[[], tuple[np.ndarray, PinholeCamera]]
@@ -225,8 +226,8 @@ class ClosedLoop(LiveFrames):
         camera sees the object too aslant to measure, and no surprise can be acted on).
         Jaws that close without both pads on the object (a push during the close, or
         while the strike was blind) open and go back to track it again, then strike and
-        close once more (the phase's time limit extended by it; at most `MAX_RETRACKS`
-        trackings again in all)."""
+        close once more (the phase's time limit extended by `RESTRIKE_TIME` and the
+        tracking's time; at most `MAX_RETRACKS` trackings again in all)."""
         rig, z = self.rig, self.state.grasp_z
         while True:
             self.next_frame = np.inf
@@ -241,8 +242,8 @@ class ClosedLoop(LiveFrames):
             rig.gripper.open_to(rig.data, self.grasping.open_width())
             self.next_frame = t0
             self.surprise, self.last_tracked = True, t0
+            rig.deadline += RESTRIKE_TIME
             self.descend()
-            rig.deadline += rig.data.time - t0
 
     # ------------------------------------------------------------------ the loop
 
