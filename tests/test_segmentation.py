@@ -243,3 +243,74 @@ def test_rendered_touching_pair_separated(name):
     assert len(silhouettes) == 2
     for k in range(2):
         assert max(_iou(s.material_mask, truth == k) for s in silhouettes) >= 0.95
+
+
+def test_merging_by_sums_matches_measuring_the_pixels_after_every_merge():
+    """`merge_regions` adds the regions' sums as they merge; the definition measures every
+    pair's features from the relabelled pixels after each merge (written out here): the
+    same labels on over-segmented discs of a few colours, with and without depth steps."""
+    from symgrasp.planner.segmentation_config import SegmentationConfig
+    from symgrasp.planner.segmentation_merge import (
+        _features,
+        _measure,
+        _merged,
+        apart_score,
+        merge_regions,
+    )
+
+    def by_definition(labels, context, config):
+        labels = labels.copy()
+        while True:
+            f = pair_features(labels, context)
+            if not len(f.a):
+                break
+            score = apart_score(f, context.steps is not None, config)
+            k = int(np.argmin(score))
+            if score[k] > 0:
+                break
+            labels[labels == f.b[k]] = f.a[k]
+        values = np.unique(labels)
+        lut = np.zeros(int(values.max()) + 1, np.int32)
+        lut[values[values > 0]] = np.arange(1, int((values > 0).sum()) + 1)
+        return lut[labels]
+
+    rng = np.random.default_rng(4)
+    yy, xx = np.mgrid[:90, :120]
+    merges = 0
+    for trial in range(6):
+        mask = np.zeros((90, 120), bool)
+        colours = np.zeros((90, 120, 3))
+        for _ in range(3):  # overlapping discs: touching objects of their own colours
+            c, r = rng.uniform([25, 25], [95, 65]), rng.uniform(12, 24)
+            disc = (xx - c[0]) ** 2 + (yy - c[1]) ** 2 < r * r
+            mask |= disc
+            colours[disc] = rng.uniform(30, 220, 3)
+        seeds = rng.uniform([0, 0], [120, 90], (12, 2))
+        near = np.argmin(
+            (xx[..., None] - seeds[:, 0]) ** 2 + (yy[..., None] - seeds[:, 1]) ** 2, axis=2
+        )
+        labels = np.where(mask, near + 1, 0).astype(np.int32)
+        image = (colours + rng.normal(0, 4, colours.shape)).astype(np.float32)
+        edges = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3))) > 0
+        context = PixelMaps(
+            mask=mask,
+            image=image,
+            dist=cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 5),
+            edges=edges,
+            quiet=~edges,
+            steps=(rng.random((90, 120)) < 0.05) if trial % 2 else None,
+        )
+        want = by_definition(labels, context, SegmentationConfig())
+        assert np.array_equal(merge_regions(labels, context, SegmentationConfig()), want)
+        merges += len(np.unique(labels)) - len(np.unique(want))
+        # every intermediate step's features, from the sums and from the pixels
+        regions, pairs = _measure(labels, context)
+        now = labels.copy()
+        while len(pairs.a):
+            by_sums, by_pixels = _features(regions, pairs), pair_features(now, context)
+            for name in vars(by_pixels):
+                assert getattr(by_sums, name) == pytest.approx(getattr(by_pixels, name), rel=1e-12)
+            k = int(np.argmin(by_pixels.cut_share))  # any pair: merge them all, one by one
+            now[now == by_pixels.b[k]] = by_pixels.a[k]
+            regions, pairs = _merged(regions, pairs, k)
+    assert merges >= 20  # the merging ran, many times
