@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from symgrasp.planner.colour_lab import rgb_to_lab
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.mask_silhouettes import OutlineConfig, silhouettes_from_mask
 from symgrasp.planner.segmentation import separated_mask
@@ -131,7 +132,7 @@ def find_support_silhouettes(
     height, width = img.shape[:2]
     scale = 2 if min(height, width) >= 200 else 1
     work = cv2.GaussianBlur(img.astype(np.float32), (0, 0), 1.0)[::scale, ::scale]
-    lab = cv2.cvtColor(np.ascontiguousarray(work / 255.0), cv2.COLOR_RGB2Lab)
+    lab = rgb_to_lab(work / 255.0)
     lab[..., 0] *= LIGHTNESS_WEIGHT
     min_hole = config.outline.min_area_px / scale**2
     seed_region = _best_support(_clusters(lab, config.seed), config.min_support_share, min_hole)
