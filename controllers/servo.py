@@ -200,6 +200,8 @@ class ClosedLoop(LiveFrames):
                 best, since = gap, rig.data.time
             if rig.data.time - since <= BLOCKED_TIME:
                 continue
+            if self.out_of_reach:  # held there (in a hurry): the grasp has left the reach
+                raise ControlError(self.out_of_reach, FailureKind.UNREACHABLE)
             # no nearer for a while: the jaws landed on something or press on it (the object
             # is not where it was predicted: a push while the strike was blind)
             if self.log.retracks < MAX_RETRACKS:
@@ -273,6 +275,7 @@ class ClosedLoop(LiveFrames):
         self.rig.ik.start_servo(self.rig.q_command)
         self.setpoint = np.asarray(self.rig.ik.kinematics.forward(self.rig.q_command)[0])
         self.yaw_setpoint = self.rig.tcp[1]
+        self.out_of_reach = ""  # why the last target was out of reach and held, or ""
 
     def _pose(self, t: float) -> Pose2D:
         """The outline's pose predicted at time ``t`` (the filter's state is the rotation
@@ -324,8 +327,9 @@ class ClosedLoop(LiveFrames):
         self, z: float, camera_over: bool = False, hold_unreachable: bool = False
     ) -> None:
         """One control period: a frame when due, the prediction, one IK step, physics.
-        With ``hold_unreachable`` (the close: the pads hold the object) a prediction out
-        of reach keeps the last setpoint instead of failing."""
+        With ``hold_unreachable`` (the close: the pads hold the object; a strike in a
+        hurry) a prediction out of reach keeps the last setpoint instead of failing
+        (``out_of_reach`` says why; a strike held there fails as UNREACHABLE)."""
         rig, t = self.rig, self.rig.data.time
         if t >= self.next_frame - 1e-9:
             self.look(t)
@@ -354,7 +358,10 @@ class ClosedLoop(LiveFrames):
         except ControlError as err:
             if not hold_unreachable:
                 raise ControlError(str(err), FailureKind.UNREACHABLE) from None
+            self.out_of_reach = str(err)
             target, yaw = self.setpoint, self.yaw_setpoint
+        else:
+            self.out_of_reach = ""
         self.yaw_setpoint = yaw
         step = self.setpoint - target
         limit = (SERVO_SPEED + speed) * CONTROL_DT
