@@ -15,7 +15,8 @@ follows the object, so that a belt cannot carry it out of view before the plan.
   the inspection loses every one of them, shadows, the survey goes on to the next view);
   after the last view, the last region seen cut on the way is the candidate; with none,
   the survey goes on once over the views `OUTER_STEP` beyond them along x (a belt may
-  have carried the object out of the views' footprints before they were taken).
+  have carried the object out of the views' footprints before they were taken), those
+  nearer the arm's shoulder first.
   Only regions within `BELT_MARGIN` of the views' footprints count, and none the caller
   put off (`Looking.deferred`: the clearing's failed picks and its bin).
 - inspect (follow): mink servoes the camera over the region's predicted centroid on the
@@ -83,8 +84,11 @@ class FollowingLook:
         self.views = list(views[np.argsort(np.linalg.norm(views - p[:2], axis=1), kind="stable")])
         step = np.array([OUTER_STEP, 0.0])
         outer = np.concatenate([views + step, views - step])
-        last = self.views[-1]  # beyond, the nearest to the last view first
-        self.outer = list(outer[np.argsort(np.linalg.norm(outer - last, axis=1), kind="stable")])
+        # beyond: the nearest to the arm's shoulder first (an object carried there stays in
+        # reach longer; the far side is near the edge of the reach), then to the last view
+        shoulder = np.linalg.norm(outer - self.kinematics.p_world_shoulder, axis=1)
+        order = np.lexsort((np.linalg.norm(outer - self.views[-1], axis=1), shoulder.round(6)))
+        self.outer = list(outer[order])
         self.all_views = np.concatenate([views, outer])
         self._survey_on()
 
