@@ -40,7 +40,8 @@ from symgrasp.planner.holes import find_hole_grasps
 from symgrasp.planner.periodic import wrap_angle
 from symgrasp.planner.spline_fit import SMOOTHING_WORLD
 
-APPROACH_SPEED = 0.15  # vertical approach and lift speed [m/s]
+APPROACH_SPEED = 0.15  # vertical approach speed [m/s]
+LIFT_SPEED = 0.075  # lift speed [m/s]: its ease's peak acceleration 0.15 m/s^2 (see below)
 # The descent and the put-down come at the free move's speed (`MOVE_SPEED`, bounded by the
 # quill's `JOINT_SPEED`) to FAST_APPROACH_MARGIN above where something can touch, then at
 # APPROACH_SPEED: the descent until the pad bottoms are the margin above where the pad tops
@@ -56,6 +57,13 @@ FAST_APPROACH_MARGIN = 0.02  # [m]
 RELEASE_OPENING = 0.01  # [m]
 RELEASE_WAIT = 0.3  # [s]
 LIFT_HEIGHT = 0.10  # [m]
+# The lift's cubic ease peaks at 2.67 LIFT_SPEED^2 / LIFT_HEIGHT of acceleration: at 0.15
+# m/s the pads carried m (g + 0.6 m/s^2), 6 % over the weight, which near the friction
+# limit is the difference between held and lost. At 0.075 m/s (1.5 %, the lift 2 s instead
+# of 1 of simulated time) the limit suite's tuning episodes (`--objects all,novel3d:0..29
+# --seed 7`) held 43 and 39 of 57 with symmetry and pca instead of 40 and 37, none lost;
+# at 0.05 m/s the longer loaded lift let the ring creep out of the hold (docs/RESULTS.md,
+# "Near the friction limit").
 HOLD_TIME = 1.0  # [s]
 # Lowest pad bottom above the table [m]: low enough that the pads cover most of the side of
 # a flat piece 6 mm thick (at 3 mm the pads squeezed only its top half, and it tipped out
@@ -285,7 +293,7 @@ class Grasping:
     def lift(self) -> None:
         rig = self.rig
         p, _ = rig.tcp
-        rig.move_to(p + np.array([0.0, 0.0, LIFT_HEIGHT]), self.state.yaw, APPROACH_SPEED)
+        rig.move_to(p + np.array([0.0, 0.0, LIFT_HEIGHT]), self.state.yaw, LIFT_SPEED)
         self.check_lifted()
 
     def check_lifted(self) -> None:
