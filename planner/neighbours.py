@@ -26,7 +26,7 @@ import numpy as np
 from symgrasp.planner.errors import PlannerError
 from symgrasp.planner.grasps import Grasp
 from symgrasp.planner.gripper import ParallelJawGripper
-from symgrasp.planner.shapes import point_in_polygon
+from symgrasp.planner.shapes import point_in_polygon, segment_distance
 
 # Nearest a jaw may pass a neighbour's outline, as a fraction of the jaw thickness (3 mm for
 # the simulated 15 mm pads): above the wrist camera's outline error (about 0.5 mm) and the
@@ -97,14 +97,9 @@ def _segments(polygon: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return polygon, np.roll(polygon, -1, axis=0)
 
 
-def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance of each point (P, 2) to each segment a-b (S, 2): shape (P, S)."""
-    ab = b - a
-    ap = p[:, None, :] - a[None, :, :]
-    denom = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
-    t = np.clip(np.sum(ap * ab[None], axis=2) / denom[None], 0.0, 1.0)
-    closest = a[None] + t[..., None] * ab[None]
-    return np.linalg.norm(p[:, None, :] - closest, axis=2)
+def _vertex_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Least distance of the vertices p (P, 2) from the segments a-b (S, 2)."""
+    return float(segment_distance(p[:, None], a[None], (b - a)[None]).min())
 
 
 def _cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -130,9 +125,7 @@ def polygon_distance(a: np.ndarray, b: np.ndarray) -> float:
     d4 = _cross(b0[None], b1[None], a1[:, None])
     if np.any((d1 * d2 < 0) & (d3 * d4 < 0)):
         return 0.0
-    return float(
-        min(_point_segment_distance(a, b0, b1).min(), _point_segment_distance(b, a0, a1).min())
-    )
+    return float(min(_vertex_distance(a, b0, b1), _vertex_distance(b, a0, a1)))
 
 
 def neighbour_distances(

@@ -5,8 +5,8 @@ Every outline is about unit size (largest extent 1.5 to 2.5), centred near the o
 counter-clockwise, in a right-handed (x, y) frame with y up. Smooth shapes are sampled at
 ``n`` points (uniform in their own parameter); polygonal shapes return their exact vertices
 (``n`` is ignored) and are flagged ``polygonal`` so that a convex partition can be exact.
-The polygon measures every layer shares live here too: `signed_area`, `polygon_centroid`
-and `point_in_polygon`.
+The polygon measures every layer shares live here too: `signed_area`, `polygon_centroid`,
+`point_in_polygon`, `polyline_distance` and `segment_distance`.
 
 The generic egg is defined by its support function
 ``h(theta) = 1 + 0.15 cos 2 theta + 0.04 cos 3(theta - 0.4)``, so its width function is
@@ -79,14 +79,13 @@ def polyline_distance(
     """
     a = polygon
     ab = np.roll(polygon, -1, axis=0) - a
-    length2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)  # a repeated sample: its point
     if reach is None:
-        return _side_distance(points[:, None, :], a[None], ab[None], length2[None]).min(axis=1)
+        return segment_distance(points[:, None, :], a[None], ab[None]).min(axis=1)
     b = a + ab
     index, mask = x_candidates(
         np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0]), points[:, 0], reach
     )
-    near = _side_distance(points[:, None, :], a[index], ab[index], length2[index])
+    near = segment_distance(points[:, None, :], a[index], ab[index])
     out = np.where(mask, near, np.inf).min(axis=1)
     far = out > reach
     if far.any():
@@ -94,15 +93,12 @@ def polyline_distance(
     return out
 
 
-def _side_distance(p: np.ndarray, a: np.ndarray, ab: np.ndarray, length2: np.ndarray) -> np.ndarray:
-    """Distance of points p from sides a -> a + ab (of squared lengths length2), broadcast
-    together: p (N, 1, 2) or (N, K, 2), the sides (N or 1, K, 2) and (N or 1, K)."""
-    t = (
-        np.einsum("nmk,nmk->nm", p - a, np.broadcast_to(ab, np.broadcast_shapes(p.shape, ab.shape)))
-        / length2
-    )
-    foot = a + np.clip(t, 0.0, 1.0)[..., None] * ab
-    return np.linalg.norm(p - foot, axis=2)
+def segment_distance(p: np.ndarray, a: np.ndarray, ab: np.ndarray) -> np.ndarray:
+    """Distance of points p from the segments a -> a + ab, all broadcast together: arrays
+    (..., 2) [units] -> (...); a segment of length 0 is its point."""
+    length2 = np.maximum(np.sum(ab * ab, axis=-1), 1e-300)
+    t = np.clip(np.sum((p - a) * ab, axis=-1) / length2, 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
 
 
 def point_in_polygon(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
